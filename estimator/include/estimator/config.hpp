@@ -1,0 +1,91 @@
+// estimator/config.hpp: every tunable of the filter, in SI units, with validation.
+//
+// Defaults are the lab robot of the thesis (RobuLAB80: wheel radius 0.10 m, track 0.53 m,
+// SICK LMS2xx: 180 deg field, 8 m) so `FilterConfig{}` is a usable starting point.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/status.hpp"
+
+namespace poleslam::estimator {
+
+enum class Mode : uint8_t {
+  kThesis = 0,     ///< the 2013 thesis algorithm, faithful to its text (docs/thesis_mode.md)
+  kFastSlam1 = 1,  ///< FastSLAM 1.0 with per-landmark EKFs (docs/fastslam1.md)
+};
+
+/// What a particle does with a new landmark when all kMaxLandmarks slots are taken.
+enum class MapFullPolicy : uint8_t {
+  kDropObservation = 0,  ///< ignore the observation (counted in FilterStats::map_full_drops)
+  kReplaceWeakest = 1,   ///< evict the least-confirmed landmark if it is still tentative
+};
+
+struct RobotGeometry {
+  float wheel_radius_m = 0.10f;
+  float track_width_m = 0.53f;   ///< distance between the wheel contact points
+};
+
+struct MotionNoise {
+  /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added.
+  float wheel_rel_sigma = 0.05f;
+  /// Floor (rad per sqrt(rad) of rotation is overkill: a plain additive sigma per step, rad).
+  float wheel_abs_sigma_rad = 0.0f;
+  /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
+  float twist_v_rel = 0.05f;
+  float twist_v_abs_mps = 0.01f;
+  float twist_w_rel = 0.05f;
+  float twist_w_per_v = 0.02f;   ///< rad/s of heading noise per m/s of speed
+  float twist_w_abs_radps = 0.005f;
+};
+
+struct SensorModel {
+  float sigma_range_m = 0.03f;
+  float sigma_bearing_rad = 0.01f;
+  float max_range_m = 8.0f;        ///< landmarks beyond are not expected to be seen
+  float min_range_m = 0.05f;
+  float fov_rad = 3.14159265f;     ///< full field of view, centred on R's x axis
+};
+
+/// Thesis mode parameters (Appendix A constants converted to SI; see docs/thesis_mode.md).
+struct ThesisParams {
+  float association_gate_m = 1.0f;   ///< Euclidean distance for "same landmark" (100 cm)
+  float weight_sigma_bearing_rad = 0.08f;
+  float weight_sigma_range_m = 1.0f;
+  int32_t prune_min_seen = 100;      ///< landmarks seen fewer times than this ...
+  int32_t prune_after_steps = 50;    ///< ... and unseen this many scans are removed
+};
+
+/// FastSLAM 1.0 parameters.
+struct FastSlamParams {
+  float gate_mahalanobis2 = 9.21f;       ///< chi2(2) 99%: beyond this never associate
+  float new_landmark_mahalanobis2 = 13.8f;  ///< chi2(2) 99.9%: beyond this start a landmark
+  float new_landmark_log_likelihood = -8.0f;///< log weight factor charged for a new landmark
+  float unmatched_log_likelihood = -8.0f;   ///< observation in the ambiguous band (gate..new)
+  int32_t confirm_seen = 3;        ///< seen this often = confirmed landmark (reported, kept)
+  int32_t tentative_max_misses = 3;///< tentative landmark expected but missed this often: removed
+  int32_t score_max = 20;          ///< existence score cap; misses subtract, sightings add
+  float resample_neff_ratio = 0.5f;///< resample when Neff < ratio * M
+};
+
+struct FilterConfig {
+  Mode mode = Mode::kFastSlam1;
+  int32_t particles = 1000;
+  uint64_t seed = 1;
+  int32_t threads = 1;             ///< CPU worker threads (results identical for any count)
+  Pose2 initial_pose{};            ///< the thesis started at (0, 0, pi/2)
+  float initial_sigma_xy_m = 0.0f; ///< spread of the initial particle cloud
+  float initial_sigma_theta_rad = 0.0f;
+  RobotGeometry geometry;
+  MotionNoise motion;
+  SensorModel sensor;
+  ThesisParams thesis;
+  FastSlamParams fastslam;
+  MapFullPolicy map_full = MapFullPolicy::kReplaceWeakest;
+};
+
+/// Checks every field (finite, in range). @return kOk or kInvalidArgument with *why naming
+/// the offending field (a static string).
+Status validate(const FilterConfig& config, const char** why);
+
+}  // namespace poleslam::estimator

@@ -1,0 +1,4 @@
+# hal: interfaces and plain data types only. Depends on nothing.
+add_library(poleslam_hal INTERFACE)
+target_include_directories(poleslam_hal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(poleslam_hal INTERFACE cxx_std_17)

@@ -1,0 +1,16 @@
+# One subfolder per room, mirroring the source tree; each adds its own doctest executables.
+# POLESLAM_CORE_ONLY (GPU machine) builds only the estimator and cuda tests.
+file(GLOB _rooms LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT _rooms)
+list(REMOVE_ITEM _rooms fuzz)
+foreach(_room IN LISTS _rooms)
+  if(POLESLAM_CORE_ONLY AND NOT _room MATCHES "^(estimator|cuda)$")
+    continue()
+  endif()
+  if(_room STREQUAL "cuda" AND NOT POLESLAM_HAVE_CUDA)
+    continue()
+  endif()
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_room} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_room}/CMakeLists.txt)
+    add_subdirectory(${_room})
+  endif()
+endforeach()

@@ -1,0 +1,30 @@
+# Cross toolchain for NVIDIA Jetson (Orin, aarch64, JetPack 6 / CUDA 12+).
+# Declarative only: hardening and warnings live in presets and cmake/.
+if(POLESLAM_JETSON_TOOLCHAIN_INCLUDED)
+  return()
+endif()
+set(POLESLAM_JETSON_TOOLCHAIN_INCLUDED TRUE)
+
+set(CMAKE_SYSTEM_NAME Linux)
+set(CMAKE_SYSTEM_PROCESSOR aarch64)
+
+set(JETSON_SYSROOT "$ENV{JETSON_SYSROOT}" CACHE PATH "Root file system copied from the Jetson")
+find_program(CMAKE_C_COMPILER NAMES aarch64-linux-gnu-gcc REQUIRED)
+find_program(CMAKE_CXX_COMPILER NAMES aarch64-linux-gnu-g++ REQUIRED)
+set(CMAKE_CUDA_HOST_COMPILER ${CMAKE_CXX_COMPILER})
+if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+  set(CMAKE_CUDA_ARCHITECTURES 87)  # Orin
+endif()
+
+if(JETSON_SYSROOT)
+  set(CMAKE_SYSROOT ${JETSON_SYSROOT})
+  list(APPEND CMAKE_FIND_ROOT_PATH ${JETSON_SYSROOT})
+  if(EXISTS ${JETSON_SYSROOT}/usr/local/cuda)
+    list(APPEND CMAKE_FIND_ROOT_PATH ${JETSON_SYSROOT}/usr/local/cuda)
+  endif()
+endif()
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
+set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,-z,relro,-z,now")
