@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "estimator/status.hpp"
+#include "estimator/types.hpp"
 
 namespace poleslam::estimator {
 
@@ -29,7 +30,7 @@ struct RobotGeometry {
 struct MotionNoise {
   /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added.
   float wheel_rel_sigma = 0.05f;
-  /// Floor (rad per sqrt(rad) of rotation is overkill: a plain additive sigma per step, rad).
+  /// Additive sigma per input (rad), so a robot turning on the spot or creeping still spreads.
   float wheel_abs_sigma_rad = 0.0f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
   float twist_v_rel = 0.05f;
@@ -45,6 +46,10 @@ struct SensorModel {
   float max_range_m = 8.0f;        ///< landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
   float fov_rad = 3.14159265f;     ///< full field of view, centred on R's x axis
+  /// Landmarks within this margin of the range limit or field edge are not "expected": a
+  /// sighting there is not reliable enough to count a miss against the landmark.
+  float view_margin_m = 0.5f;
+  float view_margin_rad = 0.1f;
 };
 
 /// Thesis mode parameters (Appendix A constants converted to SI; see docs/thesis_mode.md).
@@ -64,7 +69,7 @@ struct FastSlamParams {
   float unmatched_log_likelihood = -8.0f;   ///< observation in the ambiguous band (gate..new)
   int32_t confirm_seen = 3;        ///< seen this often = confirmed landmark (reported, kept)
   int32_t tentative_max_misses = 3;///< tentative landmark expected but missed this often: removed
-  int32_t score_max = 20;          ///< existence score cap; misses subtract, sightings add
+  int32_t confirmed_max_misses = 50;///< confirmed landmark missed this many scans in a row: removed
   float resample_neff_ratio = 0.5f;///< resample when Neff < ratio * M
 };
 

@@ -1,0 +1,70 @@
+// estimator/motion_model.hpp: differential-drive motion, deterministic part and noisy sample.
+#pragma once
+
+#include <cmath>
+
+#include "estimator/angle.hpp"
+#include "estimator/config.hpp"
+#include "estimator/hd.hpp"
+#include "estimator/types.hpp"
+
+namespace poleslam::estimator {
+
+/// Exact constant-curvature arc: travel `ds_m` along an arc that turns by `dtheta_rad`.
+/// The chord has length 2 (ds/dtheta) sin(dtheta/2) and points along theta + dtheta/2; for a
+/// straight line (|dtheta| tiny) the series limit ds (1 - dtheta^2/24) is used.
+PS_HD_INLINE Pose2 motion_arc(const Pose2& p, float ds_m, float dtheta_rad) {
+  const float half = 0.5f * dtheta_rad;
+  float chord;
+  if (fabsf(dtheta_rad) < 1e-4f) {
+    chord = ds_m * (1.0f - dtheta_rad * dtheta_rad * (1.0f / 24.0f));
+  } else {
+    chord = ds_m * sinf(half) / half;
+  }
+  const float heading = p.theta_rad + half;
+  Pose2 out;
+  out.x_m = p.x_m + chord * cosf(heading);
+  out.y_m = p.y_m + chord * sinf(heading);
+  out.theta_rad = wrap_angle(p.theta_rad + dtheta_rad);
+  return out;
+}
+
+/// Wheel rotations -> travelled distance and heading change (thesis section 3.2):
+/// S = R (phi_r + phi_l) / 2,  phi = R (phi_r - phi_l) / L.
+PS_HD_INLINE void wheels_to_motion(float left_rad, float right_rad, const RobotGeometry& g,
+                                   float* ds_m, float* dtheta_rad) {
+  *ds_m = g.wheel_radius_m * (right_rad + left_rad) * 0.5f;
+  *dtheta_rad = g.wheel_radius_m * (right_rad - left_rad) / g.track_width_m;
+}
+
+/// The thesis's pose update: midpoint heading with the full distance S (not the chord),
+/// x += S cos(theta + phi/2), y += S sin(theta + phi/2), theta += phi.
+PS_HD_INLINE Pose2 motion_thesis(const Pose2& p, float ds_m, float dtheta_rad) {
+  const float heading = p.theta_rad + 0.5f * dtheta_rad;
+  Pose2 out;
+  out.x_m = p.x_m + ds_m * cosf(heading);
+  out.y_m = p.y_m + ds_m * sinf(heading);
+  out.theta_rad = wrap_angle(p.theta_rad + dtheta_rad);
+  return out;
+}
+
+/// Noisy wheel rotations: each wheel gets N(0,1) * (rel * |rotation| + abs) added. The thesis
+/// multiplied by the signed rotation; the magnitude is the same distribution (N is symmetric).
+PS_HD_INLINE void perturb_wheels(float left_rad, float right_rad, const MotionNoise& n,
+                                 float n_left, float n_right, float* left_out, float* right_out) {
+  *left_out = left_rad + n_left * (n.wheel_rel_sigma * fabsf(left_rad) + n.wheel_abs_sigma_rad);
+  *right_out = right_rad + n_right * (n.wheel_rel_sigma * fabsf(right_rad) + n.wheel_abs_sigma_rad);
+}
+
+/// Noisy twist: sigma_v = a_v |v| + b_v and sigma_w = a_w |w| + c |v| + b_w, drawn once per
+/// input and held over its dt (so, as with wheel noise, the spread per metre depends on the
+/// input rate; docs/fastslam1.md gives the tuning rule).
+PS_HD_INLINE void perturb_twist(float v, float w, const MotionNoise& n, float n_v, float n_w,
+                                float* v_out, float* w_out) {
+  const float sv = n.twist_v_rel * fabsf(v) + n.twist_v_abs_mps;
+  const float sw = n.twist_w_rel * fabsf(w) + n.twist_w_per_v * fabsf(v) + n.twist_w_abs_radps;
+  *v_out = v + n_v * sv;
+  *w_out = w + n_w * sw;
+}
+
+}  // namespace poleslam::estimator

@@ -1,0 +1,71 @@
+// estimator/particle.hpp: one particle = a pose hypothesis and its own fixed-size map.
+//
+// Landmarks live in struct-of-arrays form inside the particle (lx[], ly[], ...), compacted so
+// that slots [0, n) are in use. SoA lets the association loop over all landmarks vectorise; a
+// fixed capacity means no allocation, ever. Trivially copyable: resampling is a memcpy and the
+// CUDA backend moves particles as raw bytes.
+#pragma once
+
+#include <cstdint>
+#include <type_traits>
+
+#include "estimator/capacity.hpp"
+#include "estimator/hd.hpp"
+#include "estimator/types.hpp"
+
+namespace poleslam::estimator {
+
+struct Particle {
+  Pose2 pose;
+  float log_w;                      ///< log weight, relative (max over particles kept near 0)
+  int32_t n;                        ///< landmarks in use: slots [0, n)
+  float lx[kMaxLandmarks];          ///< landmark mean, world frame [m]
+  float ly[kMaxLandmarks];
+  float pxx[kMaxLandmarks];         ///< landmark covariance [m^2] (fastslam1; 0 in thesis mode)
+  float pxy[kMaxLandmarks];
+  float pyy[kMaxLandmarks];
+  int32_t seen[kMaxLandmarks];      ///< number of sightings
+  int32_t misses[kMaxLandmarks];    ///< consecutive scans expected in view but not seen
+  uint32_t last_seen[kMaxLandmarks];///< scan index of the latest sighting
+  int32_t id[kMaxLandmarks];        ///< known id (data sets with ids) or -1
+};
+
+static_assert(std::is_trivially_copyable<Particle>::value, "particles are copied as bytes");
+
+/// Removes landmark slot k keeping the order of the others (order must not depend on anything
+/// but the data, for determinism).
+PS_HD_INLINE void particle_remove_landmark(Particle* p, int32_t k) {
+  for (int32_t i = k; i + 1 < p->n; ++i) {
+    p->lx[i] = p->lx[i + 1];
+    p->ly[i] = p->ly[i + 1];
+    p->pxx[i] = p->pxx[i + 1];
+    p->pxy[i] = p->pxy[i + 1];
+    p->pyy[i] = p->pyy[i + 1];
+    p->seen[i] = p->seen[i + 1];
+    p->misses[i] = p->misses[i + 1];
+    p->last_seen[i] = p->last_seen[i + 1];
+    p->id[i] = p->id[i + 1];
+  }
+  p->n -= 1;
+}
+
+PS_HD_INLINE void particle_set_landmark(Particle* p, int32_t k, float x, float y, float cxx,
+                                        float cxy, float cyy, uint32_t scan_index, int32_t id) {
+  p->lx[k] = x;
+  p->ly[k] = y;
+  p->pxx[k] = cxx;
+  p->pxy[k] = cxy;
+  p->pyy[k] = cyy;
+  p->seen[k] = 1;
+  p->misses[k] = 0;
+  p->last_seen[k] = scan_index;
+  p->id[k] = id;
+}
+
+PS_HD_INLINE void particle_reset(Particle* p, const Pose2& pose) {
+  p->pose = pose;
+  p->log_w = 0.0f;
+  p->n = 0;
+}
+
+}  // namespace poleslam::estimator

@@ -1,0 +1,76 @@
+// estimator/particle_filter_cpu.hpp: the CPU backend of estimator::Filter.
+//
+// Memory: init() allocates two particle buffers (double buffering for resampling), the weight,
+// index and tree arrays and the worker threads; nothing else is allocated afterwards.
+// Threads: config.threads workers split particles into contiguous ranges. Every random draw is
+// keyed by (seed, step, particle) and every sum is taken in a fixed block order, so the output
+// is bit-identical for any thread count.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "estimator/filter.hpp"
+#include "estimator/particle.hpp"
+#include "estimator/scan_context.hpp"
+#include "estimator/worker_pool.hpp"
+
+namespace poleslam::estimator {
+
+/// Flattens the measurement-step parameters (shared with the CUDA backend).
+UpdateParams make_update_params(const FilterConfig& c);
+
+/// Builds the per-scan context; invalid observations (NaN, range outside the sensor limits)
+/// are skipped. @return the number skipped.
+int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t scan_index,
+                          ScanContext* out);
+
+class ParticleFilterCpu final : public Filter {
+ public:
+  ParticleFilterCpu();
+  ~ParticleFilterCpu() override;
+
+  Status init(const FilterConfig& config) override;
+  Status reset(const Pose2& pose) override;
+  Status predict(const WheelInput& input) override;
+  Status predict(const TwistInput& input) override;
+  Status update(const Scan& scan) override;
+  const Estimate& estimate() const override { return estimate_; }
+  const FilterStats& stats() const override { return stats_; }
+  const FilterConfig& config() const override { return config_; }
+  const char* backend_name() const override { return "cpu"; }
+
+  /// Read access for tests and diagnostics (valid after init).
+  const Particle* particles() const { return particles_; }
+  const double* weights() const { return weights_.get(); }
+  int32_t particle_count() const { return config_.particles; }
+
+ private:
+  struct Block;  // per-block partial sums of the reductions
+  void compute_estimate();
+  void resample();
+  void publish_map();
+
+  FilterConfig config_;
+  UpdateParams params_{};
+  bool initialized_ = false;
+  uint64_t step_ = 0;          ///< RNG step counter: one per predict/update call
+  uint32_t scan_index_ = 0;
+  std::unique_ptr<Particle[]> buf_a_;
+  std::unique_ptr<Particle[]> buf_b_;
+  Particle* particles_ = nullptr;
+  Particle* spare_ = nullptr;
+  std::unique_ptr<double[]> weights_;
+  std::unique_ptr<int32_t[]> indices_;
+  std::unique_ptr<double[]> tree_;
+  std::unique_ptr<ParticleUpdateStats[]> pstats_;
+  std::unique_ptr<Block[]> blocks_;
+  int32_t block_count_ = 0;
+  int32_t tree_n2_ = 0;
+  ScanContext scan_{};
+  WorkerPool pool_;
+  Estimate estimate_{};
+  FilterStats stats_{};
+};
+
+}  // namespace poleslam::estimator

@@ -1,0 +1,53 @@
+// estimator/scan_context.hpp: per-scan data shared by all particles (computed once per scan).
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/capacity.hpp"
+#include "estimator/config.hpp"
+
+namespace poleslam::estimator {
+
+struct ScanContext {
+  int32_t count = 0;
+  uint32_t scan_index = 0;             ///< 1-based count of updates since init/reset
+  float range_m[kMaxObservations];
+  float bearing_rad[kMaxObservations];
+  float cx_m[kMaxObservations];        ///< observation in the robot frame, Cartesian
+  float cy_m[kMaxObservations];
+  int32_t known_id[kMaxObservations];
+};
+
+/// Constants of the measurement step, flattened from FilterConfig (passed by value to kernels).
+struct UpdateParams {
+  float sigma_range_m;
+  float sigma_bearing_rad;
+  float min_range_m;
+  float max_range_m;
+  float half_fov_rad;                  ///< fov/2: predictions outside are not "simulated" (thesis)
+  float cos_half_fov;                  ///< cos(fov/2 - margin) for the "expected in view" test
+  float view_margin_m;                 ///< landmarks this close to the range limit are not missed
+  // fastslam1
+  float gate_d2;
+  float new_d2;
+  float new_log_lik;
+  float unmatched_log_lik;
+  int32_t confirm_seen;
+  int32_t tentative_max_misses;
+  int32_t confirmed_max_misses;
+  MapFullPolicy map_full;
+  // thesis
+  float thesis_gate_m;
+  float thesis_sigma_bearing_rad;
+  float thesis_sigma_range_m;
+  int32_t thesis_prune_min_seen;
+  int32_t thesis_prune_after;
+};
+
+/// Per-particle counters of one update (summed by the host in particle order).
+struct ParticleUpdateStats {
+  uint16_t map_full_drops;
+  uint16_t map_full_evictions;
+};
+
+}  // namespace poleslam::estimator

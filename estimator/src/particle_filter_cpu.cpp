@@ -1,0 +1,433 @@
+#include "estimator/particle_filter_cpu.hpp"
+
+#include <cmath>
+#include <new>
+
+#include "estimator/particle_steps.hpp"
+#include "estimator/resample.hpp"
+
+namespace poleslam::estimator {
+namespace {
+
+// Reductions are taken per block of this many particles and then over blocks in order, so the
+// floating-point result is independent of the thread count.
+constexpr int32_t kBlock = 1024;
+
+// Inputs larger than this are not wheel increments but garbage (a counter reset, a unit error).
+constexpr float kMaxWheelIncrementRad = 1000.0f;
+constexpr float kMaxTwistDtS = 10.0f;
+
+}  // namespace
+
+struct ParticleFilterCpu::Block {
+  float max_lw;
+  int32_t argmax;
+  double sum_w;
+  double sum_w2;
+  double sx, sy, st;
+  double cxx, cxy, cxt, cyy, cyt, ctt;
+};
+
+UpdateParams make_update_params(const FilterConfig& c) {
+  UpdateParams u{};
+  u.sigma_range_m = c.sensor.sigma_range_m;
+  u.sigma_bearing_rad = c.sensor.sigma_bearing_rad;
+  u.min_range_m = c.sensor.min_range_m;
+  u.max_range_m = c.sensor.max_range_m;
+  u.half_fov_rad = 0.5f * c.sensor.fov_rad;
+  const float half_view = 0.5f * c.sensor.fov_rad - c.sensor.view_margin_rad;
+  u.cos_half_fov = half_view >= kPi ? -1.0f : (half_view <= 0.0f ? 1.0f : cosf(half_view));
+  u.view_margin_m = c.sensor.view_margin_m;
+  u.gate_d2 = c.fastslam.gate_mahalanobis2;
+  u.new_d2 = c.fastslam.new_landmark_mahalanobis2;
+  u.new_log_lik = c.fastslam.new_landmark_log_likelihood;
+  u.unmatched_log_lik = c.fastslam.unmatched_log_likelihood;
+  u.confirm_seen = c.fastslam.confirm_seen;
+  u.tentative_max_misses = c.fastslam.tentative_max_misses;
+  u.confirmed_max_misses = c.fastslam.confirmed_max_misses;
+  u.map_full = c.map_full;
+  u.thesis_gate_m = c.thesis.association_gate_m;
+  u.thesis_sigma_bearing_rad = c.thesis.weight_sigma_bearing_rad;
+  u.thesis_sigma_range_m = c.thesis.weight_sigma_range_m;
+  u.thesis_prune_min_seen = c.thesis.prune_min_seen;
+  u.thesis_prune_after = c.thesis.prune_after_steps;
+  return u;
+}
+
+int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t scan_index,
+                          ScanContext* out) {
+  out->scan_index = scan_index;
+  out->count = 0;
+  int32_t skipped = 0;
+  const int32_t n = scan.count < kMaxObservations ? scan.count : kMaxObservations;
+  for (int32_t j = 0; j < n; ++j) {
+    const Observation& o = scan.obs[j];
+    if (!std::isfinite(o.range_m) || !std::isfinite(o.bearing_rad) ||
+        o.range_m < sensor.min_range_m || o.range_m > sensor.max_range_m ||
+        std::fabs(o.bearing_rad) > kTwoPi) {
+      ++skipped;
+      continue;
+    }
+    const int32_t k = out->count++;
+    const float b = wrap_angle(o.bearing_rad);
+    out->range_m[k] = o.range_m;
+    out->bearing_rad[k] = b;
+    out->cx_m[k] = o.range_m * std::cos(b);
+    out->cy_m[k] = o.range_m * std::sin(b);
+    out->known_id[k] = o.known_id;
+  }
+  return skipped;
+}
+
+ParticleFilterCpu::ParticleFilterCpu() = default;
+ParticleFilterCpu::~ParticleFilterCpu() = default;
+
+Status ParticleFilterCpu::init(const FilterConfig& config) {
+  const char* why = nullptr;
+  if (validate(config, &why) != Status::kOk) return Status::kInvalidArgument;
+  initialized_ = false;
+  config_ = config;
+  params_ = make_update_params(config);
+  const int32_t m = config.particles;
+  block_count_ = (m + kBlock - 1) / kBlock;
+  tree_n2_ = next_pow2(m);
+  // Value-initialised: unused landmark slots are zero, so particle bytes are reproducible.
+  buf_a_.reset(new (std::nothrow) Particle[m]());
+  buf_b_.reset(new (std::nothrow) Particle[m]());
+  weights_.reset(new (std::nothrow) double[m]);
+  indices_.reset(new (std::nothrow) int32_t[m]);
+  pstats_.reset(new (std::nothrow) ParticleUpdateStats[m]);
+  blocks_.reset(new (std::nothrow) Block[block_count_]);
+  tree_.reset(config.mode == Mode::kThesis ? new (std::nothrow) double[2 * tree_n2_ - 1] : nullptr);
+  if (!buf_a_ || !buf_b_ || !weights_ || !indices_ || !pstats_ || !blocks_ ||
+      (config.mode == Mode::kThesis && !tree_)) {
+    return Status::kOutOfMemory;
+  }
+  if (!pool_.init(config.threads)) return Status::kBackendError;
+  particles_ = buf_a_.get();
+  spare_ = buf_b_.get();
+  initialized_ = true;
+  return reset(config.initial_pose);
+}
+
+Status ParticleFilterCpu::reset(const Pose2& pose) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m) || !std::isfinite(pose.theta_rad)) {
+    return Status::kInvalidArgument;
+  }
+  step_ = 0;
+  scan_index_ = 0;
+  stats_ = FilterStats{};
+  const int32_t m = config_.particles;
+  const double w0 = 1.0 / m;
+  Pose2 start = pose;
+  start.theta_rad = wrap_angle(pose.theta_rad);
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, 0, static_cast<uint32_t>(i), RngStream::kInit};
+      particle_init(&particles_[i], start, config_.initial_sigma_xy_m,
+                    config_.initial_sigma_theta_rad, key);
+      weights_[i] = w0;
+    }
+  };
+  pool_.for_ranges(m, body);
+  estimate_ = Estimate{};
+  estimate_.best_particle = 0;
+  estimate_.neff = m;
+  compute_estimate();
+  publish_map();
+  return Status::kOk;
+}
+
+Status ParticleFilterCpu::predict(const WheelInput& in) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(in.left_rad) || !std::isfinite(in.right_rad) ||
+      std::fabs(in.left_rad) > kMaxWheelIncrementRad ||
+      std::fabs(in.right_rad) > kMaxWheelIncrementRad) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  ++step_;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
+      particle_predict_wheels(&particles_[i], in.left_rad, in.right_rad, config_.geometry,
+                              config_.motion, config_.mode, key);
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  stats_.predictions++;
+  estimate_.stamp_us = in.stamp_us;
+  estimate_.resampled = false;
+  compute_estimate();
+  return Status::kOk;
+}
+
+Status ParticleFilterCpu::predict(const TwistInput& in) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(in.v_mps) || !std::isfinite(in.omega_radps) || !std::isfinite(in.dt_s) ||
+      in.dt_s <= 0.0f || in.dt_s > kMaxTwistDtS) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  ++step_;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
+      particle_predict_twist(&particles_[i], in.v_mps, in.omega_radps, in.dt_s, config_.motion,
+                             config_.mode, key);
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  stats_.predictions++;
+  estimate_.stamp_us = in.stamp_us;
+  estimate_.resampled = false;
+  compute_estimate();
+  return Status::kOk;
+}
+
+Status ParticleFilterCpu::update(const Scan& scan) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (scan.count < 0) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  ++step_;
+  ++scan_index_;
+  const int32_t skipped = make_scan_context(scan, config_.sensor, scan_index_, &scan_);
+  stats_.rejected_observations += static_cast<uint64_t>(skipped);
+  if (scan.count > kMaxObservations) {
+    stats_.rejected_observations += static_cast<uint64_t>(scan.count - kMaxObservations);
+  }
+  const int32_t m = config_.particles;
+
+  // 1. Per-particle association, landmark update and weight.
+  auto per_particle = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      pstats_[i] = ParticleUpdateStats{0, 0};
+      if (config_.mode == Mode::kThesis) {
+        thesis_update_particle(&particles_[i], scan_, params_, &pstats_[i]);
+      } else {
+        fastslam1_update_particle(&particles_[i], scan_, params_, &pstats_[i]);
+      }
+    }
+  };
+  pool_.for_ranges(m, per_particle);
+
+  // 2. Max log weight (exact in any order), then normalised weights in block order.
+  auto block_max = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      Block& bk = blocks_[blk];
+      bk.max_lw = particles_[lo].log_w;
+      bk.argmax = lo;
+      for (int32_t i = lo + 1; i < hi; ++i) {
+        if (particles_[i].log_w > bk.max_lw) {
+          bk.max_lw = particles_[i].log_w;
+          bk.argmax = i;
+        }
+      }
+    }
+  };
+  pool_.for_ranges(block_count_, block_max);
+  float max_lw = blocks_[0].max_lw;
+  int32_t best = blocks_[0].argmax;
+  for (int32_t blk = 1; blk < block_count_; ++blk) {
+    if (blocks_[blk].max_lw > max_lw) {
+      max_lw = blocks_[blk].max_lw;
+      best = blocks_[blk].argmax;
+    }
+  }
+  if (!std::isfinite(max_lw)) {
+    // Cannot happen with finite inputs; if it does, restart the weights rather than spread NaN.
+    for (int32_t i = 0; i < m; ++i) particles_[i].log_w = 0.0f;
+    max_lw = 0.0f;
+    best = 0;
+  }
+  auto block_exp = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      double sum = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        // Keep log weights relative to the best particle so they never drift out of range.
+        particles_[i].log_w -= max_lw;
+        const double w = std::exp(static_cast<double>(particles_[i].log_w));
+        weights_[i] = w;
+        sum += w;
+      }
+      blocks_[blk].sum_w = sum;
+    }
+  };
+  pool_.for_ranges(block_count_, block_exp);
+  double total = 0.0;
+  for (int32_t blk = 0; blk < block_count_; ++blk) total += blocks_[blk].sum_w;
+  const double inv_total = 1.0 / total;
+  auto block_norm = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      double s2 = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        weights_[i] *= inv_total;
+        s2 += weights_[i] * weights_[i];
+      }
+      blocks_[blk].sum_w2 = s2;
+    }
+  };
+  pool_.for_ranges(block_count_, block_norm);
+  double sum_w2 = 0.0;
+  for (int32_t blk = 0; blk < block_count_; ++blk) sum_w2 += blocks_[blk].sum_w2;
+
+  for (int32_t i = 0; i < m; ++i) {
+    stats_.map_full_drops += pstats_[i].map_full_drops;
+    stats_.map_full_evictions += pstats_[i].map_full_evictions;
+  }
+  estimate_.stamp_us = scan.stamp_us;
+  estimate_.neff = 1.0 / sum_w2;
+  estimate_.best_particle = best;
+  compute_estimate();
+  publish_map();
+
+  const double ratio =
+      config_.mode == Mode::kThesis ? 0.5 : static_cast<double>(config_.fastslam.resample_neff_ratio);
+  estimate_.resampled = estimate_.neff < ratio * m;
+  if (estimate_.resampled) resample();
+  stats_.updates++;
+  return Status::kOk;
+}
+
+void ParticleFilterCpu::resample() {
+  const int32_t m = config_.particles;
+  if (config_.mode == Mode::kThesis) {
+    // Thesis section 3.5: M independent uniforms searched in the cumulative-weight tree.
+    build_sum_tree(weights_.get(), m, tree_n2_, tree_.get());
+    auto body = [&](int32_t b, int32_t e) {
+      for (int32_t i = b; i < e; ++i) {
+        const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kResample};
+        const r123::Philox4x32::ctr_type r = rng_block(key, 0);
+        int32_t idx = sum_tree_search(tree_.get(), tree_n2_, u64_to_unit(r.v[0], r.v[1]));
+        indices_[i] = idx < m ? idx : m - 1;
+      }
+    };
+    pool_.for_ranges(m, body);
+  } else {
+    const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
+    const r123::Philox4x32::ctr_type r = rng_block(key, 0);
+    resample_systematic(weights_.get(), m, u64_to_unit(r.v[0], r.v[1]), indices_.get());
+  }
+  const double w0 = 1.0 / m;
+  auto copy = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      spare_[i] = particles_[indices_[i]];
+      spare_[i].log_w = 0.0f;
+      weights_[i] = w0;
+    }
+  };
+  pool_.for_ranges(m, copy);
+  const int32_t old_best = estimate_.best_particle;
+  int32_t new_best = 0;
+  for (int32_t i = 0; i < m; ++i) {
+    if (indices_[i] == old_best) {
+      new_best = i;
+      break;
+    }
+  }
+  Particle* t = particles_;
+  particles_ = spare_;
+  spare_ = t;
+  estimate_.best_particle = new_best;
+  stats_.resamples++;
+}
+
+void ParticleFilterCpu::compute_estimate() {
+  const int32_t m = config_.particles;
+  // Heading mean on the circle: the weighted mean of wrapped offsets from a reference heading
+  // (the best particle's). Exact for clouds narrower than pi; no sin/cos per particle.
+  const float ref = particles_[estimate_.best_particle].pose.theta_rad;
+  auto pass_a = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      double sx = 0.0, sy = 0.0, st = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        const double w = weights_[i];
+        sx += w * particles_[i].pose.x_m;
+        sy += w * particles_[i].pose.y_m;
+        st += w * wrap_angle(particles_[i].pose.theta_rad - ref);
+      }
+      blocks_[blk].sx = sx;
+      blocks_[blk].sy = sy;
+      blocks_[blk].st = st;
+    }
+  };
+  pool_.for_ranges(block_count_, pass_a);
+  double mx = 0.0, my = 0.0, mt = 0.0;
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    mx += blocks_[blk].sx;
+    my += blocks_[blk].sy;
+    mt += blocks_[blk].st;
+  }
+  const double mean_theta = wrap_angle(static_cast<double>(ref) + mt);
+  auto pass_b = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      Block& bk = blocks_[blk];
+      bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        const double w = weights_[i];
+        const double dx = particles_[i].pose.x_m - mx;
+        const double dy = particles_[i].pose.y_m - my;
+        const double dt = wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
+        bk.cxx += w * dx * dx;
+        bk.cxy += w * dx * dy;
+        bk.cxt += w * dx * dt;
+        bk.cyy += w * dy * dy;
+        bk.cyt += w * dy * dt;
+        bk.ctt += w * dt * dt;
+      }
+    }
+  };
+  pool_.for_ranges(block_count_, pass_b);
+  double c[6] = {0, 0, 0, 0, 0, 0};
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    c[0] += blocks_[blk].cxx;
+    c[1] += blocks_[blk].cxy;
+    c[2] += blocks_[blk].cxt;
+    c[3] += blocks_[blk].cyy;
+    c[4] += blocks_[blk].cyt;
+    c[5] += blocks_[blk].ctt;
+  }
+  estimate_.pose.x_m = static_cast<float>(mx);
+  estimate_.pose.y_m = static_cast<float>(my);
+  estimate_.pose.theta_rad = static_cast<float>(mean_theta);
+  estimate_.cov[0][0] = c[0];
+  estimate_.cov[0][1] = estimate_.cov[1][0] = c[1];
+  estimate_.cov[0][2] = estimate_.cov[2][0] = c[2];
+  estimate_.cov[1][1] = c[3];
+  estimate_.cov[1][2] = estimate_.cov[2][1] = c[4];
+  estimate_.cov[2][2] = c[5];
+}
+
+void ParticleFilterCpu::publish_map() {
+  // Report the most likely particle's confirmed landmarks; tentative ones (seen fewer than
+  // confirm_seen times) are hypotheses, not map.
+  const Particle& p = particles_[estimate_.best_particle];
+  int32_t out = 0;
+  for (int32_t k = 0; k < p.n; ++k) {
+    if (p.seen[k] < config_.fastslam.confirm_seen) continue;
+    MapLandmark& l = estimate_.map[out++];
+    l.x_m = p.lx[k];
+    l.y_m = p.ly[k];
+    l.cov_xx = p.pxx[k];
+    l.cov_xy = p.pxy[k];
+    l.cov_yy = p.pyy[k];
+    l.seen_count = p.seen[k];
+    l.id = p.id[k];
+  }
+  estimate_.landmark_count = out;
+}
+
+}  // namespace poleslam::estimator

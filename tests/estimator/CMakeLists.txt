@@ -1,0 +1,16 @@
+# Estimator tests: the filter core here; subfolders (reflector/, ...) add their own executables.
+file(GLOB _sub LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(_d IN LISTS _sub)
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_d} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
+    add_subdirectory(${_d})
+  endif()
+endforeach()
+file(GLOB _core CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(FILTER _core EXCLUDE REGEX "test_allocations.cpp$")
+if(_core)
+  poleslam_add_test(NAME test_estimator SOURCES ${_core} LIBS poleslam_estimator)
+endif()
+# Replaces global operator new/malloc counting: its own executable.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_allocations.cpp)
+  poleslam_add_test(NAME test_estimator_allocations SOURCES test_allocations.cpp LIBS poleslam_estimator)
+endif()

@@ -1,0 +1,233 @@
+// Association, map bookkeeping and pruning on constructed cases (both modes).
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "estimator/particle_filter_cpu.hpp"
+#include "estimator/particle_steps.hpp"
+
+using namespace poleslam::estimator;
+
+namespace {
+
+struct Fixture {
+  FilterConfig cfg;
+  UpdateParams u;
+  Particle p{};
+  ParticleUpdateStats st{0, 0};
+  uint32_t scan_index = 0;
+  Fixture() {
+    cfg.sensor.sigma_range_m = 0.05f;
+    cfg.sensor.sigma_bearing_rad = 0.01f;
+    u = make_update_params(cfg);
+    particle_reset(&p, Pose2{0.0f, 0.0f, 0.0f});
+  }
+  void add_landmark(float x, float y, float var, int32_t seen) {
+    const int32_t k = p.n++;
+    particle_set_landmark(&p, k, x, y, var, 0.0f, var, 0, -1);
+    p.seen[k] = seen;
+  }
+  // Observation of world point (x, y) from the particle pose, exact.
+  static Observation obs_of(const Pose2& pose, float x, float y, int32_t id = -1) {
+    Observation o;
+    o.range_m = std::hypot(x - pose.x_m, y - pose.y_m);
+    o.bearing_rad = wrap_angle(std::atan2(y - pose.y_m, x - pose.x_m) - pose.theta_rad);
+    o.known_id = id;
+    return o;
+  }
+  void run(const Scan& scan, Mode mode = Mode::kFastSlam1) {
+    ScanContext sc;
+    make_scan_context(scan, cfg.sensor, ++scan_index, &sc);
+    if (mode == Mode::kFastSlam1) {
+      fastslam1_update_particle(&p, sc, u, &st);
+    } else {
+      thesis_update_particle(&p, sc, u, &st);
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("each observation goes to its own nearby landmark") {
+  Fixture f;
+  f.add_landmark(3.0f, 0.0f, 0.01f, 5);
+  f.add_landmark(3.0f, 1.0f, 0.01f, 5);
+  Scan s;
+  s.count = 2;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 3.02f, 1.01f);  // near landmark 1
+  s.obs[1] = Fixture::obs_of(f.p.pose, 2.98f, 0.02f);  // near landmark 0
+  f.run(s);
+  REQUIRE(f.p.n == 2);
+  CHECK(f.p.seen[0] == 6);
+  CHECK(f.p.seen[1] == 6);
+  // Each landmark moved towards its own observation, not the other one.
+  CHECK(f.p.ly[1] > 1.0f);
+  CHECK(f.p.ly[1] < 1.01f);
+  CHECK(f.p.lx[0] < 3.0f);
+}
+
+TEST_CASE("two observations competing for one landmark: the closer wins, the other does not merge") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.01f, 5);
+  Scan s;
+  s.count = 2;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.10f, 0.0f);
+  s.obs[1] = Fixture::obs_of(f.p.pose, 4.01f, 0.0f);
+  f.run(s);
+  CHECK(f.p.seen[0] == 6);  // used once only
+  // Updated towards the closer observation (4.01), much less than half way to 4.10.
+  CHECK(f.p.lx[0] == doctest::Approx(4.01f).epsilon(0.003));
+  CHECK(f.p.n == 1);  // 4.10 sits within the new-landmark threshold: no duplicate landmark
+}
+
+TEST_CASE("a far observation starts a new landmark with covariance G R G^T") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.01f, 5);
+  const float lw0 = f.p.log_w;
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 2.0f, 3.0f);
+  f.run(s);
+  REQUIRE(f.p.n == 2);
+  CHECK(f.p.lx[1] == doctest::Approx(2.0f).epsilon(1e-4));
+  CHECK(f.p.ly[1] == doctest::Approx(3.0f).epsilon(1e-4));
+  CHECK(f.p.seen[1] == 1);
+  const double r = std::hypot(2.0, 3.0);
+  // Variance along the line of sight is sigma_r^2, across it (r sigma_b)^2: trace adds up.
+  CHECK(f.p.pxx[1] + f.p.pyy[1] ==
+        doctest::Approx(0.05 * 0.05 + r * r * 0.01 * 0.01).epsilon(1e-4));
+  CHECK(f.p.log_w == doctest::Approx(lw0 + f.cfg.fastslam.new_landmark_log_likelihood));
+}
+
+TEST_CASE("an observation in the ambiguous band changes only the weight") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
+  // Range off by ~3.4 sigma: d2 ~ 11.6, between gate 9.21 and new 13.8.
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
+  f.run(s);
+  CHECK(f.p.n == 1);
+  CHECK(f.p.seen[0] == 5);
+  CHECK(f.p.log_w == doctest::Approx(f.cfg.fastslam.unmatched_log_likelihood));
+}
+
+TEST_CASE("known ids associate by id, whatever the distance") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.01f, 5);
+  f.p.id[0] = 7;
+  Scan s;
+  s.count = 2;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f, 0.5f, 7);   // 0.5 m off but id 7
+  s.obs[1] = Fixture::obs_of(f.p.pose, 4.0f, 0.05f, 9);  // close but a different id: new
+  f.run(s);
+  REQUIRE(f.p.n == 2);
+  CHECK(f.p.seen[0] == 6);
+  CHECK(f.p.id[1] == 9);
+}
+
+TEST_CASE("map-full policies") {
+  SUBCASE("drop: the observation is ignored and counted") {
+    Fixture f;
+    f.cfg.map_full = MapFullPolicy::kDropObservation;
+    f.u = make_update_params(f.cfg);
+    for (int k = 0; k < kMaxLandmarks; ++k) f.add_landmark(-1.0f * k - 1.0f, 5.0f, 0.01f, 1);
+    Scan s;
+    s.count = 1;
+    s.obs[0] = Fixture::obs_of(f.p.pose, 3.0f, -2.0f);
+    f.run(s);
+    CHECK(f.p.n == kMaxLandmarks);
+    CHECK(f.st.map_full_drops == 1);
+    for (int k = 0; k < kMaxLandmarks; ++k) CHECK(f.p.lx[k] < 0.0f);
+  }
+  SUBCASE("replace weakest: a tentative landmark is evicted, confirmed ones never") {
+    Fixture f;
+    f.cfg.map_full = MapFullPolicy::kReplaceWeakest;
+    f.u = make_update_params(f.cfg);
+    for (int k = 0; k < kMaxLandmarks; ++k) f.add_landmark(-1.0f * k - 1.0f, 5.0f, 0.01f, 10);
+    f.p.seen[7] = 1;  // the only tentative landmark
+    Scan s;
+    s.count = 1;
+    s.obs[0] = Fixture::obs_of(f.p.pose, 3.0f, -2.0f);
+    f.run(s);
+    CHECK(f.st.map_full_evictions == 1);
+    CHECK(f.p.lx[7] == doctest::Approx(3.0f).epsilon(1e-4));
+    // Once that one is confirmed too, no slot may be taken: the next new one is dropped.
+    f.p.seen[7] = 10;
+    s.obs[0] = Fixture::obs_of(f.p.pose, 2.0f, -3.0f);
+    f.run(s);
+    CHECK(f.st.map_full_drops == 1);
+  }
+}
+
+TEST_CASE("tentative landmarks that stay unseen in view are removed; confirmed ones survive") {
+  Fixture f;
+  f.add_landmark(3.0f, 0.0f, 0.01f, 1);    // tentative, in view
+  f.add_landmark(2.0f, 1.0f, 0.01f, 10);   // confirmed, in view
+  f.add_landmark(-3.0f, 0.0f, 0.01f, 1);   // tentative, behind the robot: not expected
+  Scan empty;
+  empty.count = 0;
+  for (int i = 0; i < f.cfg.fastslam.tentative_max_misses; ++i) f.run(empty);
+  REQUIRE(f.p.n == 2);
+  CHECK(f.p.lx[0] == doctest::Approx(2.0f));
+  CHECK(f.p.lx[1] == doctest::Approx(-3.0f));
+  CHECK(f.p.misses[0] == f.cfg.fastslam.tentative_max_misses);
+  CHECK(f.p.misses[1] == 0);
+  for (int i = f.cfg.fastslam.tentative_max_misses; i < f.cfg.fastslam.confirmed_max_misses; ++i) {
+    f.run(empty);
+  }
+  CHECK(f.p.n == 1);  // the confirmed one finally went after confirmed_max_misses
+}
+
+TEST_CASE("thesis mode: first landmark within the gate, running mean, new beyond the gate") {
+  Fixture f;
+  f.cfg.thesis.association_gate_m = 1.0f;
+  f.u = make_update_params(f.cfg);
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f, 0.0f);
+  f.run(s, Mode::kThesis);
+  REQUIRE(f.p.n == 1);
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.2f, 0.3f);
+  f.run(s, Mode::kThesis);
+  REQUIRE(f.p.n == 1);
+  CHECK(f.p.lx[0] == doctest::Approx(4.1f).epsilon(1e-4));  // mean of the two sightings
+  CHECK(f.p.ly[0] == doctest::Approx(0.15f).epsilon(1e-3));
+  CHECK(f.p.seen[0] == 2);
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f, 1.5f);  // 1.35 m away: beyond the gate
+  f.run(s, Mode::kThesis);
+  CHECK(f.p.n == 2);
+}
+
+TEST_CASE("thesis mode: weight follows the arccos/range Gaussian of the text") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.0f, 5);
+  Scan s;
+  s.count = 1;
+  s.obs[0].range_m = 4.2f;
+  s.obs[0].bearing_rad = 0.05f;
+  f.run(s, Mode::kThesis);
+  const double sa = f.cfg.thesis.weight_sigma_bearing_rad;
+  const double sr = f.cfg.thesis.weight_sigma_range_m;
+  const double da = std::acos(std::cos(0.0) * std::cos(0.05) + std::sin(0.0) * std::sin(0.05));
+  const double expected = std::log(std::exp(-0.5 * (da / sa) * (da / sa)) / (sa * std::sqrt(2 * M_PI)) *
+                                   std::exp(-0.5 * (0.2 / sr) * (0.2 / sr)) / (sr * std::sqrt(2 * M_PI)));
+  CHECK(f.p.log_w == doctest::Approx(expected).epsilon(1e-4));
+}
+
+TEST_CASE("thesis pruning: rarely seen landmarks unseen for long are removed") {
+  Fixture f;
+  f.cfg.thesis.prune_min_seen = 3;
+  f.cfg.thesis.prune_after_steps = 5;
+  f.u = make_update_params(f.cfg);
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f, 0.0f);
+  f.run(s, Mode::kThesis);  // seen once at scan 1
+  Scan empty;
+  empty.count = 0;
+  for (int i = 0; i < 5; ++i) f.run(empty, Mode::kThesis);  // scans 2..6: 5 since
+  CHECK(f.p.n == 1);
+  f.run(empty, Mode::kThesis);  // 6 scans since: > 5
+  CHECK(f.p.n == 0);
+}
