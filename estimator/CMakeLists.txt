@@ -8,3 +8,6 @@ target_compile_definitions(poleslam_estimator PUBLIC
 target_link_libraries(poleslam_estimator
   PUBLIC Eigen3::Eigen poleslam_random123
   PRIVATE poleslam_warnings Threads::Threads)
+# The per-particle loops are written to vectorise; -O3 lets GCC do it (no fast-math: results
+# stay IEEE and deterministic).
+target_compile_options(poleslam_estimator PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)

@@ -28,10 +28,11 @@ struct RobotGeometry {
 };
 
 struct MotionNoise {
-  /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added.
-  float wheel_rel_sigma = 0.05f;
+  /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added. The thesis's
+  /// robot used 0.05 (SIGMA_LW/RW); 0.03 fits encoders with ~1 % slip per tick (the simulator's).
+  float wheel_rel_sigma = 0.03f;
   /// Additive sigma per input (rad), so a robot turning on the spot or creeping still spreads.
-  float wheel_abs_sigma_rad = 0.0f;
+  float wheel_abs_sigma_rad = 0.002f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
   float twist_v_rel = 0.05f;
   float twist_v_abs_mps = 0.01f;
@@ -41,8 +42,10 @@ struct MotionNoise {
 };
 
 struct SensorModel {
-  float sigma_range_m = 0.03f;
-  float sigma_bearing_rad = 0.01f;
+  /// Errors of extracted pole centres (not raw beams): measured on simulated LMS2xx scans
+  /// (0.5 deg steps, 1 cm resolution) as 1.0 cm and 0.0019 rad r.m.s., inflated ~1.5x.
+  float sigma_range_m = 0.015f;
+  float sigma_bearing_rad = 0.003f;
   float max_range_m = 8.0f;        ///< landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
   float fov_rad = 3.14159265f;     ///< full field of view, centred on R's x axis

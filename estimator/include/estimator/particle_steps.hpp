@@ -26,10 +26,10 @@ namespace poleslam::estimator {
 PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float right_rad,
                                           const RobotGeometry& g, const MotionNoise& noise,
                                           Mode mode, const RngKey& key) {
-  const NormalQuad q = rng_normals4(key, 0);
+  const NormalPair q = rng_normals2(key, 0);
   float l;
   float r;
-  perturb_wheels(left_rad, right_rad, noise, q.n[0], q.n[1], &l, &r);
+  perturb_wheels(left_rad, right_rad, noise, q.n0, q.n1, &l, &r);
   float ds;
   float dth;
   wheels_to_motion(l, r, g, &ds, &dth);
@@ -39,10 +39,10 @@ PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float rig
 /// Samples the particle's new pose from a body twist held for dt.
 PS_HD_INLINE void particle_predict_twist(Particle* p, float v_mps, float w_radps, float dt_s,
                                          const MotionNoise& noise, Mode mode, const RngKey& key) {
-  const NormalQuad q = rng_normals4(key, 0);
+  const NormalPair q = rng_normals2(key, 0);
   float v;
   float w;
-  perturb_twist(v_mps, w_radps, noise, q.n[0], q.n[1], &v, &w);
+  perturb_twist(v_mps, w_radps, noise, q.n0, q.n1, &v, &w);
   p->pose = (mode == Mode::kThesis) ? motion_thesis(p->pose, v * dt_s, w * dt_s)
                                     : motion_arc(p->pose, v * dt_s, w * dt_s);
 }
@@ -108,49 +108,84 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
 
-  float wx[kMaxObservations];
-  float wy[kMaxObservations];
   float best_d2[kMaxObservations];
   int32_t assigned[kMaxObservations];
   for (int32_t j = 0; j < sc.count; ++j) {
-    wx[j] = pose.x_m + c * sc.cx_m[j] - s * sc.cy_m[j];
-    wy[j] = pose.y_m + s * sc.cx_m[j] + c * sc.cy_m[j];
     best_d2[j] = 3.0e38f;
     assigned[j] = -1;
   }
   uint8_t fresh[kMaxLandmarks];
   for (int32_t k = 0; k < kMaxLandmarks; ++k) fresh[k] = 0;
 
-  // Candidate pairs inside the gate. A Euclidean pre-test skips the full prediction: the
-  // Mahalanobis distance is at least |world offset|^2 / trace(S_world), with
-  // trace(S_world) = trace(P) + sr2 + r^2 sb2, so pairs failing it cannot be within new_d2.
+  // Landmarks in the robot frame, once per landmark (shared by all observations).
+  float rx[kMaxLandmarks];
+  float ry[kMaxLandmarks];
+  float tr_p[kMaxLandmarks];
+  for (int32_t k = 0; k < n0; ++k) {
+    const float dx = p->lx[k] - pose.x_m;
+    const float dy = p->ly[k] - pose.y_m;
+    rx[k] = c * dx + s * dy;
+    ry[k] = -s * dx + c * dy;
+    tr_p[k] = u.new_d2 * (p->pxx[k] + p->pyy[k]);
+  }
+
+  // Candidate pairs. A Euclidean pre-test skips the full prediction: the Mahalanobis distance is
+  // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr2 + r^2 sb2, so a
+  // pair failing it cannot be within new_d2. Predictions of the pairs that pass are kept for the
+  // update, so nothing is computed twice.
   float pair_d2[kMaxPairs];
+  float pair_nr[kMaxPairs];
+  float pair_nb[kMaxPairs];
+  float pair_det[kMaxPairs];
   uint8_t pair_j[kMaxPairs];
   uint8_t pair_k[kMaxPairs];
   int32_t pairs = 0;
-  for (int32_t k = 0; k < n0; ++k) {
-    const float tr_p = p->pxx[k] + p->pyy[k];
-    for (int32_t j = 0; j < sc.count; ++j) {
-      const bool by_id = sc.known_id[j] >= 0;
-      if (by_id && p->id[k] != sc.known_id[j]) continue;
-      if (!by_id) {
-        const float dx = p->lx[k] - wx[j];
-        const float dy = p->ly[k] - wy[j];
-        const float bound = u.new_d2 * (tr_p + sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
-        if (dx * dx + dy * dy > bound) continue;
+  for (int32_t j = 0; j < sc.count; ++j) {
+    const bool by_id = sc.known_id[j] >= 0;
+    const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
+    const float inv_r = 1.0f / sc.range_m[j];
+    const float ux = sc.cx_m[j] * inv_r;  // unit vector of the observation, robot frame
+    const float uy = sc.cy_m[j] * inv_r;
+    // Branch-free pre-test over all landmarks (vectorises), then the full test on survivors.
+    uint8_t cand[kMaxLandmarks];
+    if (by_id) {
+      for (int32_t k = 0; k < n0; ++k) cand[k] = p->id[k] == sc.known_id[j];
+    } else {
+      const float ox = sc.cx_m[j];
+      const float oy = sc.cy_m[j];
+      for (int32_t k = 0; k < n0; ++k) {
+        const float ex = rx[k] - ox;
+        const float ey = ry[k] - oy;
+        cand[k] = (ex * ex + ey * ey) <= bound + tr_p[k];
       }
-      float zr;
-      float zb;
-      Mat2 h;
-      if (!predict_observation(pose, p->lx[k], p->ly[k], &zr, &zb, &h)) continue;
+    }
+    for (int32_t k = 0; k < n0; ++k) {
+      if (!cand[k]) continue;
+      const float q = rx[k] * rx[k] + ry[k] * ry[k];
+      if (!(q > 1e-12f)) continue;
+      const float r = sqrtf(q);
+      // H in the world frame (what the EKF needs), from the world offset of the landmark.
+      const float dxw = p->lx[k] - pose.x_m;
+      const float dyw = p->ly[k] - pose.y_m;
+      const Mat2 h{dxw / r, dyw / r, -dyw / q, dxw / q};
       Sym2 sm = congruence(h, Sym2{p->pxx[k], p->pxy[k], p->pyy[k]});
       sm.a += sr2;
       sm.c += sb2;
       Sym2 si;
       if (!inverse(sm, &si)) continue;
-      float nr;
+      // Bearing innovation = signed angle from the predicted to the observed direction; for
+      // the small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
+      const float cross = rx[k] * uy - ry[k] * ux;
+      const float dot = rx[k] * ux + ry[k] * uy;
       float nb;
-      innovation(sc.range_m[j], sc.bearing_rad[j], zr, zb, &nr, &nb);
+      if (dot > 0.0f && fabsf(cross) < 0.1f * dot) {
+        const float t = cross / dot;
+        const float t2 = t * t;
+        nb = t * (1.0f - t2 * (1.0f / 3.0f - t2 * (0.2f - t2 * (1.0f / 7.0f))));
+      } else {
+        nb = atan2f(cross, dot);
+      }
+      const float nr = sc.range_m[j] - r;
       const float d2 = quad(si, nr, nb);
       if (d2 < best_d2[j]) best_d2[j] = d2;
       if ((by_id || d2 < u.gate_d2) && pairs < kMaxPairs) {
@@ -158,11 +193,17 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
         int32_t at = pairs++;
         while (at > 0 && pair_d2[at - 1] > d2) {
           pair_d2[at] = pair_d2[at - 1];
+          pair_nr[at] = pair_nr[at - 1];
+          pair_nb[at] = pair_nb[at - 1];
+          pair_det[at] = pair_det[at - 1];
           pair_j[at] = pair_j[at - 1];
           pair_k[at] = pair_k[at - 1];
           --at;
         }
         pair_d2[at] = d2;
+        pair_nr[at] = nr;
+        pair_nb[at] = nb;
+        pair_det[at] = det(sm);
         pair_j[at] = static_cast<uint8_t>(j);
         pair_k[at] = static_cast<uint8_t>(k);
       }
@@ -177,21 +218,19 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     if (assigned[j] >= 0 || fresh[k]) continue;
     assigned[j] = k;
     fresh[k] = 1;
-    float zr = 0.0f;
-    float zb = 0.0f;
-    Mat2 h{0.0f, 0.0f, 0.0f, 0.0f};
-    (void)predict_observation(pose, p->lx[k], p->ly[k], &zr, &zb, &h);
+    const float q = rx[k] * rx[k] + ry[k] * ry[k];
+    const float r = sqrtf(q);
+    const float dxw = p->lx[k] - pose.x_m;
+    const float dyw = p->ly[k] - pose.y_m;
+    const Mat2 h{dxw / r, dyw / r, -dyw / q, dxw / q};
     Sym2 pk{p->pxx[k], p->pxy[k], p->pyy[k]};
     Sym2 sm = congruence(h, pk);
     sm.a += sr2;
     sm.c += sb2;
-    float nr;
-    float nb;
-    innovation(sc.range_m[j], sc.bearing_rad[j], zr, zb, &nr, &nb);
-    log_w += gaussian_log_likelihood(pair_d2[i], det(sm));
+    log_w += gaussian_log_likelihood(pair_d2[i], pair_det[i]);
     float mx = p->lx[k];
     float my = p->ly[k];
-    if (ekf_update(&mx, &my, &pk, h, sm, nr, nb)) {
+    if (ekf_update(&mx, &my, &pk, h, sm, pair_nr[i], pair_nb[i])) {
       p->lx[k] = mx;
       p->ly[k] = my;
       p->pxx[k] = pk.a;
@@ -201,6 +240,28 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     p->seen[k] += 1;
     p->misses[k] = 0;
     p->last_seen[k] = sc.scan_index;
+  }
+
+  // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
+  // (Before new landmarks are added: new ones and evicted slots are never "missed".)
+  const float max_r = u.max_range_m - u.view_margin_m;
+  const float max_r2 = max_r > 0.0f ? max_r * max_r : 0.0f;
+  const float min_r2 = u.min_range_m * u.min_range_m;
+  const float ch = u.cos_half_fov;
+  for (int32_t k = n0 - 1; k >= 0; --k) {
+    if (fresh[k]) continue;
+    const float r2 = rx[k] * rx[k] + ry[k] * ry[k];
+    // rx >= |r| cos(half field), written without a square root.
+    const bool in_field = ch >= 0.0f ? (rx[k] >= 0.0f && rx[k] * rx[k] >= r2 * ch * ch)
+                                     : (rx[k] >= 0.0f || rx[k] * rx[k] <= r2 * ch * ch);
+    if (!(r2 >= min_r2 && r2 <= max_r2 && in_field)) continue;
+    p->misses[k] += 1;
+    const bool tentative = p->seen[k] < u.confirm_seen;
+    if ((tentative && p->misses[k] >= u.tentative_max_misses) ||
+        p->misses[k] >= u.confirmed_max_misses) {
+      particle_remove_landmark(p, k);
+      for (int32_t i = k; i < p->n; ++i) fresh[i] = fresh[i + 1];
+    }
   }
 
   // Observations without a landmark: new landmark, or only a weight penalty.
@@ -231,27 +292,6 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     fresh[k] = 1;
   }
   p->log_w = log_w;
-
-  // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
-  const float max_r = u.max_range_m - u.view_margin_m;
-  const float max_r2 = max_r > 0.0f ? max_r * max_r : 0.0f;
-  const float min_r2 = u.min_range_m * u.min_range_m;
-  for (int32_t k = p->n - 1; k >= 0; --k) {
-    if (fresh[k]) continue;
-    const float dx = p->lx[k] - pose.x_m;
-    const float dy = p->ly[k] - pose.y_m;
-    const float rx = c * dx + s * dy;
-    const float ry = -s * dx + c * dy;
-    const float r2 = rx * rx + ry * ry;
-    const bool in_view = r2 >= min_r2 && r2 <= max_r2 && rx >= sqrtf(r2) * u.cos_half_fov;
-    if (!in_view) continue;
-    p->misses[k] += 1;
-    const bool tentative = p->seen[k] < u.confirm_seen;
-    if ((tentative && p->misses[k] >= u.tentative_max_misses) ||
-        p->misses[k] >= u.confirmed_max_misses) {
-      particle_remove_landmark(p, k);
-    }
-  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -4,6 +4,21 @@
 // cluster whose chord width fits a pole becomes one observation of the pole's centre (the surface
 // hit is moved back by the pole radius along the line of sight); the result is expressed in the
 // robot frame using the scanner's mounting pose.
+//
+// Per cluster (beams first..last, n reflective beams, D = estimated centre distance):
+//  - bearing (scanner frame) = midpoint of the first and last beam angles: the pole's edges lie
+//    within one step outside them, so the error is below step/2 for any pole position;
+//  - each hit r_i at offset d_i from that bearing gives D_i = r_i cos d_i + sqrt(R^2 - (r_i sin
+//    d_i)^2) (the far root: the beam hit the near face); D = mean of D_i;
+//  - too wide:   (last - first) * |step| * D > 2R + width_tolerance_m   (walls, strips, people
+//                with reflective vests);
+//  - too narrow: (last - first + 2) * |step| * D < 2R - narrow_tolerance_m  (a pole that close
+//                must light more beams: isolated false returns at short range);
+//  - a cluster that touches the first or last beam of the scan may be cut by the field of view
+//    (its bearing would be biased): rejected, counted in rejected_edge;
+//  - D outside [min_range_m, max_range_m]: rejected_range.
+// Beams with a non-finite range, or with range <= 0, never belong to a cluster (counted in
+// invalid_beams). Observations come out in beam order.
 #pragma once
 
 #include <cstdint>
@@ -19,20 +34,21 @@ struct RawScanView {
   int32_t beam_count = 0;
   float start_angle_rad = 0.0f;
   float step_rad = 0.0f;
-  const float* range_m = nullptr;      ///< beam_count entries
-  const uint8_t* reflective = nullptr; ///< nonzero = reflective beam (LMS2xx bit or RSSI test)
-  const uint8_t* valid = nullptr;      ///< optional: nonzero = range is a measurement (nullptr = all)
+  const float* range_m = nullptr;       ///< beam_count entries
+  const uint8_t* reflective = nullptr;  ///< nonzero = reflective beam (LMS2xx bit or RSSI test)
+  const uint8_t* valid = nullptr;  ///< optional: nonzero = range is a measurement (nullptr = all)
   uint64_t stamp_us = 0;
 };
 
 struct ReflectorConfig {
-  float pole_radius_m = 0.025f;      ///< 5 cm diameter poles
-  float mount_x_m = 0.0f;            ///< scanner origin in the robot frame
+  float pole_radius_m = 0.025f;  ///< 5 cm diameter poles
+  float mount_x_m = 0.0f;        ///< scanner origin in the robot frame
   float mount_y_m = 0.0f;
   float mount_yaw_rad = 0.0f;        ///< scanner x axis relative to robot x axis
   float max_range_gap_m = 0.15f;     ///< neighbouring beams farther apart split a cluster
   int32_t max_gap_beams = 1;         ///< non-reflective beams tolerated inside a cluster
-  float width_tolerance_m = 0.06f;   ///< accepted |measured chord - expected chord|
+  float width_tolerance_m = 0.06f;   ///< clusters wider than 2R by more than this are rejected
+  float narrow_tolerance_m = 0.02f;  ///< clusters narrower than 2R by more than this are rejected
   int32_t min_beams = 1;
   float min_range_m = 0.05f;
   float max_range_m = 8.0f;
@@ -40,13 +56,19 @@ struct ReflectorConfig {
 
 struct ReflectorStats {
   int32_t clusters = 0;
-  int32_t rejected_width = 0;   ///< cluster too wide or narrow for a pole
+  int32_t rejected_width = 0;  ///< cluster too wide for a pole
   int32_t rejected_range = 0;
-  int32_t dropped_capacity = 0; ///< more poles than kMaxObservations
+  int32_t dropped_capacity = 0;  ///< more poles than kMaxObservations
+  int32_t rejected_narrow = 0;   ///< cluster too narrow for a pole at its range
+  int32_t rejected_edge = 0;     ///< cluster touches the first/last beam (cut by the field)
+  int32_t invalid_beams = 0;     ///< reflective beams with NaN/Inf/<= 0 range (ignored)
+  int32_t accepted = 0;          ///< observations produced (including dropped ones)
 };
 
-/// Extracts pole observations. Pure, allocation-free, callable from any thread.
-/// @return kOk; kInvalidArgument for a malformed view (null arrays, count < 0, NaN angles);
+/// Extracts pole observations. Pure, allocation-free, callable from any thread. `stats` may be
+/// null; when given it is reset first.
+/// @return kOk; kInvalidArgument for a malformed view (null arrays, count < 0, NaN angles or a
+///         zero step) or config (radius <= 0, NaN field), with out->count = 0;
 ///         kCapacity when poles were dropped (out still holds kMaxObservations of them).
 Status extract_reflectors(const RawScanView& scan, const ReflectorConfig& config, Scan* out,
                           ReflectorStats* stats);

@@ -51,8 +51,19 @@ PS_HD_INLINE double u64_to_unit(uint32_t hi, uint32_t lo) {
   return static_cast<double>(bits) * (1.0 / 9007199254740992.0);
 }
 
-/// Two standard normals from one block (Box-Muller on words 0,1 and 2,3 -> we use 0,1 only for
-/// the pair, keeping words 2,3 for a second pair).
+/// Two standard normals (one Box-Muller pair on words 0 and 1 of the block).
+struct NormalPair {
+  float n0, n1;
+};
+
+PS_HD_INLINE NormalPair rng_normals2(const RngKey& k, uint32_t block) {
+  const r123::Philox4x32::ctr_type r = rng_block(k, block);
+  const float rad = sqrtf(-2.0f * logf(u32_to_open01(r.v[0])));
+  const float ang = 6.28318530717958647692f * u32_to_open01(r.v[1]);
+  return NormalPair{rad * cosf(ang), rad * sinf(ang)};
+}
+
+/// Four standard normals from one block (two Box-Muller pairs).
 struct NormalQuad {
   float n[4];
 };

@@ -1,0 +1,55 @@
+#include "bench_filter.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "bench_scenario.hpp"
+
+namespace poleslam::bench {
+
+bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
+                      int32_t timed_steps, BenchResult* out, const char** why) {
+  const Scenario sc = make_ring_scenario(timed_steps);
+  config.initial_pose = sc.start;
+  if (filter->init(config) != estimator::Status::kOk) {
+    *why = "filter init failed";
+    return false;
+  }
+  std::vector<double> us;
+  us.reserve(static_cast<size_t>(timed_steps));
+  double obs = 0.0, lms = 0.0;
+  for (size_t i = 0; i < sc.steps.size(); ++i) {
+    const ScenarioStep& st = sc.steps[i];
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = filter->predict(st.wheels) == estimator::Status::kOk &&
+                    filter->update(st.scan) == estimator::Status::kOk;
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!ok) {
+      *why = "filter step failed";
+      return false;
+    }
+    if (static_cast<int32_t>(i) >= sc.warmup_steps) {
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      obs += st.scan.count;
+      lms += filter->estimate().landmark_count;
+    }
+  }
+  const uint64_t resamples = filter->stats().resamples;
+  std::vector<double> sorted = us;
+  std::sort(sorted.begin(), sorted.end());
+  out->particles = config.particles;
+  out->threads = config.threads;
+  out->steps = static_cast<int32_t>(us.size());
+  out->median_step_us = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
+  out->p99_step_us = sorted.empty() ? 0.0 : sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+  double sum = 0.0;
+  for (double v : us) sum += v;
+  out->mean_step_us = us.empty() ? 0.0 : sum / static_cast<double>(us.size());
+  out->mean_observations = us.empty() ? 0.0 : obs / static_cast<double>(us.size());
+  out->mean_landmarks = us.empty() ? 0.0 : lms / static_cast<double>(us.size());
+  out->resamples = resamples;
+  return true;
+}
+
+}  // namespace poleslam::bench

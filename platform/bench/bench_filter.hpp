@@ -1,0 +1,28 @@
+// platform/bench/bench_filter.hpp: times a Filter backend on the ring scenario.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/filter.hpp"
+
+namespace poleslam::bench {
+
+struct BenchResult {
+  int32_t particles = 0;
+  int32_t threads = 0;
+  int32_t steps = 0;
+  double median_step_us = 0.0;
+  double p99_step_us = 0.0;
+  double mean_step_us = 0.0;
+  double mean_observations = 0.0;
+  double mean_landmarks = 0.0;   ///< landmarks in the best particle's map during timing
+  uint64_t resamples = 0;
+};
+
+/// Runs the warm-up lap, then times `timed_steps` predict+update steps on `filter`, which must
+/// be constructed but not initialised; `config.initial_pose` is set from the scenario.
+/// @return false with *why if init or a step failed.
+bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
+                      int32_t timed_steps, BenchResult* out, const char** why);
+
+}  // namespace poleslam::bench

@@ -1,0 +1,5 @@
+# platform/pipeline: inputs -> filter steps -> recorded estimates (sim, replay, daemon).
+add_library(poleslam_pipeline STATIC src/slam_runner.cpp)
+target_include_directories(poleslam_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(poleslam_pipeline PUBLIC poleslam_estimator poleslam_eval poleslam_hal
+  PRIVATE poleslam_warnings)

@@ -1,0 +1,78 @@
+// platform/pipeline/slam_runner.hpp: the one loop that turns timestamped inputs (odometry,
+// twist, scans, truth) into filter steps, for `poleslam sim`, `poleslam replay` and the daemon.
+//
+// Odometry policy: wheel increments are summed between scans and applied as one motion step
+// right before the scan's update (the thesis's iteration: odometry + scan). A twist is held
+// from its record to the next motion record. Host code; single-threaded use.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "estimator/config.hpp"
+#include "estimator/filter.hpp"
+#include "estimator/reflector_extraction.hpp"
+#include "eval/score.hpp"
+#include "hal/scan_frame.hpp"
+
+namespace poleslam::pipeline {
+
+struct RunnerCounters {
+  int64_t scans = 0;
+  int64_t motion_steps = 0;
+  int64_t rejected_inputs = 0;   ///< odometry/twist/scan the filter refused
+  double step_us_total = 0.0;    ///< wall time of motion+update for each scan
+};
+
+class SlamRunner {
+ public:
+  /// `filter` must be initialised; it is borrowed for the runner's lifetime.
+  explicit SlamRunner(estimator::Filter* filter);
+
+  void on_odom(uint64_t stamp_us, double left_rad, double right_rad);
+  void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
+  /// Applies pending motion, then the scan. Records the estimate.
+  void on_scan(const estimator::Scan& scan);
+  void on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad);
+  /// Applies motion still pending at the end of the input.
+  void finish();
+
+  const std::vector<eval::TimedPose>& estimates() const { return estimates_; }
+  const std::vector<eval::TimedPose>& truths() const { return truths_; }
+  const RunnerCounters& counters() const { return counters_; }
+
+ private:
+  void flush_motion(uint64_t until_us);
+
+  estimator::Filter* filter_;
+  double pending_left_ = 0.0;
+  double pending_right_ = 0.0;
+  bool pending_odom_ = false;
+  uint64_t pending_odom_stamp_ = 0;
+  bool have_twist_ = false;
+  uint64_t twist_stamp_ = 0;
+  double twist_v_ = 0.0;
+  double twist_w_ = 0.0;
+  std::vector<eval::TimedPose> estimates_;
+  std::vector<eval::TimedPose> truths_;
+  RunnerCounters counters_;
+};
+
+/// Borrowed RawScanView of a driver's or the simulator's ScanFrame. `reflective` and `valid`
+/// are scratch arrays of ScanFrame::kMaxBeams owned by the caller.
+estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
+                               uint8_t* valid);
+
+/// Applies a `param,name,value` of a log to the configuration. Known names: wheel_radius_m,
+/// track_width_m, sigma_range_m, sigma_bearing_rad, max_range_m, min_range_m, fov_rad,
+/// wheel_rel_sigma, wheel_abs_sigma_rad. @return true if the name was known and the value valid;
+/// false with *error for a known name with a bad value; unknown names return true, *known=false.
+bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,
+                 bool* known, std::string* error);
+
+/// Parses "thesis" / "fastslam1". @return false for anything else.
+bool parse_mode(const std::string& text, estimator::Mode* mode);
+const char* mode_name(estimator::Mode mode);
+
+}  // namespace poleslam::pipeline

@@ -1,0 +1,159 @@
+#include "pipeline/slam_runner.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+namespace poleslam::pipeline {
+
+SlamRunner::SlamRunner(estimator::Filter* filter) : filter_(filter) {}
+
+void SlamRunner::on_odom(uint64_t stamp_us, double left_rad, double right_rad) {
+  pending_left_ += left_rad;
+  pending_right_ += right_rad;
+  pending_odom_ = true;
+  pending_odom_stamp_ = stamp_us;
+}
+
+void SlamRunner::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
+  flush_motion(stamp_us);
+  have_twist_ = true;
+  twist_stamp_ = stamp_us;
+  twist_v_ = v_mps;
+  twist_w_ = omega_radps;
+}
+
+void SlamRunner::flush_motion(uint64_t until_us) {
+  if (pending_odom_) {
+    estimator::WheelInput in;
+    in.stamp_us = pending_odom_stamp_;
+    in.left_rad = static_cast<float>(pending_left_);
+    in.right_rad = static_cast<float>(pending_right_);
+    if (filter_->predict(in) == estimator::Status::kOk) {
+      counters_.motion_steps++;
+    } else {
+      counters_.rejected_inputs++;
+    }
+    pending_left_ = pending_right_ = 0.0;
+    pending_odom_ = false;
+  }
+  if (have_twist_ && until_us > twist_stamp_) {
+    estimator::TwistInput in;
+    in.stamp_us = until_us;
+    in.v_mps = static_cast<float>(twist_v_);
+    in.omega_radps = static_cast<float>(twist_w_);
+    in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
+    if (filter_->predict(in) == estimator::Status::kOk) {
+      counters_.motion_steps++;
+    } else {
+      counters_.rejected_inputs++;
+    }
+    twist_stamp_ = until_us;
+  }
+}
+
+void SlamRunner::on_scan(const estimator::Scan& scan) {
+  const auto t0 = std::chrono::steady_clock::now();
+  flush_motion(scan.stamp_us);
+  if (filter_->update(scan) != estimator::Status::kOk) counters_.rejected_inputs++;
+  const auto t1 = std::chrono::steady_clock::now();
+  counters_.step_us_total += std::chrono::duration<double, std::micro>(t1 - t0).count();
+  counters_.scans++;
+  const estimator::Estimate& e = filter_->estimate();
+  estimates_.push_back(eval::TimedPose{scan.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+}
+
+void SlamRunner::on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad) {
+  truths_.push_back(eval::TimedPose{stamp_us, x_m, y_m, theta_rad});
+}
+
+void SlamRunner::finish() {
+  flush_motion(have_twist_ ? twist_stamp_ : 0);
+}
+
+estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
+                               uint8_t* valid) {
+  estimator::RawScanView v;
+  const uint32_t n = frame.beam_count <= hal::ScanFrame::kMaxBeams ? frame.beam_count
+                                                                   : hal::ScanFrame::kMaxBeams;
+  for (uint32_t i = 0; i < n; ++i) {
+    valid[i] = (frame.flags[i] & hal::kBeamValid) != 0;
+    reflective[i] = valid[i] && (frame.flags[i] & hal::kBeamReflective) != 0;
+  }
+  v.beam_count = static_cast<int32_t>(n);
+  v.start_angle_rad = frame.start_angle_rad;
+  v.step_rad = frame.step_rad;
+  v.range_m = frame.range_m;
+  v.reflective = reflective;
+  v.valid = valid;
+  v.stamp_us = stamp_us;
+  return v;
+}
+
+namespace {
+bool parse_float(const std::string& s, float* out) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end == s.c_str() || *end != '\0' || !std::isfinite(v)) return false;
+  *out = static_cast<float>(v);
+  return true;
+}
+}  // namespace
+
+bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,
+                 bool* known, std::string* error) {
+  struct Entry {
+    const char* name;
+    float* field;
+  };
+  const Entry table[] = {
+      {"wheel_radius_m", &cfg->geometry.wheel_radius_m},
+      {"track_width_m", &cfg->geometry.track_width_m},
+      {"sigma_range_m", &cfg->sensor.sigma_range_m},
+      {"sigma_bearing_rad", &cfg->sensor.sigma_bearing_rad},
+      {"max_range_m", &cfg->sensor.max_range_m},
+      {"min_range_m", &cfg->sensor.min_range_m},
+      {"fov_rad", &cfg->sensor.fov_rad},
+      {"wheel_rel_sigma", &cfg->motion.wheel_rel_sigma},
+      {"wheel_abs_sigma_rad", &cfg->motion.wheel_abs_sigma_rad},
+      {"gate_mahalanobis2", &cfg->fastslam.gate_mahalanobis2},
+      {"new_landmark_mahalanobis2", &cfg->fastslam.new_landmark_mahalanobis2},
+      {"new_landmark_log_likelihood", &cfg->fastslam.new_landmark_log_likelihood},
+      {"unmatched_log_likelihood", &cfg->fastslam.unmatched_log_likelihood},
+      {"resample_neff_ratio", &cfg->fastslam.resample_neff_ratio},
+      {"thesis_gate_m", &cfg->thesis.association_gate_m},
+      {"thesis_sigma_bearing_rad", &cfg->thesis.weight_sigma_bearing_rad},
+      {"thesis_sigma_range_m", &cfg->thesis.weight_sigma_range_m},
+  };
+  *known = false;
+  for (const Entry& e : table) {
+    if (name != e.name) continue;
+    *known = true;
+    float v = 0.0f;
+    if (!parse_float(value, &v)) {
+      *error = "param " + name + ": '" + value + "' is not a finite number";
+      return false;
+    }
+    *e.field = v;
+    return true;
+  }
+  return true;
+}
+
+bool parse_mode(const std::string& text, estimator::Mode* mode) {
+  if (text == "thesis") {
+    *mode = estimator::Mode::kThesis;
+    return true;
+  }
+  if (text == "fastslam1") {
+    *mode = estimator::Mode::kFastSlam1;
+    return true;
+  }
+  return false;
+}
+
+const char* mode_name(estimator::Mode mode) {
+  return mode == estimator::Mode::kThesis ? "thesis" : "fastslam1";
+}
+
+}  // namespace poleslam::pipeline
