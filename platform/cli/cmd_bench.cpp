@@ -1,0 +1,75 @@
+// `poleslam bench`: median and p99 time per filter step on the synthetic ring world
+// (8 observations per scan, 20 landmarks per particle). Figures, not pass/fail.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "backend_factory.hpp"
+#include "bench_filter.hpp"
+#include "command.hpp"
+#include "pipeline/slam_runner.hpp"
+#include "report.hpp"
+
+namespace poleslam::cli {
+namespace {
+
+constexpr const char* kCmd = "bench";
+
+int run(int argc, char** argv) {
+  CLI::App app{"Time filter steps on the synthetic benchmark world", "poleslam bench"};
+  std::string mode_text = "fastslam1", backend = "cpu";
+  int particles = 1024, threads = 1, steps = 300;
+  uint64_t seed = 1;
+  bool json = false;
+  app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
+  app.add_option("--mode", mode_text, "thesis | fastslam1")->check(CLI::IsMember({"thesis", "fastslam1"}));
+  app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
+  app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  app.add_option("--steps", steps, "timed steps after the warm-up lap")->check(CLI::Range(1, 1000000));
+  app.add_option("--seed", seed, "filter seed");
+  app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  std::string why;
+  auto filter = bench::make_filter(backend, &why);
+  if (!filter) return fail(kCmd, why, 1);
+  estimator::FilterConfig cfg;
+  pipeline::parse_mode(mode_text, &cfg.mode);
+  cfg.particles = particles;
+  cfg.threads = threads;
+  cfg.seed = seed;
+  std::fprintf(stderr, "bench: %s, %d particles, %d threads, %s backend, %d steps...\n",
+               mode_text.c_str(), particles, threads, backend.c_str(), steps);
+  bench::BenchResult r;
+  const char* err = nullptr;
+  if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
+  std::printf("%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step "
+              "(%d steps, %.1f observations/scan, %.1f landmarks)\n",
+              mode_text.c_str(), particles, filter->backend_name(), threads, r.median_step_us,
+              r.p99_step_us, r.steps, r.mean_observations, r.mean_landmarks);
+  if (json) {
+    nlohmann::json j;
+    j["particles"] = particles;
+    j["mode"] = mode_text;
+    j["backend"] = filter->backend_name();
+    j["threads"] = threads;
+    j["median_step_us"] = r.median_step_us;
+    j["p99_step_us"] = r.p99_step_us;
+    j["mean_step_us"] = r.mean_step_us;
+    j["steps"] = r.steps;
+    j["observations_per_scan"] = r.mean_observations;
+    j["landmarks_per_particle"] = r.mean_landmarks;
+    j["resamples"] = r.resamples;
+    std::printf("%s\n", j.dump().c_str());
+  }
+  return 0;
+}
+
+CommandRegistrar reg(kCmd, "time filter steps (median, p99) on a synthetic world", &run);
+
+}  // namespace
+}  // namespace poleslam::cli

@@ -1,0 +1,8 @@
+# End-to-end tests: simulator -> extraction -> filter -> scoring, golden trace, CLI contract.
+poleslam_add_test(NAME test_accuracy SOURCES test_accuracy.cpp
+  LIBS poleslam_sim poleslam_pipeline poleslam_estimator poleslam_eval LABELS accuracy)
+poleslam_add_test(NAME test_golden SOURCES test_golden.cpp
+  LIBS poleslam_logio poleslam_pipeline poleslam_estimator)
+poleslam_add_test(NAME test_cli SOURCES test_cli.cpp LIBS poleslam_logio)
+target_compile_definitions(test_cli PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>")
+add_dependencies(test_cli poleslam)

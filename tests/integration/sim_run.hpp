@@ -1,0 +1,73 @@
+// Runs the simulated robot through the product pipeline exactly as `poleslam sim` does.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "estimator/particle_filter_cpu.hpp"
+#include "estimator/reflector_extraction.hpp"
+#include "eval/score.hpp"
+#include "pipeline/slam_runner.hpp"
+#include "sim/simulator.hpp"
+
+namespace poleslam::test {
+
+struct SimOutcome {
+  eval::TrajectoryScore trajectory;
+  eval::MapScore map;
+  estimator::Estimate last;
+};
+
+inline SimOutcome run_sim(const sim::WorldConfig& world, estimator::Mode mode, int particles,
+                          uint64_t seed) {
+  estimator::FilterConfig cfg;
+  cfg.mode = mode;
+  cfg.particles = particles;
+  cfg.seed = seed;
+  cfg.geometry.wheel_radius_m = static_cast<float>(world.robot.wheel_radius_m);
+  cfg.geometry.track_width_m = static_cast<float>(world.robot.track_width_m);
+  cfg.sensor.max_range_m = static_cast<float>(world.lidar.max_range_m);
+  cfg.sensor.fov_rad = static_cast<float>(world.lidar.fov_rad);
+  estimator::ReflectorConfig refl;
+  refl.mount_x_m = static_cast<float>(world.lidar.mount_x_m);
+  refl.mount_y_m = static_cast<float>(world.lidar.mount_y_m);
+  refl.mount_yaw_rad = static_cast<float>(world.lidar.mount_yaw_rad);
+  refl.max_range_m = static_cast<float>(world.lidar.max_range_m);
+  sim::Simulator simulator(world, seed);
+  sim::SimTick tick;
+  SimOutcome out;
+  if (!simulator.next(&tick)) return out;
+  cfg.initial_pose = estimator::Pose2{static_cast<float>(tick.truth_x_m),
+                                      static_cast<float>(tick.truth_y_m),
+                                      static_cast<float>(tick.truth_theta_rad)};
+  estimator::ParticleFilterCpu filter;
+  if (filter.init(cfg) != estimator::Status::kOk) return out;
+  pipeline::SlamRunner runner(&filter);
+  std::vector<uint8_t> reflective(hal::ScanFrame::kMaxBeams), valid(hal::ScanFrame::kMaxBeams);
+  estimator::Scan scan;
+  estimator::ReflectorStats rs;
+  runner.on_truth(tick.stamp_us, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
+  while (simulator.next(&tick)) {
+    runner.on_odom(tick.stamp_us, tick.left_increment_rad, tick.right_increment_rad);
+    runner.on_truth(tick.stamp_us, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
+    if (!tick.has_scan) continue;
+    const auto view = pipeline::view_of(simulator.scan(), tick.stamp_us, reflective.data(), valid.data());
+    (void)estimator::extract_reflectors(view, refl, &scan, &rs);
+    scan.stamp_us = tick.stamp_us;
+    runner.on_scan(scan);
+  }
+  runner.finish();
+  out.trajectory = eval::score_trajectory(eval::pair_by_time(runner.truths(), runner.estimates()));
+  std::vector<eval::TrueLandmark> truth;
+  for (const auto& p : world.poles) truth.push_back({p.id, p.centre.x_m, p.centre.y_m});
+  std::vector<eval::EstLandmark> est;
+  out.last = filter.estimate();
+  for (int k = 0; k < out.last.landmark_count; ++k) {
+    const auto& l = out.last.map[k];
+    est.push_back(eval::EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
+  }
+  out.map = eval::score_map(truth, est, nullptr);
+  return out;
+}
+
+}  // namespace poleslam::test
