@@ -37,6 +37,12 @@ include(sanitizers)
 include(dependencies)
 include(cuda)
 include(testing)
+if(POLESLAM_FUZZ)
+  # Instrument every library (not only the fuzz targets) so libFuzzer sees coverage inside the
+  # parsers it drives; the targets add -fsanitize=fuzzer for the driver (tests/fuzz).
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined>)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(estimator)
 if(POLESLAM_HAVE_CUDA)

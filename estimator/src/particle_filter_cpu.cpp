@@ -35,6 +35,7 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.min_range_m = c.sensor.min_range_m;
   u.max_range_m = c.sensor.max_range_m;
   u.half_fov_rad = 0.5f * c.sensor.fov_rad;
+  u.cos_half_fov_exact = u.half_fov_rad >= kPi ? -1.0f : cosf(u.half_fov_rad);
   const float half_view = 0.5f * c.sensor.fov_rad - c.sensor.view_margin_rad;
   u.cos_half_fov = half_view >= kPi ? -1.0f : (half_view <= 0.0f ? 1.0f : cosf(half_view));
   u.view_margin_m = c.sensor.view_margin_m;
@@ -51,6 +52,8 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.thesis_sigma_range_m = c.thesis.weight_sigma_range_m;
   u.thesis_prune_min_seen = c.thesis.prune_min_seen;
   u.thesis_prune_after = c.thesis.prune_after_steps;
+  u.thesis_log_norm = logf(c.thesis.weight_sigma_bearing_rad * 2.5066282746f) +
+                      logf(c.thesis.weight_sigma_range_m * 2.5066282746f);
   return u;
 }
 
@@ -80,6 +83,17 @@ int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t 
 }
 
 ParticleFilterCpu::ParticleFilterCpu() = default;
+
+const Estimate& ParticleFilterCpu::estimate() const {
+  if (estimate_dirty_) {
+    // Logically const: the estimate is a cache of the particle state. Called from the thread
+    // that drives the filter (the Filter threading contract), so no other call runs meanwhile.
+    auto* self = const_cast<ParticleFilterCpu*>(this);
+    self->compute_estimate();
+    self->estimate_dirty_ = false;
+  }
+  return estimate_;
+}
 ParticleFilterCpu::~ParticleFilterCpu() = default;
 
 Status ParticleFilterCpu::init(const FilterConfig& config) {
@@ -93,19 +107,20 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   tree_n2_ = next_pow2(m);
   // Value-initialised: unused landmark slots are zero, so particle bytes are reproducible.
   buf_a_.reset(new (std::nothrow) Particle[m]());
-  buf_b_.reset(new (std::nothrow) Particle[m]());
+  copy_count_.reset(new (std::nothrow) int32_t[m]);
+  copy_src_.reset(new (std::nothrow) int32_t[m]);
+  copy_dst_.reset(new (std::nothrow) int32_t[m]);
   weights_.reset(new (std::nothrow) double[m]);
   indices_.reset(new (std::nothrow) int32_t[m]);
   pstats_.reset(new (std::nothrow) ParticleUpdateStats[m]);
   blocks_.reset(new (std::nothrow) Block[block_count_]);
   tree_.reset(config.mode == Mode::kThesis ? new (std::nothrow) double[2 * tree_n2_ - 1] : nullptr);
-  if (!buf_a_ || !buf_b_ || !weights_ || !indices_ || !pstats_ || !blocks_ ||
+  if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !weights_ || !indices_ || !pstats_ || !blocks_ ||
       (config.mode == Mode::kThesis && !tree_)) {
     return Status::kOutOfMemory;
   }
   if (!pool_.init(config.threads)) return Status::kBackendError;
   particles_ = buf_a_.get();
-  spare_ = buf_b_.get();
   initialized_ = true;
   return reset(config.initial_pose);
 }
@@ -135,6 +150,7 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
   estimate_.best_particle = 0;
   estimate_.neff = m;
   compute_estimate();
+  estimate_dirty_ = false;
   publish_map();
   return Status::kOk;
 }
@@ -159,7 +175,7 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
   stats_.predictions++;
   estimate_.stamp_us = in.stamp_us;
   estimate_.resampled = false;
-  compute_estimate();
+  estimate_dirty_ = true;  // computed when asked: a predict-only rate need not pay for it
   return Status::kOk;
 }
 
@@ -182,7 +198,7 @@ Status ParticleFilterCpu::predict(const TwistInput& in) {
   stats_.predictions++;
   estimate_.stamp_us = in.stamp_us;
   estimate_.resampled = false;
-  compute_estimate();
+  estimate_dirty_ = true;  // computed when asked: a predict-only rate need not pay for it
   return Status::kOk;
 }
 
@@ -288,6 +304,7 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   estimate_.neff = 1.0 / sum_w2;
   estimate_.best_particle = best;
   compute_estimate();
+  estimate_dirty_ = false;
   publish_map();
 
   const double ratio =
@@ -317,27 +334,38 @@ void ParticleFilterCpu::resample() {
     const r123::Philox4x32::ctr_type r = rng_block(key, 0);
     resample_systematic(weights_.get(), m, u64_to_unit(r.v[0], r.v[1]), indices_.get());
   }
+  // In place: a particle drawn at least once keeps its slot; its extra copies go to the slots of
+  // particles drawn zero times. Sources are never destinations, so the copies run in parallel,
+  // and only (M - distinct survivors) particles move instead of all M.
+  int32_t* count = copy_count_.get();
+  for (int32_t i = 0; i < m; ++i) count[i] = 0;
+  for (int32_t i = 0; i < m; ++i) count[indices_[i]]++;
+  int32_t copies = 0;
+  int32_t hole = 0;
+  for (int32_t src = 0; src < m; ++src) {
+    for (int32_t c = 1; c < count[src]; ++c) {
+      while (count[hole] != 0) ++hole;  // terminates: #holes == #extra copies
+      copy_dst_[copies] = hole;
+      copy_src_[copies] = src;
+      ++copies;
+      ++hole;
+    }
+  }
   const double w0 = 1.0 / m;
   auto copy = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) particles_[copy_dst_[i]] = particles_[copy_src_[i]];
+  };
+  pool_.for_ranges(copies, copy);
+  auto reset_w = [&](int32_t b, int32_t e) {
     for (int32_t i = b; i < e; ++i) {
-      spare_[i] = particles_[indices_[i]];
-      spare_[i].log_w = 0.0f;
+      particles_[i].log_w = 0.0f;
       weights_[i] = w0;
     }
   };
-  pool_.for_ranges(m, copy);
-  const int32_t old_best = estimate_.best_particle;
-  int32_t new_best = 0;
-  for (int32_t i = 0; i < m; ++i) {
-    if (indices_[i] == old_best) {
-      new_best = i;
-      break;
-    }
-  }
-  Particle* t = particles_;
-  particles_ = spare_;
-  spare_ = t;
-  estimate_.best_particle = new_best;
+  pool_.for_ranges(m, reset_w);
+  // The best particle keeps its slot when it survived (systematic resampling always keeps a
+  // particle of weight >= 1/M, and the best has at least that); otherwise report slot 0.
+  if (count[estimate_.best_particle] == 0) estimate_.best_particle = 0;
   stats_.resamples++;
 }
 

@@ -2,11 +2,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <vector>
 
 #include "bench_scenario.hpp"
 
 namespace poleslam::bench {
+namespace {
+double thread_cpu_us() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
+}
+}  // namespace
 
 bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
                       int32_t timed_steps, BenchResult* out, const char** why) {
@@ -17,20 +25,25 @@ bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
     return false;
   }
   std::vector<double> us;
+  std::vector<double> cpu;
   us.reserve(static_cast<size_t>(timed_steps));
+  cpu.reserve(static_cast<size_t>(timed_steps));
   double obs = 0.0, lms = 0.0;
   for (size_t i = 0; i < sc.steps.size(); ++i) {
     const ScenarioStep& st = sc.steps[i];
+    const double c0 = thread_cpu_us();
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = filter->predict(st.wheels) == estimator::Status::kOk &&
                     filter->update(st.scan) == estimator::Status::kOk;
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = thread_cpu_us();
     if (!ok) {
       *why = "filter step failed";
       return false;
     }
     if (static_cast<int32_t>(i) >= sc.warmup_steps) {
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
       obs += st.scan.count;
       lms += filter->estimate().landmark_count;
     }
@@ -38,6 +51,8 @@ bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
   const uint64_t resamples = filter->stats().resamples;
   std::vector<double> sorted = us;
   std::sort(sorted.begin(), sorted.end());
+  std::sort(cpu.begin(), cpu.end());
+  out->median_cpu_us = cpu.empty() ? 0.0 : cpu[cpu.size() / 2];
   out->particles = config.particles;
   out->threads = config.threads;
   out->steps = static_cast<int32_t>(us.size());

@@ -14,6 +14,9 @@ struct BenchResult {
   double median_step_us = 0.0;
   double p99_step_us = 0.0;
   double mean_step_us = 0.0;
+  /// Median CPU time of the calling thread per step: equals the wall time on an idle machine
+  /// with threads = 1, and stays meaningful when other processes compete for the cores.
+  double median_cpu_us = 0.0;
   double mean_observations = 0.0;
   double mean_landmarks = 0.0;   ///< landmarks in the best particle's map during timing
   uint64_t resamples = 0;

@@ -101,21 +101,22 @@ int main(int argc, char** argv) {
       }
       std::printf(
           "{\"particles\":%ld,\"mode\":\"%s\",\"backend\":\"%s\",\"threads\":%ld,\"steps\":%d,"
-          "\"median_step_us\":%.2f,\"p99_step_us\":%.2f,\"mean_step_us\":%.2f,"
+          "\"median_step_us\":%.2f,\"p99_step_us\":%.2f,\"mean_step_us\":%.2f,\"median_cpu_us\":%.2f,"
           "\"mean_observations\":%.2f,\"mean_landmarks\":%.2f,\"resamples\":%llu}\n",
           m, mode.c_str(), filter->backend_name(), t, r.steps, r.median_step_us, r.p99_step_us,
-          r.mean_step_us, r.mean_observations, r.mean_landmarks,
+          r.mean_step_us, r.median_cpu_us, r.mean_observations, r.mean_landmarks,
           static_cast<unsigned long long>(r.resamples));
       std::fflush(stdout);
       rows.push_back(Row{m, t, r});
     }
   }
-  std::printf("\n%-10s %-9s %-7s %-8s %12s %12s %8s %8s\n", "particles", "mode", "backend",
-              "threads", "median_us", "p99_us", "obs", "lm");
+  std::printf("\n%-10s %-9s %-7s %-8s %12s %12s %12s %6s %6s\n", "particles", "mode", "backend",
+              "threads", "median_us", "p99_us", "cpu_us", "obs", "lm");
   for (const Row& row : rows) {
-    std::printf("%-10ld %-9s %-7s %-8ld %12.1f %12.1f %8.2f %8.2f\n", row.particles, mode.c_str(),
-                backend.c_str(), row.threads, row.r.median_step_us, row.r.p99_step_us,
-                row.r.mean_observations, row.r.mean_landmarks);
+    std::printf("%-10ld %-9s %-7s %-8ld %12.1f %12.1f %12.1f %6.2f %6.2f\n", row.particles,
+                mode.c_str(), backend.c_str(), row.threads, row.r.median_step_us,
+                row.r.p99_step_us, row.r.median_cpu_us, row.r.mean_observations,
+                row.r.mean_landmarks);
   }
   return 0;
 }

@@ -47,10 +47,10 @@ int run(int argc, char** argv) {
   bench::BenchResult r;
   const char* err = nullptr;
   if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
-  std::printf("%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step "
-              "(%d steps, %.1f observations/scan, %.1f landmarks)\n",
+  std::printf("%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step, "
+              "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
               mode_text.c_str(), particles, filter->backend_name(), threads, r.median_step_us,
-              r.p99_step_us, r.steps, r.mean_observations, r.mean_landmarks);
+              r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations, r.mean_landmarks);
   if (json) {
     nlohmann::json j;
     j["particles"] = particles;
@@ -60,6 +60,7 @@ int run(int argc, char** argv) {
     j["median_step_us"] = r.median_step_us;
     j["p99_step_us"] = r.p99_step_us;
     j["mean_step_us"] = r.mean_step_us;
+    j["median_cpu_us"] = r.median_cpu_us;
     j["steps"] = r.steps;
     j["observations_per_scan"] = r.mean_observations;
     j["landmarks_per_particle"] = r.mean_landmarks;

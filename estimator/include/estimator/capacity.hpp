@@ -21,6 +21,7 @@ constexpr int kMaxObservations = POLESLAM_MAX_OBSERVATIONS;
 constexpr int32_t kMaxParticles = 1 << 22;
 
 static_assert(kMaxLandmarks > 0 && kMaxLandmarks <= 255, "landmark index must fit in uint8_t");
-static_assert(kMaxObservations > 0 && kMaxObservations <= 255, "observation index fits uint8_t");
+static_assert(kMaxObservations > 0 && kMaxObservations <= 63,
+              "observations per scan: 1..63 (pair indices are uint8_t)");
 
 }  // namespace poleslam::estimator

@@ -92,10 +92,22 @@ PS_HD_INLINE void innovation(float z_r, float z_b, float zhat_r, float zhat_b, f
 /// EKF update of one landmark (mean m, covariance P) with innovation nu, Jacobian H and
 /// innovation covariance S = H P H^T + R (already computed for gating). Joseph-free form
 /// P' = P - K S K^T, then symmetrised by construction (Sym2). @return false if S is singular.
+PS_HD_INLINE void ekf_update_with_inverse(float* mx, float* my, Sym2* p, const Mat2& h,
+                                          const Sym2& s, const Sym2& s_inv, float nu_r,
+                                          float nu_b);
+
 PS_HD_INLINE bool ekf_update(float* mx, float* my, Sym2* p, const Mat2& h, const Sym2& s,
                              float nu_r, float nu_b) {
   Sym2 s_inv;
   if (!inverse(s, &s_inv)) return false;
+  ekf_update_with_inverse(mx, my, p, h, s, s_inv, nu_r, nu_b);
+  return true;
+}
+
+/// The same update when S^-1 is already known (the association computed it for gating).
+PS_HD_INLINE void ekf_update_with_inverse(float* mx, float* my, Sym2* p, const Mat2& h,
+                                          const Sym2& s, const Sym2& s_inv, float nu_r,
+                                          float nu_b) {
   // P H^T (2x2, general)
   const float pht00 = p->a * h.m00 + p->b * h.m01;
   const float pht01 = p->a * h.m10 + p->b * h.m11;
@@ -112,11 +124,11 @@ PS_HD_INLINE bool ekf_update(float* mx, float* my, Sym2* p, const Mat2& h, const
   const float floor_var = 1e-10f;
   if (np.a < floor_var) np.a = floor_var;
   if (np.c < floor_var) np.c = floor_var;
-  const float max_b = 0.999f * sqrtf(np.a * np.c);
-  if (np.b > max_b) np.b = max_b;
-  if (np.b < -max_b) np.b = -max_b;
+  if (np.b * np.b > 0.998f * np.a * np.c) {
+    const float max_b = 0.999f * sqrtf(np.a * np.c);
+    np.b = np.b > 0.0f ? max_b : -max_b;
+  }
   *p = np;
-  return true;
 }
 
 /// log N(nu; 0, S) given S^-1 and det S: -0.5 d2 - log(2 pi) - 0.5 log det S.

@@ -1,7 +1,7 @@
 // estimator/particle_filter_cpu.hpp: the CPU backend of estimator::Filter.
 //
-// Memory: init() allocates two particle buffers (double buffering for resampling), the weight,
-// index and tree arrays and the worker threads; nothing else is allocated afterwards.
+// Memory: init() allocates the particle array (resampling copies in place), the weight, index
+// and tree arrays and the worker threads; nothing else is allocated afterwards.
 // Threads: config.threads workers split particles into contiguous ranges. Every random draw is
 // keyed by (seed, step, particle) and every sum is taken in a fixed block order, so the output
 // is bit-identical for any thread count.
@@ -35,7 +35,7 @@ class ParticleFilterCpu final : public Filter {
   Status predict(const WheelInput& input) override;
   Status predict(const TwistInput& input) override;
   Status update(const Scan& scan) override;
-  const Estimate& estimate() const override { return estimate_; }
+  const Estimate& estimate() const override;
   const FilterStats& stats() const override { return stats_; }
   const FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "cpu"; }
@@ -57,9 +57,11 @@ class ParticleFilterCpu final : public Filter {
   uint64_t step_ = 0;          ///< RNG step counter: one per predict/update call
   uint32_t scan_index_ = 0;
   std::unique_ptr<Particle[]> buf_a_;
-  std::unique_ptr<Particle[]> buf_b_;
   Particle* particles_ = nullptr;
-  Particle* spare_ = nullptr;
+  std::unique_ptr<int32_t[]> copy_count_;  ///< resampling: draws per particle
+  std::unique_ptr<int32_t[]> copy_src_;    ///< resampling: (source, destination) of each copy
+  std::unique_ptr<int32_t[]> copy_dst_;
+  bool estimate_dirty_ = false;
   std::unique_ptr<double[]> weights_;
   std::unique_ptr<int32_t[]> indices_;
   std::unique_ptr<double[]> tree_;

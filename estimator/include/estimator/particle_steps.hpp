@@ -98,6 +98,8 @@ PS_HD_INLINE int32_t particle_new_slot(Particle* p, const uint8_t* fresh, const 
 /// landmark starts a new one (weight factor exp(new_log_lik)); one in the band between the gate
 /// and `new_d2`, or one that lost its landmark to a closer observation, changes nothing but
 /// the weight (exp(unmatched_log_lik)). Landmarks expected in view but not seen count a miss.
+static_assert(4 * kMaxObservations <= 255, "pair indices are uint8_t");
+
 PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
   constexpr int kMaxPairs = 4 * kMaxObservations;
@@ -133,41 +135,54 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr2 + r^2 sb2, so a
   // pair failing it cannot be within new_d2. Predictions of the pairs that pass are kept for the
   // update, so nothing is computed twice.
-  float pair_d2[kMaxPairs];
-  float pair_nr[kMaxPairs];
-  float pair_nb[kMaxPairs];
-  float pair_det[kMaxPairs];
-  uint8_t pair_j[kMaxPairs];
-  uint8_t pair_k[kMaxPairs];
+  // Everything the update needs is kept per pair, so no prediction, division or inverse is
+  // computed twice.
+  struct Pair {
+    float d2, nr, nb, det;
+    Mat2 h;
+    Sym2 s, si;
+    uint8_t j, k;
+  };
+  Pair pair[kMaxPairs];
+  uint8_t order[kMaxPairs];
   int32_t pairs = 0;
   for (int32_t j = 0; j < sc.count; ++j) {
     const bool by_id = sc.known_id[j] >= 0;
     const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
-    const float inv_r = 1.0f / sc.range_m[j];
-    const float ux = sc.cx_m[j] * inv_r;  // unit vector of the observation, robot frame
-    const float uy = sc.cy_m[j] * inv_r;
-    // Branch-free pre-test over all landmarks (vectorises), then the full test on survivors.
-    uint8_t cand[kMaxLandmarks];
+    const float inv_rj = 1.0f / sc.range_m[j];
+    const float ux = sc.cx_m[j] * inv_rj;  // unit vector of the observation, robot frame
+    const float uy = sc.cy_m[j] * inv_rj;
+    // Branch-free pre-test over all landmarks (the loop vectorises, counting its hits), then
+    // the full test on the few survivors; the scan stops at the last hit.
+    int32_t hit[kMaxLandmarks];
+    int32_t remaining = 0;
     if (by_id) {
-      for (int32_t k = 0; k < n0; ++k) cand[k] = p->id[k] == sc.known_id[j];
+      for (int32_t k = 0; k < n0; ++k) {
+        hit[k] = p->id[k] == sc.known_id[j] ? 1 : 0;
+        remaining += hit[k];
+      }
     } else {
       const float ox = sc.cx_m[j];
       const float oy = sc.cy_m[j];
       for (int32_t k = 0; k < n0; ++k) {
         const float ex = rx[k] - ox;
         const float ey = ry[k] - oy;
-        cand[k] = (ex * ex + ey * ey) <= bound + tr_p[k];
+        hit[k] = (ex * ex + ey * ey) <= bound + tr_p[k] ? 1 : 0;
+        remaining += hit[k];
       }
     }
-    for (int32_t k = 0; k < n0; ++k) {
-      if (!cand[k]) continue;
+    for (int32_t k = 0; remaining > 0; ++k) {
+      if (!hit[k]) continue;
+      --remaining;
       const float q = rx[k] * rx[k] + ry[k] * ry[k];
       if (!(q > 1e-12f)) continue;
       const float r = sqrtf(q);
+      const float inv_r = 1.0f / r;
+      const float inv_q = inv_r * inv_r;
       // H in the world frame (what the EKF needs), from the world offset of the landmark.
       const float dxw = p->lx[k] - pose.x_m;
       const float dyw = p->ly[k] - pose.y_m;
-      const Mat2 h{dxw / r, dyw / r, -dyw / q, dxw / q};
+      const Mat2 h{dxw * inv_r, dyw * inv_r, -dyw * inv_q, dxw * inv_q};
       Sym2 sm = congruence(h, Sym2{p->pxx[k], p->pxy[k], p->pyy[k]});
       sm.a += sr2;
       sm.c += sb2;
@@ -189,57 +204,55 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
       const float d2 = quad(si, nr, nb);
       if (d2 < best_d2[j]) best_d2[j] = d2;
       if ((by_id || d2 < u.gate_d2) && pairs < kMaxPairs) {
-        // Insertion keeps pairs sorted by d2; ties keep discovery order (deterministic).
-        int32_t at = pairs++;
-        while (at > 0 && pair_d2[at - 1] > d2) {
-          pair_d2[at] = pair_d2[at - 1];
-          pair_nr[at] = pair_nr[at - 1];
-          pair_nb[at] = pair_nb[at - 1];
-          pair_det[at] = pair_det[at - 1];
-          pair_j[at] = pair_j[at - 1];
-          pair_k[at] = pair_k[at - 1];
+        // Pairs stay where they are; an index list is kept sorted by d2 (ties keep discovery
+        // order: deterministic).
+        pair[pairs] = Pair{d2, nr, nb, det(sm), h, sm, si, static_cast<uint8_t>(j),
+                           static_cast<uint8_t>(k)};
+        int32_t at = pairs;
+        while (at > 0 && pair[order[at - 1]].d2 > d2) {
+          order[at] = order[at - 1];
           --at;
         }
-        pair_d2[at] = d2;
-        pair_nr[at] = nr;
-        pair_nb[at] = nb;
-        pair_det[at] = det(sm);
-        pair_j[at] = static_cast<uint8_t>(j);
-        pair_k[at] = static_cast<uint8_t>(k);
+        order[at] = static_cast<uint8_t>(pairs);
+        ++pairs;
       }
     }
   }
 
   // Greedy one-to-one assignment in increasing distance, then the EKF update of each match.
+  // The Gaussian normalisers are multiplied (in double: 8 determinants of ~1e-9 underflow a
+  // float) so one logarithm serves all matches.
   float log_w = p->log_w;
+  float d2_sum = 0.0f;
+  double det_prod = 1.0;
+  int32_t matches = 0;
   for (int32_t i = 0; i < pairs; ++i) {
-    const int32_t j = pair_j[i];
-    const int32_t k = pair_k[i];
+    const Pair& pr = pair[order[i]];
+    const int32_t j = pr.j;
+    const int32_t k = pr.k;
     if (assigned[j] >= 0 || fresh[k]) continue;
     assigned[j] = k;
     fresh[k] = 1;
-    const float q = rx[k] * rx[k] + ry[k] * ry[k];
-    const float r = sqrtf(q);
-    const float dxw = p->lx[k] - pose.x_m;
-    const float dyw = p->ly[k] - pose.y_m;
-    const Mat2 h{dxw / r, dyw / r, -dyw / q, dxw / q};
+    d2_sum += pr.d2;
+    det_prod *= static_cast<double>(pr.det);
+    ++matches;
     Sym2 pk{p->pxx[k], p->pxy[k], p->pyy[k]};
-    Sym2 sm = congruence(h, pk);
-    sm.a += sr2;
-    sm.c += sb2;
-    log_w += gaussian_log_likelihood(pair_d2[i], pair_det[i]);
     float mx = p->lx[k];
     float my = p->ly[k];
-    if (ekf_update(&mx, &my, &pk, h, sm, pair_nr[i], pair_nb[i])) {
-      p->lx[k] = mx;
-      p->ly[k] = my;
-      p->pxx[k] = pk.a;
-      p->pxy[k] = pk.b;
-      p->pyy[k] = pk.c;
-    }
+    ekf_update_with_inverse(&mx, &my, &pk, pr.h, pr.s, pr.si, pr.nr, pr.nb);
+    p->lx[k] = mx;
+    p->ly[k] = my;
+    p->pxx[k] = pk.a;
+    p->pxy[k] = pk.b;
+    p->pyy[k] = pk.c;
     p->seen[k] += 1;
     p->misses[k] = 0;
     p->last_seen[k] = sc.scan_index;
+  }
+  if (matches > 0) {
+    // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
+    log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -
+             0.5f * static_cast<float>(log(det_prod));
   }
 
   // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
@@ -315,8 +328,8 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
   const float gate2 = u.thesis_gate_m * u.thesis_gate_m;
   const float sa = u.thesis_sigma_bearing_rad;
   const float sr = u.thesis_sigma_range_m;
-  // log(sigma sqrt(2 pi)) for both factors of the thesis's weight formula.
-  const float log_norm = logf(sa * 2.5066282746f) + logf(sr * 2.5066282746f);
+  // log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi)): the normalisers of the weight formula.
+  const float log_norm = u.thesis_log_norm;
   uint8_t fresh[kMaxLandmarks];
   for (int32_t k = 0; k < kMaxLandmarks; ++k) fresh[k] = 0;
   float log_w = p->log_w;
@@ -342,11 +355,17 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
       continue;
     }
     const int32_t k = match;
-    float zr;
-    float zb;
-    if (predict_observation(pose, p->lx[k], p->ly[k], &zr, &zb, nullptr) &&
-        zr <= u.max_range_m && fabsf(zb) <= u.half_fov_rad) {
-      float ni = cosf(zb) * cosf(sc.bearing_rad[j]) + sinf(zb) * sinf(sc.bearing_rad[j]);
+    // Predicted range and bearing of the landmark before this sighting. cos/sin of the
+    // predicted bearing are the landmark's unit vector in the robot frame, so the thesis's
+    // arccos(cos a cos b + sin a sin b) needs no trigonometry but the arccos itself.
+    const float dx = p->lx[k] - pose.x_m;
+    const float dy = p->ly[k] - pose.y_m;
+    const float lrx = c * dx + s * dy;
+    const float lry = -s * dx + c * dy;
+    const float zr = sqrtf(lrx * lrx + lry * lry);
+    if (zr > 1e-6f && zr <= u.max_range_m && lrx >= zr * u.cos_half_fov_exact) {
+      const float inv_rb = 1.0f / (zr * sc.range_m[j]);
+      float ni = (lrx * sc.cx_m[j] + lry * sc.cy_m[j]) * inv_rb;
       ni = ni > 1.0f ? 1.0f : (ni < -1.0f ? -1.0f : ni);
       const float da = acosf(ni) / sa;
       const float dr = (zr - sc.range_m[j]) / sr;

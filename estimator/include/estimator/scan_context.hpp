@@ -25,6 +25,7 @@ struct UpdateParams {
   float min_range_m;
   float max_range_m;
   float half_fov_rad;                  ///< fov/2: predictions outside are not "simulated" (thesis)
+  float cos_half_fov_exact;            ///< cos(fov/2), -1 for a full circle
   float cos_half_fov;                  ///< cos(fov/2 - margin) for the "expected in view" test
   float view_margin_m;                 ///< landmarks this close to the range limit are not missed
   // fastslam1
@@ -42,6 +43,7 @@ struct UpdateParams {
   float thesis_sigma_range_m;
   int32_t thesis_prune_min_seen;
   int32_t thesis_prune_after;
+  float thesis_log_norm;               ///< log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi))
 };
 
 /// Per-particle counters of one update (summed by the host in particle order).

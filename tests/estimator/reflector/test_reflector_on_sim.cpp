@@ -1,0 +1,106 @@
+// The simulator's raw scans through reflector extraction: poles come out at their true
+// robot-frame positions.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "estimator/reflector_extraction.hpp"
+#include "sim/simulator.hpp"
+
+using namespace poleslam;
+
+namespace {
+
+struct Result {
+  long matched = 0, near_matched = 0, unmatched = 0, visible = 0, scans = 0;
+  double max_near_error = 0.0, sum2 = 0.0;
+};
+
+/// Runs the world, extracts every scan, matches each observation to the nearest true pole in
+/// the robot frame (computed from the truth pose here).
+Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near_m) {
+  sim::Simulator s(w, seed);
+  estimator::ReflectorConfig cfg;
+  cfg.mount_x_m = static_cast<float>(w.lidar.mount_x_m);
+  cfg.mount_y_m = static_cast<float>(w.lidar.mount_y_m);
+  cfg.mount_yaw_rad = static_cast<float>(w.lidar.mount_yaw_rad);
+  cfg.max_range_m = static_cast<float>(w.lidar.max_range_m);
+  std::vector<uint8_t> refl(hal::ScanFrame::kMaxBeams), valid(hal::ScanFrame::kMaxBeams);
+  sim::SimTick t;
+  Result r;
+  for (long k = 0; k < max_ticks && s.next(&t); ++k) {
+    if (!t.has_scan) continue;
+    ++r.scans;
+    const hal::ScanFrame& f = s.scan();
+    sim::beam_masks(f, refl.data(), valid.data());
+    estimator::RawScanView v;
+    v.beam_count = f.beam_count;
+    v.start_angle_rad = f.start_angle_rad;
+    v.step_rad = f.step_rad;
+    v.range_m = f.range_m;
+    v.reflective = refl.data();
+    v.valid = valid.data();
+    v.stamp_us = f.host_stamp_us;
+    estimator::Scan out;
+    REQUIRE(estimator::extract_reflectors(v, cfg, &out, nullptr) !=
+            estimator::Status::kInvalidArgument);
+    r.visible += sim::count_visible_poles(w, t.truth_x_m, t.truth_y_m, t.truth_theta_rad);
+    const double c = std::cos(t.truth_theta_rad), sn = std::sin(t.truth_theta_rad);
+    for (int j = 0; j < out.count; ++j) {
+      const double ox = out.obs[j].range_m * std::cos(out.obs[j].bearing_rad);
+      const double oy = out.obs[j].range_m * std::sin(out.obs[j].bearing_rad);
+      double best = 1e9, best_range = 0.0;
+      for (const sim::Pole& p : w.poles) {
+        const double dx = p.centre.x_m - t.truth_x_m, dy = p.centre.y_m - t.truth_y_m;
+        const double px = c * dx + sn * dy, py = -sn * dx + c * dy;  // robot frame
+        const double e = std::hypot(ox - px, oy - py);
+        if (e < best) {
+          best = e;
+          best_range = std::hypot(px - w.lidar.mount_x_m, py - w.lidar.mount_y_m);
+        }
+      }
+      if (best > 0.3) {
+        ++r.unmatched;
+        continue;
+      }
+      ++r.matched;
+      r.sum2 += best * best;
+      if (best_range <= near_m) {
+        ++r.near_matched;
+        r.max_near_error = std::max(r.max_near_error, best);
+      }
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("noise-free sensor: every extracted pole within 2 cm of its true robot-frame position") {
+  sim::WorldConfig w = sim::default_world();
+  w.lidar.range_sigma_m = 0.0;
+  w.lidar.resolution_m = 0.0;
+  w.lidar.false_reflective_prob = 0.0;
+  const Result r = run(w, 1, 3000, 4.0);
+  REQUIRE(r.scans > 500);
+  CHECK(r.unmatched == 0);
+  REQUIRE(r.near_matched > 500);
+  CHECK(r.max_near_error < 0.02);
+  CHECK(std::sqrt(r.sum2 / r.matched) < 0.02);
+}
+
+TEST_CASE("default world as simulated (noise, 1 cm resolution, false returns, walkers)") {
+  const sim::WorldConfig w = sim::default_world();
+  const Result r = run(w, 3, 1000000, 3.0);
+  REQUIRE(r.scans > 1000);
+  const double rms = std::sqrt(r.sum2 / r.matched);
+  MESSAGE("matched ", r.matched, " unmatched ", r.unmatched, " visible ", r.visible, " rms ", rms,
+          " max(<=3 m) ", r.max_near_error);
+  CHECK(rms < 0.02);
+  CHECK(r.max_near_error < 0.04);  // 1 cm range noise on a few beams plus rounding
+  // Most geometrically visible poles are extracted (far ones can slip between beams).
+  CHECK(static_cast<double>(r.matched) > 0.6 * static_cast<double>(r.visible));
+  // False reflective returns rarely survive as poles: well under one per scan.
+  CHECK(static_cast<double>(r.unmatched) < 0.2 * static_cast<double>(r.scans));
+}
