@@ -45,7 +45,7 @@ if(POLESLAM_FUZZ)
 endif()
 
 add_subdirectory(estimator)
-if(POLESLAM_HAVE_CUDA)
+if(POLESLAM_HAVE_CUDA AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cuda/CMakeLists.txt)
   add_subdirectory(cuda)
 endif()
 if(POLESLAM_CORE_ONLY)

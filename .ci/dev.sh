@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's two commands on a fresh Debian 12 machine:
-#   ./scripts/dev.sh sim    install, build, run the simulated robot on the CPU backend, print accuracy
-#   ./scripts/dev.sh test   install, build, run the whole test suite
+#   ./.ci/dev.sh sim    install, build, run the simulated robot on the CPU backend, print accuracy
+#   ./.ci/dev.sh test   install, build, run the whole test suite
 # Both leave the tools in build/bin/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,7 +10,7 @@ case "$what" in
   sim|test) ;;
   *) echo "usage: $0 sim|test" >&2; exit 2 ;;
 esac
-./scripts/install_deps.sh
+./.ci/install_deps.sh
 jobs="$(nproc)"
 cmake --preset default
 cmake --build --preset default -j "$jobs"

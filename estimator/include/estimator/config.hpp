@@ -29,8 +29,9 @@ struct RobotGeometry {
 
 struct MotionNoise {
   /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added. The thesis's
-  /// robot used 0.05 (SIGMA_LW/RW); 0.03 fits encoders with ~1 % slip per tick (the simulator's).
-  float wheel_rel_sigma = 0.03f;
+  /// robot used 0.05 (SIGMA_LW/RW); 0.04 fits encoders with ~1 % slip per tick (the simulator's),
+  /// chosen by sweeping 0.02-0.05 over seeds 1-5 of the default world (docs/fastslam1.md).
+  float wheel_rel_sigma = 0.04f;
   /// Additive sigma per input (rad), so a robot turning on the spot or creeping still spreads.
   float wheel_abs_sigma_rad = 0.002f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.

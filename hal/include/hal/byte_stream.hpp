@@ -24,6 +24,13 @@ class ByteStream {
 
   /// Changes the line speed (serial only). Transports without a line speed return kUnsupported.
   virtual Status set_baud_rate(uint32_t /*baud*/) { return Status::kUnsupported; }
+
+  /// Closes the underlying device (if open) and opens it again (serial: the same path at the
+  /// current line speed; TCP: a new connection). Called by device adapters after kDisconnected
+  /// or a silent device; the adapter owns the back-off between calls.
+  /// @return kOk when open again; kDisconnected / kTimeout / kIoError otherwise;
+  ///         kUnsupported for transports that cannot reopen.
+  virtual Status reconnect() { return Status::kUnsupported; }
 };
 
 /// Converts a negative `read()` result back into its Status.

@@ -10,7 +10,9 @@ namespace poleslam::hal {
 /// Rotation of both wheels since the previous sample, in radians at the wheel
 /// (after gear ratio), positive when the wheel drives the robot forwards.
 struct WheelIncrement {
-  uint64_t stamp_us = 0;     ///< host monotonic time of the newer of the two wheel samples
+  /// Host monotonic time the rotation ends at: the newer of the two wheel samples, or, when
+  /// the drives latch their positions on a SYNC, the SYNC's receive stamp.
+  uint64_t stamp_us = 0;
   double left_rad = 0.0;
   double right_rad = 0.0;
   double dt_s = 0.0;         ///< time covered by this increment (device or host time)

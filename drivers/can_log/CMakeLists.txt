@@ -1,0 +1,6 @@
+# drivers/can_log: can-utils `candump -l` log lines (parse/format) and a replaying hal::CanBus.
+add_library(poleslam_can STATIC
+  src/candump.cpp
+  src/replay_can_bus.cpp)
+target_include_directories(poleslam_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(poleslam_can PUBLIC poleslam_hal PRIVATE poleslam_warnings)

@@ -1,0 +1,167 @@
+// sick_lidar/scanner.hpp: device adapters implementing hal::RangeScanner over an injected
+// hal::ByteStream and hal::Clock.
+//
+// State machine (both adapters):
+//   kHandshake -> (LMS2xx: probe baud with a status request, optional baud change)
+//                 (CoLa:   optional login sMN SetAccessMode)
+//              -> start stream (LMS2xx: mode 0x24; CoLa: sEN LMDscandata 1, or sRN per scan)
+//              -> kStreaming: every complete scan is returned by poll()
+//   any read/write failure, reply timeout or watchdog trip -> kDown: wait the back-off
+//   (doubling from backoff_initial_us to backoff_max_us, reset after a good scan), then
+//   ByteStream::reconnect() and kHandshake again.
+//
+// Settings: the only commands sent are those listed in lms2xx.hpp / cola.hpp: login, scan
+// stream on/off, scan request, status request and — only when the user configures
+// target_baud — the LMS2xx baud change (volatile on the device: it is back to 9600 after a
+// power cycle). No measuring mode, resolution or parameter is ever written.
+//
+// Output: poll() fills the caller's ScanFrame; its contents are unspecified unless poll()
+// returned kOk (a telegram that fails to decode may have been written into it).
+//
+// Threading: poll(), stop() and stats() from one thread. poll() never blocks longer than
+// timeout_us (plus one write of a short command). While kDown, poll() returns kDisconnected
+// at once; callers wait retry_in_us() before polling again to avoid spinning.
+#pragma once
+
+#include <cstdint>
+
+#include "hal/byte_stream.hpp"
+#include "hal/clock.hpp"
+#include "hal/range_scanner.hpp"
+#include "sick_lidar/cola.hpp"
+#include "sick_lidar/counters.hpp"
+#include "sick_lidar/lms2xx.hpp"
+
+namespace poleslam::drivers::sick {
+
+struct AdapterTiming {
+  uint32_t reply_timeout_us = 500000;   ///< wait for a command reply
+  uint32_t watchdog_us = 500000;        ///< no scan for this long while streaming -> kStale
+  uint32_t backoff_initial_us = 50000;  ///< first reconnect delay
+  uint32_t backoff_max_us = 2000000;
+};
+
+/// Counters beyond hal::ScannerStats (all monotonic).
+struct SickDriverStats {
+  hal::ScannerStats base;
+  uint64_t disconnects = 0;         ///< transport reported kDisconnected / kIoError
+  uint64_t reconnect_failures = 0;  ///< ByteStream::reconnect() did not succeed
+  uint64_t reply_timeouts = 0;      ///< a command got no reply in time
+  uint64_t naks = 0;                ///< LMS2xx NAK / refused mode; CoLa sFA / refused login
+  uint64_t decode_errors = 0;       ///< framed telegram that did not decode (also in rejected)
+  uint64_t device_clock_wraps = 0;  ///< 32-bit device microsecond clock wraps seen
+  uint64_t device_resets = 0;       ///< counter or clock went backwards (device restarted)
+  uint64_t baud_changes = 0;
+  uint32_t line_baud = 0;  ///< LMS2xx: speed the device answered at (0 unknown)
+};
+
+/// Shared plumbing of both adapters (not used directly).
+class SickScannerBase : public hal::RangeScanner {
+ public:
+  hal::ScannerStats stats() const override;
+  const SickDriverStats& detail() const { return stats_; }
+  /// Microseconds until the next reconnect attempt (0 when not waiting).
+  uint32_t retry_in_us() const;
+  bool streaming() const { return state_ == State::kStreaming; }
+
+ protected:
+  enum class State : uint8_t { kDown, kHandshake, kStreaming };
+  SickScannerBase(hal::ByteStream& stream, const hal::Clock& clock, const AdapterTiming& t)
+      : stream_(stream), clock_(clock), timing_(t), backoff_us_(t.backoff_initial_us) {}
+  /// Enters kDown; the next attempt waits the current back-off, which then doubles.
+  void go_down(uint64_t now);
+  /// kDown handling: reconnect when due. @return true when the stream is open again.
+  bool try_reconnect(uint64_t now);
+  /// Reads into rx_ if it is empty. @return false (and goes down) on transport failure.
+  bool fill_rx(uint64_t now, uint64_t until);
+  bool send(const uint8_t* p, size_t n, uint64_t now);
+  /// Stamps and counts a decoded scan.
+  void finish_scan(hal::ScanFrame* out, uint64_t now, bool has_device_counters);
+
+  hal::ByteStream& stream_;
+  const hal::Clock& clock_;
+  AdapterTiming timing_;
+  State state_ = State::kHandshake;
+  uint64_t retry_at_us_ = 0;
+  uint32_t backoff_us_;
+  uint64_t last_scan_us_ = 0;
+  uint64_t rx_stamp_us_ = 0;
+  uint8_t rx_[4096];
+  size_t rx_pos_ = 0, rx_len_ = 0;
+  SickDriverStats stats_;
+  DeviceClockUnwrapper clock_unwrap_;
+  ScanGapDetector gaps_{16};
+  uint32_t host_sequence_ = 0;
+};
+
+struct Lms2xxScannerConfig {
+  AdapterTiming timing;
+  Lms2xxDecodeOptions decode;
+  uint32_t initial_baud = 9600;  ///< the device's power-on speed
+  uint32_t target_baud = 0;      ///< 0: never change the speed; else 9600/19200/38400/500000
+};
+
+/// LMS2xx over a serial ByteStream. Scans have no device counter or clock in the default
+/// 0xB0 output, so scan_counter is the host's own sequence and dropped scans cannot be seen.
+class Lms2xxScanner final : public SickScannerBase {
+ public:
+  Lms2xxScanner(hal::ByteStream& stream, const hal::Clock& clock, const Lms2xxScannerConfig& cfg);
+  hal::Status poll(hal::ScanFrame* out, uint32_t timeout_us) override;
+  /// Returns the device to "values on request" (mode 0x25) if this adapter started streaming.
+  hal::Status stop();
+  const FramerStats& framer_stats() const { return framer_.stats(); }
+
+ private:
+  enum class Step : uint8_t { kProbe, kAwaitProbe, kSetBaud, kAwaitBaud, kStart, kAwaitStart };
+  void begin_handshake();
+  /// Handles one framed telegram. @return true when *out holds a scan.
+  bool on_telegram(hal::ScanFrame* out, uint64_t now);
+  void on_ack_nak(bool ack);
+  bool advance_handshake(uint64_t now);
+
+  Lms2xxScannerConfig cfg_;
+  Lms2xxFramer framer_;
+  Step step_ = Step::kProbe;
+  uint64_t step_deadline_us_ = 0;
+  uint32_t probe_bauds_[3] = {};
+  int probe_count_ = 0, probe_idx_ = 0;
+  bool started_ = false;
+};
+
+struct ColaScannerConfig {
+  ColaVariant variant = ColaVariant::kB;
+  AdapterTiming timing;
+  ColaDecodeOptions decode;
+  bool login = false;        ///< send sMN SetAccessMode first (not needed to stream)
+  uint8_t access_level = 3;  ///< 3 = authorised client
+  uint32_t password_hash = 0xF4724744u;
+  bool request_mode = false;  ///< false: sEN LMDscandata 1 stream; true: sRN per scan
+};
+
+/// LMS1xx / LMS5xx / TiM over TCP (CoLa A or B).
+class ColaScanner final : public SickScannerBase {
+ public:
+  ColaScanner(hal::ByteStream& stream, const hal::Clock& clock, const ColaScannerConfig& cfg);
+  hal::Status poll(hal::ScanFrame* out, uint32_t timeout_us) override;
+  /// Sends sEN LMDscandata 0 if this adapter enabled the stream.
+  hal::Status stop();
+  const FramerStats& framer_stats() const;
+  /// Header fields of the last decoded scan.
+  const LmdScanData& last_header() const { return meta_; }
+
+ private:
+  enum class Step : uint8_t { kLogin, kAwaitLogin, kStart, kAwaitStart };
+  void begin_handshake();
+  bool on_telegram(const uint8_t* p, size_t n, hal::ScanFrame* out, uint64_t now);
+  bool advance_handshake(uint64_t now);
+
+  ColaScannerConfig cfg_;
+  ColaAFramer framer_a_;
+  ColaBFramer framer_b_;
+  LmdScanData meta_;
+  Step step_ = Step::kStart;
+  uint64_t step_deadline_us_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace poleslam::drivers::sick

@@ -1,0 +1,243 @@
+// World files (YAML, docs/simulator.md) -> WorldConfig. yaml-cpp throws; every exception is
+// caught here and turned into a message naming the file, line and field.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/simulator.hpp"
+#include "sim/worlds_embedded.hpp"
+
+namespace poleslam::sim {
+namespace {
+
+struct ParseError : std::runtime_error {
+  ParseError(const YAML::Node& n, const std::string& what)
+      : std::runtime_error(what), line(n.Mark().line + 1) {}
+  int line;
+};
+
+double num(const YAML::Node& n, const std::string& field) {
+  if (!n.IsScalar()) throw ParseError(n, field + ": expected a number");
+  double v = 0.0;
+  try {
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    throw ParseError(n, field + ": '" + n.Scalar() + "' is not a number");
+  }
+  if (!std::isfinite(v)) throw ParseError(n, field + ": must be finite");
+  return v;
+}
+
+int32_t integer(const YAML::Node& n, const std::string& field) {
+  const double v = num(n, field);
+  if (v != std::floor(v) || std::fabs(v) > 2e9)
+    throw ParseError(n, field + ": expected an integer");
+  return static_cast<int32_t>(v);
+}
+
+bool boolean(const YAML::Node& n, const std::string& field) {
+  if (!n.IsScalar()) throw ParseError(n, field + ": expected true or false");
+  try {
+    return n.as<bool>();
+  } catch (const YAML::Exception&) {
+    throw ParseError(n, field + ": expected true or false");
+  }
+}
+
+Vec2 point(const YAML::Node& n, const std::string& field) {
+  if (!n.IsSequence() || n.size() != 2) throw ParseError(n, field + ": expected [x, y]");
+  return Vec2{num(n[0], field + ".x"), num(n[1], field + ".y")};
+}
+
+void check_keys(const YAML::Node& map, const std::string& field,
+                const std::set<std::string>& allowed) {
+  for (const auto& kv : map) {
+    const std::string key = kv.first.Scalar();
+    if (allowed.count(key) == 0) throw ParseError(kv.first, field + ": unknown key '" + key + "'");
+  }
+}
+
+template <typename F>
+void each(const YAML::Node& root, const char* key, F&& f) {
+  const YAML::Node seq = root[key];
+  if (!seq) return;
+  if (!seq.IsSequence()) throw ParseError(seq, std::string(key) + ": expected a list");
+  for (size_t i = 0; i < seq.size(); ++i)
+    f(seq[i], std::string(key) + "[" + std::to_string(i) + "]");
+}
+
+void parse_robot(const YAML::Node& n, RobotConfig* r) {
+  if (!n) return;
+  if (!n.IsMap()) throw ParseError(n, "robot: expected a mapping");
+  struct F {
+    const char* key;
+    double* dst;
+  } fields[] = {{"wheel_radius_m", &r->wheel_radius_m},
+                {"track_width_m", &r->track_width_m},
+                {"max_speed_mps", &r->max_speed_mps},
+                {"max_yaw_rate_radps", &r->max_yaw_rate_radps},
+                {"max_accel_mps2", &r->max_accel_mps2},
+                {"max_yaw_accel_radps2", &r->max_yaw_accel_radps2},
+                {"lookahead_m", &r->lookahead_m},
+                {"control_period_s", &r->control_period_s},
+                {"encoder_counts_per_rev", &r->encoder_counts_per_rev},
+                {"slip_sigma_rel", &r->slip_sigma_rel},
+                {"wheel_radius_error_rel", &r->wheel_radius_error_rel},
+                {"wheel_radius_diff_rel", &r->wheel_radius_diff_rel}};
+  std::set<std::string> allowed;
+  for (const F& f : fields) {
+    allowed.insert(f.key);
+    if (n[f.key]) *f.dst = num(n[f.key], std::string("robot.") + f.key);
+  }
+  check_keys(n, "robot", allowed);
+}
+
+void parse_lidar(const YAML::Node& n, LidarConfig* l) {
+  if (!n) return;
+  if (!n.IsMap()) throw ParseError(n, "lidar: expected a mapping");
+  struct F {
+    const char* key;
+    double* dst;
+    double scale;
+  } fields[] = {{"mount_x_m", &l->mount_x_m, 1.0},
+                {"mount_y_m", &l->mount_y_m, 1.0},
+                {"mount_yaw_rad", &l->mount_yaw_rad, 1.0},
+                {"fov_rad", &l->fov_rad, 1.0},
+                {"fov_deg", &l->fov_rad, 3.14159265358979323846 / 180.0},
+                {"step_rad", &l->step_rad, 1.0},
+                {"step_deg", &l->step_rad, 3.14159265358979323846 / 180.0},
+                {"max_range_m", &l->max_range_m, 1.0},
+                {"resolution_m", &l->resolution_m, 1.0},
+                {"range_sigma_m", &l->range_sigma_m, 1.0},
+                {"scan_period_s", &l->scan_period_s, 1.0},
+                {"false_reflective_prob", &l->false_reflective_prob, 1.0},
+                {"dropout_prob", &l->dropout_prob, 1.0}};
+  std::set<std::string> allowed;
+  for (const F& f : fields) {
+    allowed.insert(f.key);
+    if (n[f.key]) *f.dst = f.scale * num(n[f.key], std::string("lidar.") + f.key);
+  }
+  check_keys(n, "lidar", allowed);
+}
+
+void parse_root(const YAML::Node& root, WorldConfig* w) {
+  if (!root.IsMap()) throw ParseError(root, "world: expected a mapping at the top level");
+  check_keys(root, "world",
+             {"name", "closed", "laps", "start_theta_rad", "robot", "lidar", "walls", "poles",
+              "walkers", "path"});
+  if (root["name"]) w->name = root["name"].Scalar();
+  if (root["closed"]) w->closed = boolean(root["closed"], "closed");
+  if (root["laps"]) w->laps = integer(root["laps"], "laps");
+  if (root["start_theta_rad"]) w->start_theta_rad = num(root["start_theta_rad"], "start_theta_rad");
+  parse_robot(root["robot"], &w->robot);
+  parse_lidar(root["lidar"], &w->lidar);
+  each(root, "walls", [&](const YAML::Node& n, const std::string& f) {
+    Wall wall;
+    if (n.IsSequence()) {
+      if (n.size() != 4) throw ParseError(n, f + ": expected [x1, y1, x2, y2]");
+      wall.a = Vec2{num(n[0], f), num(n[1], f)};
+      wall.b = Vec2{num(n[2], f), num(n[3], f)};
+    } else if (n.IsMap()) {
+      check_keys(n, f, {"a", "b", "reflective"});
+      if (!n["a"] || !n["b"]) throw ParseError(n, f + ": needs a and b");
+      wall.a = point(n["a"], f + ".a");
+      wall.b = point(n["b"], f + ".b");
+      if (n["reflective"]) wall.reflective = boolean(n["reflective"], f + ".reflective");
+    } else {
+      throw ParseError(n, f + ": expected [x1, y1, x2, y2] or {a, b, reflective}");
+    }
+    w->walls.push_back(wall);
+  });
+  std::set<int32_t> ids;
+  each(root, "poles", [&](const YAML::Node& n, const std::string& f) {
+    Pole p;
+    p.id = static_cast<int32_t>(w->poles.size()) + 1;
+    if (n.IsSequence()) {
+      p.centre = point(n, f);
+    } else if (n.IsMap()) {
+      check_keys(n, f, {"id", "x", "y", "radius_m"});
+      if (!n["x"] || !n["y"]) throw ParseError(n, f + ": needs x and y");
+      if (n["id"]) p.id = integer(n["id"], f + ".id");
+      p.centre = Vec2{num(n["x"], f + ".x"), num(n["y"], f + ".y")};
+      if (n["radius_m"]) p.radius_m = num(n["radius_m"], f + ".radius_m");
+    } else {
+      throw ParseError(n, f + ": expected [x, y] or {id, x, y, radius_m}");
+    }
+    if (!(p.radius_m > 0.0)) throw ParseError(n, f + ".radius_m: must be > 0");
+    if (!ids.insert(p.id).second) throw ParseError(n, f + ": duplicate id " + std::to_string(p.id));
+    w->poles.push_back(p);
+  });
+  each(root, "walkers", [&](const YAML::Node& n, const std::string& f) {
+    if (!n.IsMap()) throw ParseError(n, f + ": expected {a, b, speed_mps, radius_m, phase_s}");
+    check_keys(n, f, {"a", "b", "speed_mps", "radius_m", "phase_s"});
+    if (!n["a"] || !n["b"]) throw ParseError(n, f + ": needs a and b");
+    Walker k;
+    k.a = point(n["a"], f + ".a");
+    k.b = point(n["b"], f + ".b");
+    if (n["speed_mps"]) k.speed_mps = num(n["speed_mps"], f + ".speed_mps");
+    if (n["radius_m"]) k.radius_m = num(n["radius_m"], f + ".radius_m");
+    if (n["phase_s"]) k.phase_s = num(n["phase_s"], f + ".phase_s");
+    w->walkers.push_back(k);
+  });
+  each(root, "path",
+       [&](const YAML::Node& n, const std::string& f) { w->path.push_back(point(n, f)); });
+}
+
+bool parse_impl(const std::string& text, const std::string& name, WorldConfig* out,
+                std::string* error) {
+  auto fail = [&](int line, const std::string& m) {
+    if (error) *error = name + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + m;
+    return false;
+  };
+  WorldConfig w;
+  try {
+    const YAML::Node root = YAML::Load(text);
+    parse_root(root, &w);
+  } catch (const ParseError& e) {
+    return fail(e.line, e.what());
+  } catch (const YAML::Exception& e) {
+    return fail(e.mark.line + 1, e.msg);
+  } catch (const std::exception& e) {
+    return fail(0, e.what());
+  }
+  std::string why;
+  if (!validate_world(w, &why)) return fail(0, why);
+  if (out) *out = w;
+  return true;
+}
+
+}  // namespace
+
+bool parse_world(const std::string& yaml_text, const std::string& name, WorldConfig* out,
+                 std::string* error) {
+  return parse_impl(yaml_text, name, out, error);
+}
+
+bool load_world(const std::string& path, WorldConfig* out, std::string* error) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    if (error) *error = path + ": cannot open world file";
+    return false;
+  }
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  if (f.bad()) {
+    if (error) *error = path + ": read error";
+    return false;
+  }
+  return parse_impl(ss.str(), path, out, error);
+}
+
+WorldConfig default_world() {
+  WorldConfig w;
+  std::string error;
+  // The embedded text is the shipped lab_hall.yaml; a test proves it parses.
+  if (!parse_impl(embedded::kLabHallYaml, "lab_hall.yaml (embedded)", &w, &error)) return {};
+  return w;
+}
+
+}  // namespace poleslam::sim
