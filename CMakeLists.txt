@@ -37,6 +37,7 @@ include(sanitizers)
 include(dependencies)
 include(cuda)
 include(testing)
+include(rooms)
 if(POLESLAM_FUZZ)
   # Instrument every library (not only the fuzz targets) so libFuzzer sees coverage inside the
   # parsers it drives; the targets add -fsanitize=fuzzer for the driver (tests/fuzz).

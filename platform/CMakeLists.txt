@@ -1,13 +1,6 @@
 # platform: Linux glue, host tools and the composition roots.
 # Library rooms first (any order), then the executables that compose them.
-file(GLOB _rooms LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
-list(SORT _rooms)
-list(REMOVE_ITEM _rooms cli daemon)
-foreach(_room IN LISTS _rooms)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_room} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_room}/CMakeLists.txt)
-    add_subdirectory(${_room})
-  endif()
-endforeach()
+poleslam_add_rooms(EXCLUDE cli daemon)
 foreach(_root cli daemon)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_root}/CMakeLists.txt)
     add_subdirectory(${_root})

@@ -155,6 +155,22 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
   return Status::kOk;
 }
 
+template <typename Motion>
+Status ParticleFilterCpu::run_motion(uint64_t stamp_us, Motion motion) {
+  ++step_;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      motion(&particles_[i], RngKey{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion});
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  stats_.predictions++;
+  estimate_.stamp_us = stamp_us;
+  estimate_.resampled = false;
+  estimate_dirty_ = true;  // computed when asked: a predict-only rate need not pay for it
+  return Status::kOk;
+}
+
 Status ParticleFilterCpu::predict(const WheelInput& in) {
   if (!initialized_) return Status::kNotInitialized;
   if (!std::isfinite(in.left_rad) || !std::isfinite(in.right_rad) ||
@@ -163,20 +179,10 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  auto body = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
-      particle_predict_wheels(&particles_[i], in.left_rad, in.right_rad, config_.geometry,
-                              config_.motion, config_.mode, key);
-    }
-  };
-  pool_.for_ranges(config_.particles, body);
-  stats_.predictions++;
-  estimate_.stamp_us = in.stamp_us;
-  estimate_.resampled = false;
-  estimate_dirty_ = true;  // computed when asked: a predict-only rate need not pay for it
-  return Status::kOk;
+  return run_motion(in.stamp_us, [&](Particle* p, const RngKey& key) {
+    particle_predict_wheels(p, in.left_rad, in.right_rad, config_.geometry, config_.motion,
+                            config_.mode, key);
+  });
 }
 
 Status ParticleFilterCpu::predict(const TwistInput& in) {
@@ -186,20 +192,9 @@ Status ParticleFilterCpu::predict(const TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  auto body = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
-      particle_predict_twist(&particles_[i], in.v_mps, in.omega_radps, in.dt_s, config_.motion,
-                             config_.mode, key);
-    }
-  };
-  pool_.for_ranges(config_.particles, body);
-  stats_.predictions++;
-  estimate_.stamp_us = in.stamp_us;
-  estimate_.resampled = false;
-  estimate_dirty_ = true;  // computed when asked: a predict-only rate need not pay for it
-  return Status::kOk;
+  return run_motion(in.stamp_us, [&](Particle* p, const RngKey& key) {
+    particle_predict_twist(p, in.v_mps, in.omega_radps, in.dt_s, config_.motion, config_.mode, key);
+  });
 }
 
 Status ParticleFilterCpu::update(const Scan& scan) {

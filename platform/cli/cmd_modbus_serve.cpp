@@ -28,6 +28,8 @@
 #include "estimator/types.hpp"
 #include "hal/scan_frame.hpp"
 #include "modbus_server/pose_server.hpp"
+#include "pipeline/sim_setup.hpp"
+#include "pipeline/slam_runner.hpp"
 #include "sim/simulator.hpp"
 
 namespace poleslam::cli {
@@ -74,21 +76,11 @@ class SimRobot {
     start_pose_.theta_rad = static_cast<float>(world_.start_theta_rad);
     reset_odometry(start_pose_);
     if (source_ != Source::kFilter) return true;
-    est::FilterConfig fc;
+    est::FilterConfig fc = pipeline::filter_config_for_world(world_);
     fc.particles = particles_;
     fc.seed = seed_;
     fc.initial_pose = start_pose_;
-    fc.geometry.wheel_radius_m = static_cast<float>(world_.robot.wheel_radius_m);
-    fc.geometry.track_width_m = static_cast<float>(world_.robot.track_width_m);
-    fc.sensor.max_range_m = static_cast<float>(world_.lidar.max_range_m);
-    fc.sensor.fov_rad = static_cast<float>(world_.lidar.fov_rad);
-    reflector_.mount_x_m = static_cast<float>(world_.lidar.mount_x_m);
-    reflector_.mount_y_m = static_cast<float>(world_.lidar.mount_y_m);
-    reflector_.mount_yaw_rad = static_cast<float>(world_.lidar.mount_yaw_rad);
-    reflector_.max_range_m = static_cast<float>(world_.lidar.max_range_m);
-    if (!world_.poles.empty()) {
-      reflector_.pole_radius_m = static_cast<float>(world_.poles[0].radius_m);
-    }
+    reflector_ = pipeline::reflector_config_for_world(world_);
     const char* why = nullptr;
     if (est::validate(fc, &why) != est::Status::kOk) {
       *error = std::string("filter configuration: ") + (why != nullptr ? why : "invalid");
@@ -186,20 +178,7 @@ class SimRobot {
   }
 
   void update_with_scan(const hal::ScanFrame& f) {
-    const int32_t n =
-        f.beam_count > hal::ScanFrame::kMaxBeams ? hal::ScanFrame::kMaxBeams : f.beam_count;
-    for (int32_t i = 0; i < n; ++i) {
-      reflective_[i] = (f.flags[i] & hal::kBeamReflective) != 0 ? 1 : 0;
-      valid_[i] = (f.flags[i] & hal::kBeamValid) != 0 ? 1 : 0;
-    }
-    est::RawScanView view;
-    view.beam_count = n;
-    view.start_angle_rad = f.start_angle_rad;
-    view.step_rad = f.step_rad;
-    view.range_m = f.range_m;
-    view.reflective = reflective_;
-    view.valid = valid_;
-    view.stamp_us = last_stamp_us_;
+    const est::RawScanView view = pipeline::view_of(f, last_stamp_us_, reflective_, valid_);
     est::ReflectorStats rs;
     const est::Status xs = est::extract_reflectors(view, reflector_, &scan_, &rs);
     if (xs != est::Status::kOk && xs != est::Status::kCapacity) return;

@@ -11,6 +11,7 @@
 #include "command.hpp"
 #include "estimator/reflector_extraction.hpp"
 #include "logio/log.hpp"
+#include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
 #include "sim/simulator.hpp"
@@ -19,26 +20,6 @@ namespace poleslam::cli {
 namespace {
 
 constexpr const char* kCmd = "sim";
-
-/// Filter configuration that matches a simulated world's robot and scanner.
-estimator::FilterConfig config_for_world(const sim::WorldConfig& w) {
-  estimator::FilterConfig c;
-  c.geometry.wheel_radius_m = static_cast<float>(w.robot.wheel_radius_m);
-  c.geometry.track_width_m = static_cast<float>(w.robot.track_width_m);
-  c.sensor.max_range_m = static_cast<float>(w.lidar.max_range_m);
-  c.sensor.fov_rad = static_cast<float>(w.lidar.fov_rad);
-  return c;
-}
-
-estimator::ReflectorConfig reflector_for_world(const sim::WorldConfig& w) {
-  estimator::ReflectorConfig r;
-  r.mount_x_m = static_cast<float>(w.lidar.mount_x_m);
-  r.mount_y_m = static_cast<float>(w.lidar.mount_y_m);
-  r.mount_yaw_rad = static_cast<float>(w.lidar.mount_yaw_rad);
-  r.max_range_m = static_cast<float>(w.lidar.max_range_m);
-  if (!w.poles.empty()) r.pole_radius_m = static_cast<float>(w.poles.front().radius_m);
-  return r;
-}
 
 int run(int argc, char** argv) {
   CLI::App app{"Drive the simulated robot through a world and score the estimate against truth",
@@ -74,13 +55,13 @@ int run(int argc, char** argv) {
   std::string err;
   if (!sim::validate_world(world, &err)) return fail(kCmd, "world: " + err, 2);
 
-  estimator::FilterConfig cfg = config_for_world(world);
+  estimator::FilterConfig cfg = pipeline::filter_config_for_world(world);
   pipeline::parse_mode(mode_text, &cfg.mode);
   cfg.particles = particles;
   cfg.threads = threads;
   cfg.seed = seed;
   if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
-  const estimator::ReflectorConfig refl = reflector_for_world(world);
+  const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
 
   sim::Simulator simulator(world, seed);
   sim::SimTick tick;

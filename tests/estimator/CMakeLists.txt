@@ -1,10 +1,5 @@
 # Estimator tests: the filter core here; subfolders (reflector/, ...) add their own executables.
-file(GLOB _sub LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(_d IN LISTS _sub)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_d} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
-    add_subdirectory(${_d})
-  endif()
-endforeach()
+poleslam_add_rooms()
 file(GLOB _core CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(FILTER _core EXCLUDE REGEX "test_allocations.cpp$")
 if(_core)

@@ -7,6 +7,7 @@
 #include "estimator/particle_filter_cpu.hpp"
 #include "estimator/reflector_extraction.hpp"
 #include "eval/score.hpp"
+#include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "sim/simulator.hpp"
 
@@ -20,19 +21,11 @@ struct SimOutcome {
 
 inline SimOutcome run_sim(const sim::WorldConfig& world, estimator::Mode mode, int particles,
                           uint64_t seed) {
-  estimator::FilterConfig cfg;
+  estimator::FilterConfig cfg = pipeline::filter_config_for_world(world);
   cfg.mode = mode;
   cfg.particles = particles;
   cfg.seed = seed;
-  cfg.geometry.wheel_radius_m = static_cast<float>(world.robot.wheel_radius_m);
-  cfg.geometry.track_width_m = static_cast<float>(world.robot.track_width_m);
-  cfg.sensor.max_range_m = static_cast<float>(world.lidar.max_range_m);
-  cfg.sensor.fov_rad = static_cast<float>(world.lidar.fov_rad);
-  estimator::ReflectorConfig refl;
-  refl.mount_x_m = static_cast<float>(world.lidar.mount_x_m);
-  refl.mount_y_m = static_cast<float>(world.lidar.mount_y_m);
-  refl.mount_yaw_rad = static_cast<float>(world.lidar.mount_yaw_rad);
-  refl.max_range_m = static_cast<float>(world.lidar.max_range_m);
+  const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
   sim::Simulator simulator(world, seed);
   sim::SimTick tick;
   SimOutcome out;

@@ -47,6 +47,9 @@ class ParticleFilterCpu final : public Filter {
 
  private:
   struct Block;  // per-block partial sums of the reductions
+  /// One motion step: motion(particle, key) for every particle, keyed by (seed, step, i).
+  template <typename Motion>
+  Status run_motion(uint64_t stamp_us, Motion motion);
   void compute_estimate();
   void resample();
   void publish_map();

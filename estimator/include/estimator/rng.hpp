@@ -5,6 +5,7 @@
 // Philox4x32-10 from Random123 (header-only, host and device).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include <Random123/philox.h>

@@ -1,0 +1,15 @@
+# poleslam_add_rooms([EXCLUDE name ...]): add_subdirectory() for every subfolder of the current
+# source folder that holds a CMakeLists.txt, in sorted order. A room adds itself by existing.
+function(poleslam_add_rooms)
+  cmake_parse_arguments(R "" "" "EXCLUDE" ${ARGN})
+  file(GLOB _rooms LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  list(SORT _rooms)
+  foreach(_room IN LISTS _rooms)
+    if(_room IN_LIST R_EXCLUDE)
+      continue()
+    endif()
+    if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_room} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_room}/CMakeLists.txt)
+      add_subdirectory(${_room})
+    endif()
+  endforeach()
+endfunction()
