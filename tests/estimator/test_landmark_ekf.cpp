@@ -22,7 +22,7 @@ TEST_CASE("H_lm matches a central-difference numerical Jacobian") {
   for (const Pose2& p : poses) {
     for (const auto& l : lms) {
       float r = 0.0f, b = 0.0f;
-      Mat2 h;
+      Mat2 h{0.0f, 0.0f, 0.0f, 0.0f};
       REQUIRE(predict_observation(p, l[0], l[1], &r, &b, &h));
       const double eps = 1e-6;
       double rp, bp, rm, bm;
@@ -48,7 +48,7 @@ TEST_CASE("invert_observation inverts predict_observation and G inverts H") {
   Mat2 g;
   invert_observation(p, 4.0f, -0.6f, &lx, &ly, &g);
   float r = 0.0f, b = 0.0f;
-  Mat2 h;
+  Mat2 h{0.0f, 0.0f, 0.0f, 0.0f};
   REQUIRE(predict_observation(p, lx, ly, &r, &b, &h));
   CHECK(r == doctest::Approx(4.0f));
   CHECK(b == doctest::Approx(-0.6f));
@@ -66,7 +66,7 @@ TEST_CASE("EKF update equals the textbook EKF computed in double with Eigen") {
   const float sr = 0.03f, sb = 0.01f;
   const float z_r = 4.1f, z_b = 0.22f;
   float zr = 0.0f, zb = 0.0f;
-  Mat2 h;
+  Mat2 h{0.0f, 0.0f, 0.0f, 0.0f};
   REQUIRE(predict_observation(pose, mx, my, &zr, &zb, &h));
   Sym2 s = congruence(h, p);
   s.a += sr * sr;

@@ -1,0 +1,85 @@
+// cuda_backend/particle_filter_cuda.hpp: the CUDA backend of estimator::Filter.
+//
+// Plain C++ (no CUDA types): callers need neither nvcc nor the CUDA headers.
+//
+// The backend runs the estimator's own __host__ __device__ per-particle functions
+// (estimator/particle_steps.hpp) from thin kernels, with the CPU backend's step order, RNG keys
+// (seed, step, particle, stream) and resampling rules, so the same particle gets the same noise
+// on either backend. Design, kernels per step and tolerances: docs/cuda_backend.md.
+//
+// Memory: init() allocates every device buffer (two particle buffers for resampling, weights,
+// block partials, CDF/sum tree, state) and the pinned host buffer the estimate comes back
+// through, on one CUDA stream it creates. A step allocates nothing.
+// Synchronisation: update() ends with one stream synchronisation (the estimate, the resampling
+// decision and the map come back in one small device-to-host copy). predict() does not wait: its
+// estimate is copied asynchronously and collected by the next update(), or by estimate() if
+// that is called first (estimate() then waits for the GPU).
+// Errors: every CUDA call is checked; a failure returns Status::kBackendError, last_error()
+// names the call, file and line, and the filter stays failed (every later step returns
+// kBackendError) until init() succeeds again. No exceptions.
+// Threading: one thread drives a filter (as for every Filter); different filters may be used
+// from different threads.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "estimator/filter.hpp"
+#include "estimator/particle.hpp"
+#include "estimator/scan_context.hpp"
+
+namespace poleslam::cuda_backend {
+
+/// True when a CUDA device can be used (driver present, at least one device, a context can be
+/// made). Otherwise false with *why (if non-null) saying what failed.
+bool cuda_device_available(std::string* why);
+
+class ParticleFilterCuda final : public estimator::Filter {
+ public:
+  ParticleFilterCuda();
+  ~ParticleFilterCuda() override;
+  ParticleFilterCuda(const ParticleFilterCuda&) = delete;
+  ParticleFilterCuda& operator=(const ParticleFilterCuda&) = delete;
+
+  estimator::Status init(const estimator::FilterConfig& config) override;
+  estimator::Status reset(const estimator::Pose2& pose) override;
+  estimator::Status predict(const estimator::WheelInput& input) override;
+  estimator::Status predict(const estimator::TwistInput& input) override;
+  estimator::Status update(const estimator::Scan& scan) override;
+  /// Waits for a pending predict() estimate first (see above).
+  const estimator::Estimate& estimate() const override;
+  const estimator::FilterStats& stats() const override { return stats_; }
+  const estimator::FilterConfig& config() const override { return config_; }
+  const char* backend_name() const override { return "cuda"; }
+
+  /// "" when no CUDA call has failed, else "<call> failed: <cuda error> (file:line)".
+  const char* last_error() const { return last_error_; }
+
+  /// Diagnostics and tests: copies the first `count` particles / normalised weights to the
+  /// host (waits for the GPU). @return kOk, kNotInitialized, kInvalidArgument (count out of
+  /// range, null out) or kBackendError.
+  estimator::Status download_particles(estimator::Particle* out, int32_t count) const;
+  estimator::Status download_weights(double* out, int32_t count) const;
+
+ private:
+  struct Device;  // device pointers, stream and pinned buffers (CUDA types stay in the .cpp)
+
+  estimator::Status fail(int code, const char* call, const char* file, int line) const;
+  estimator::Status collect(bool full) const;
+  void release();
+
+  estimator::FilterConfig config_;
+  estimator::UpdateParams params_{};
+  bool initialized_ = false;
+  mutable bool failed_ = false;
+  mutable bool pending_predict_ = false;
+  uint64_t step_ = 0;
+  uint32_t scan_index_ = 0;
+  uint64_t pending_stamp_us_ = 0;
+  Device* dev_ = nullptr;
+  mutable estimator::Estimate estimate_{};
+  estimator::FilterStats stats_{};
+  mutable char last_error_[256] = {};
+};
+
+}  // namespace poleslam::cuda_backend

@@ -1,0 +1,5 @@
+# CUDA backend tests (added only when CUDA is built). Without a GPU the GPU cases call
+# request_skip() and the executable exits 77 (ctest: Skipped).
+poleslam_add_test(NAME test_cuda_filter SOURCES test_cuda_filter.cpp
+  LIBS poleslam_cuda poleslam_estimator LABELS cuda)
+target_include_directories(test_cuda_filter PRIVATE ${PROJECT_SOURCE_DIR}/platform/bench)
