@@ -16,7 +16,9 @@ void request_skip(const char* why) {
   g_skip_reason = why;
   std::fprintf(stderr, "skip requested: %s\n", why);
 }
-const char* skip_reason() { return g_skip_reason; }
+const char* skip_reason() {
+  return g_skip_reason;
+}
 }  // namespace poleslam::test
 
 int main(int argc, char** argv) {

@@ -1,25 +1,29 @@
 #include <cmath>
 
-#include "estimator/config.hpp"
 #include "estimator/capacity.hpp"
+#include "estimator/config.hpp"
 
 namespace poleslam::estimator {
 namespace {
 
-bool finite_positive(float v) { return std::isfinite(v) && v > 0.0f; }
-bool finite_non_negative(float v) { return std::isfinite(v) && v >= 0.0f; }
+bool finite_positive(float v) {
+  return std::isfinite(v) && v > 0.0f;
+}
+bool finite_non_negative(float v) {
+  return std::isfinite(v) && v >= 0.0f;
+}
 
 }  // namespace
 
 Status validate(const FilterConfig& c, const char** why) {
   const char* dummy = nullptr;
   const char** w = (why != nullptr) ? why : &dummy;
-#define PS_CHECK(cond, msg) \
-  do {                      \
-    if (!(cond)) {          \
-      *w = msg;             \
+#define PS_CHECK(cond, msg)            \
+  do {                                 \
+    if (!(cond)) {                     \
+      *w = msg;                        \
       return Status::kInvalidArgument; \
-    }                       \
+    }                                  \
   } while (0)
   PS_CHECK(c.mode == Mode::kThesis || c.mode == Mode::kFastSlam1, "mode: unknown");
   PS_CHECK(c.particles >= 1 && c.particles <= kMaxParticles, "particles: must be 1..4194304");
@@ -43,12 +47,14 @@ Status validate(const FilterConfig& c, const char** why) {
   PS_CHECK(finite_non_negative(s.min_range_m), "sensor.min_range_m: must be >= 0");
   PS_CHECK(finite_positive(s.max_range_m) && s.max_range_m > s.min_range_m,
            "sensor.max_range_m: must be > min_range_m");
-  PS_CHECK(finite_positive(s.fov_rad) && s.fov_rad <= 6.2832f, "sensor.fov_rad: must be in (0, 2pi]");
+  PS_CHECK(finite_positive(s.fov_rad) && s.fov_rad <= 6.2832f,
+           "sensor.fov_rad: must be in (0, 2pi]");
   PS_CHECK(finite_non_negative(s.view_margin_m) && finite_non_negative(s.view_margin_rad),
            "sensor.view_margin: must be >= 0");
   const ThesisParams& t = c.thesis;
   PS_CHECK(finite_positive(t.association_gate_m), "thesis.association_gate_m: must be > 0");
-  PS_CHECK(finite_positive(t.weight_sigma_bearing_rad), "thesis.weight_sigma_bearing_rad: must be > 0");
+  PS_CHECK(finite_positive(t.weight_sigma_bearing_rad),
+           "thesis.weight_sigma_bearing_rad: must be > 0");
   PS_CHECK(finite_positive(t.weight_sigma_range_m), "thesis.weight_sigma_range_m: must be > 0");
   PS_CHECK(t.prune_min_seen >= 0 && t.prune_after_steps >= 0, "thesis.prune_*: must be >= 0");
   const FastSlamParams& f = c.fastslam;
@@ -56,16 +62,17 @@ Status validate(const FilterConfig& c, const char** why) {
   PS_CHECK(std::isfinite(f.new_landmark_mahalanobis2) &&
                f.new_landmark_mahalanobis2 >= f.gate_mahalanobis2,
            "fastslam.new_landmark_mahalanobis2: must be >= gate_mahalanobis2");
-  PS_CHECK(std::isfinite(f.new_landmark_log_likelihood) && std::isfinite(f.unmatched_log_likelihood),
-           "fastslam.*_log_likelihood: not finite");
+  PS_CHECK(
+      std::isfinite(f.new_landmark_log_likelihood) && std::isfinite(f.unmatched_log_likelihood),
+      "fastslam.*_log_likelihood: not finite");
   PS_CHECK(f.confirm_seen >= 1 && f.tentative_max_misses >= 1 && f.confirmed_max_misses >= 1,
            "fastslam.confirm_seen / *_max_misses: must be >= 1");
   PS_CHECK(std::isfinite(f.resample_neff_ratio) && f.resample_neff_ratio >= 0.0f &&
                f.resample_neff_ratio <= 1.0f,
            "fastslam.resample_neff_ratio: must be in [0, 1]");
-  PS_CHECK(c.map_full == MapFullPolicy::kDropObservation ||
-               c.map_full == MapFullPolicy::kReplaceWeakest,
-           "map_full: unknown policy");
+  PS_CHECK(
+      c.map_full == MapFullPolicy::kDropObservation || c.map_full == MapFullPolicy::kReplaceWeakest,
+      "map_full: unknown policy");
 #undef PS_CHECK
   *w = nullptr;
   return Status::kOk;

@@ -115,8 +115,8 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   pstats_.reset(new (std::nothrow) ParticleUpdateStats[m]);
   blocks_.reset(new (std::nothrow) Block[block_count_]);
   tree_.reset(config.mode == Mode::kThesis ? new (std::nothrow) double[2 * tree_n2_ - 1] : nullptr);
-  if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !weights_ || !indices_ || !pstats_ || !blocks_ ||
-      (config.mode == Mode::kThesis && !tree_)) {
+  if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !weights_ || !indices_ || !pstats_ ||
+      !blocks_ || (config.mode == Mode::kThesis && !tree_)) {
     return Status::kOutOfMemory;
   }
   if (!pool_.init(config.threads)) return Status::kBackendError;
@@ -160,7 +160,8 @@ Status ParticleFilterCpu::run_motion(uint64_t stamp_us, Motion motion) {
   ++step_;
   auto body = [&](int32_t b, int32_t e) {
     for (int32_t i = b; i < e; ++i) {
-      motion(&particles_[i], RngKey{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion});
+      motion(&particles_[i],
+             RngKey{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion});
     }
   };
   pool_.for_ranges(config_.particles, body);
@@ -302,8 +303,9 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   estimate_dirty_ = false;
   publish_map();
 
-  const double ratio =
-      config_.mode == Mode::kThesis ? 0.5 : static_cast<double>(config_.fastslam.resample_neff_ratio);
+  const double ratio = config_.mode == Mode::kThesis
+                           ? 0.5
+                           : static_cast<double>(config_.fastslam.resample_neff_ratio);
   estimate_.resampled = estimate_.neff < ratio * m;
   if (estimate_.resampled) resample();
   stats_.updates++;
@@ -403,7 +405,8 @@ void ParticleFilterCpu::compute_estimate() {
         const double w = weights_[i];
         const double dx = particles_[i].pose.x_m - mx;
         const double dy = particles_[i].pose.y_m - my;
-        const double dt = wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
+        const double dt =
+            wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
         bk.cxx += w * dx * dx;
         bk.cxy += w * dx * dy;
         bk.cxt += w * dx * dt;

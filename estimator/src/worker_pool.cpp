@@ -2,7 +2,9 @@
 
 namespace poleslam::estimator {
 
-WorkerPool::~WorkerPool() { stop(); }
+WorkerPool::~WorkerPool() {
+  stop();
+}
 
 void WorkerPool::stop() {
   if (!workers_) return;

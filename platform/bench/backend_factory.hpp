@@ -13,7 +13,8 @@
 namespace poleslam::bench {
 
 /// @return the filter, or nullptr with *why (unknown name, CUDA not built, no GPU present).
-inline std::unique_ptr<estimator::Filter> make_filter(const std::string& backend, std::string* why) {
+inline std::unique_ptr<estimator::Filter> make_filter(const std::string& backend,
+                                                      std::string* why) {
   if (backend == "cpu") return std::make_unique<estimator::ParticleFilterCpu>();
   if (backend == "cuda") {
 #if defined(POLESLAM_HAVE_CUDA_BACKEND)

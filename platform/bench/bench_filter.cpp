@@ -57,7 +57,8 @@ bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
   out->threads = config.threads;
   out->steps = static_cast<int32_t>(us.size());
   out->median_step_us = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
-  out->p99_step_us = sorted.empty() ? 0.0 : sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+  out->p99_step_us =
+      sorted.empty() ? 0.0 : sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
   double sum = 0.0;
   for (double v : us) sum += v;
   out->mean_step_us = us.empty() ? 0.0 : sum / static_cast<double>(us.size());

@@ -18,7 +18,7 @@ struct BenchResult {
   /// with threads = 1, and stays meaningful when other processes compete for the cores.
   double median_cpu_us = 0.0;
   double mean_observations = 0.0;
-  double mean_landmarks = 0.0;   ///< landmarks in the best particle's map during timing
+  double mean_landmarks = 0.0;  ///< landmarks in the best particle's map during timing
   uint64_t resamples = 0;
 };
 

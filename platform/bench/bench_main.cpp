@@ -22,7 +22,8 @@ bool parse_list(const char* s, std::vector<long>* out) {
   size_t pos = 0;
   while (pos <= str.size()) {
     const size_t comma = str.find(',', pos);
-    const std::string item = str.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    const std::string item =
+        str.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     char* end = nullptr;
     const long v = std::strtol(item.c_str(), &end, 10);
     if (item.empty() || *end != '\0' || v <= 0) return false;
@@ -58,7 +59,8 @@ int main(int argc, char** argv) {
       ++i;
     } else if (std::strcmp(a, "--threads") == 0 && v && parse_list(v, &threads)) {
       ++i;
-    } else if (std::strcmp(a, "--mode") == 0 && v && (std::strcmp(v, "thesis") == 0 || std::strcmp(v, "fastslam1") == 0)) {
+    } else if (std::strcmp(a, "--mode") == 0 && v &&
+               (std::strcmp(v, "thesis") == 0 || std::strcmp(v, "fastslam1") == 0)) {
       mode = v;
       ++i;
     } else if (std::strcmp(a, "--backend") == 0 && v) {
@@ -101,7 +103,8 @@ int main(int argc, char** argv) {
       }
       std::printf(
           "{\"particles\":%ld,\"mode\":\"%s\",\"backend\":\"%s\",\"threads\":%ld,\"steps\":%d,"
-          "\"median_step_us\":%.2f,\"p99_step_us\":%.2f,\"mean_step_us\":%.2f,\"median_cpu_us\":%.2f,"
+          "\"median_step_us\":%.2f,\"p99_step_us\":%.2f,\"mean_step_us\":%.2f,\"median_cpu_us\":%."
+          "2f,"
           "\"mean_observations\":%.2f,\"mean_landmarks\":%.2f,\"resamples\":%llu}\n",
           m, mode.c_str(), filter->backend_name(), t, r.steps, r.median_step_us, r.p99_step_us,
           r.mean_step_us, r.median_cpu_us, r.mean_observations, r.mean_landmarks,
@@ -114,9 +117,8 @@ int main(int argc, char** argv) {
               "threads", "median_us", "p99_us", "cpu_us", "obs", "lm");
   for (const Row& row : rows) {
     std::printf("%-10ld %-9s %-7s %-8ld %12.1f %12.1f %12.1f %6.2f %6.2f\n", row.particles,
-                mode.c_str(), backend.c_str(), row.threads, row.r.median_step_us,
-                row.r.p99_step_us, row.r.median_cpu_us, row.r.mean_observations,
-                row.r.mean_landmarks);
+                mode.c_str(), backend.c_str(), row.threads, row.r.median_step_us, row.r.p99_step_us,
+                row.r.median_cpu_us, row.r.mean_observations, row.r.mean_landmarks);
   }
   return 0;
 }

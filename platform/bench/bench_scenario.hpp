@@ -52,16 +52,18 @@ inline Scenario make_ring_scenario(int32_t timed_steps, int32_t observations = 8
     ScenarioStep& st = sc.steps[static_cast<size_t>(i)];
     const double ds = speed * dt, dth = omega * dt;
     st.wheels.stamp_us = static_cast<uint64_t>(i + 1) * 100000u;
-    st.wheels.left_rad = static_cast<float>((ds - 0.5 * track * dth) / wheel_r * (1.0 + 0.01 * normal()));
-    st.wheels.right_rad = static_cast<float>((ds + 0.5 * track * dth) / wheel_r * (1.0 + 0.01 * normal()));
+    st.wheels.left_rad =
+        static_cast<float>((ds - 0.5 * track * dth) / wheel_r * (1.0 + 0.01 * normal()));
+    st.wheels.right_rad =
+        static_cast<float>((ds + 0.5 * track * dth) / wheel_r * (1.0 + 0.01 * normal()));
     const double a = -0.5 * kPi + (i + 1) * omega * dt;  // angle on the path circle
     const double x = path_r * std::cos(a), y = path_r * std::sin(a), th = a + 0.5 * kPi;
     // The nearest `observations` landmarks inside the forward half plane.
     double best_r[estimator::kMaxObservations];
     double best_b[estimator::kMaxObservations];
     int32_t n = 0;
-    const int32_t want = observations < estimator::kMaxObservations ? observations
-                                                                     : estimator::kMaxObservations;
+    const int32_t want =
+        observations < estimator::kMaxObservations ? observations : estimator::kMaxObservations;
     for (int32_t k = 0; k < landmarks; ++k) {
       const double la = 2.0 * kPi * k / landmarks;
       const double dx = ring_r * std::cos(la) - x, dy = ring_r * std::sin(la) - y;

@@ -23,10 +23,12 @@ int run(int argc, char** argv) {
   uint64_t seed = 1;
   bool json = false;
   app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")->check(CLI::IsMember({"thesis", "fastslam1"}));
+  app.add_option("--mode", mode_text, "thesis | fastslam1")
+      ->check(CLI::IsMember({"thesis", "fastslam1"}));
   app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  app.add_option("--steps", steps, "timed steps after the warm-up lap")->check(CLI::Range(1, 1000000));
+  app.add_option("--steps", steps, "timed steps after the warm-up lap")
+      ->check(CLI::Range(1, 1000000));
   app.add_option("--seed", seed, "filter seed");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
   try {
@@ -47,10 +49,11 @@ int run(int argc, char** argv) {
   bench::BenchResult r;
   const char* err = nullptr;
   if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
-  std::printf("%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step, "
-              "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
-              mode_text.c_str(), particles, filter->backend_name(), threads, r.median_step_us,
-              r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations, r.mean_landmarks);
+  std::printf(
+      "%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step, "
+      "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
+      mode_text.c_str(), particles, filter->backend_name(), threads, r.median_step_us,
+      r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations, r.mean_landmarks);
   if (json) {
     nlohmann::json j;
     j["particles"] = particles;

@@ -26,11 +26,14 @@ int run(int argc, char** argv) {
   std::vector<std::string> params;
   app.add_option("LOG", log_file, "log file")->required();
   app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")->check(CLI::IsMember({"thesis", "fastslam1"}));
+  app.add_option("--mode", mode_text, "thesis | fastslam1")
+      ->check(CLI::IsMember({"thesis", "fastslam1"}));
   app.add_option("--seed", seed, "filter seed");
   app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  app.add_option("--param", params, "override a filter parameter NAME=VALUE (repeatable; wins over the log's param lines)");
+  app.add_option(
+      "--param", params,
+      "override a filter parameter NAME=VALUE (repeatable; wins over the log's param lines)");
   app.add_option("--plot", plot_file, "write truth, estimate and map as SVG");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
   try {
@@ -69,9 +72,9 @@ int run(int argc, char** argv) {
       truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
     } else if (r.type == logio::RecordType::kTruth && !have_truth) {
       have_truth = true;
-      cfg.initial_pose = estimator::Pose2{static_cast<float>(r.truth.x_m),
-                                          static_cast<float>(r.truth.y_m),
-                                          static_cast<float>(r.truth.theta_rad)};
+      cfg.initial_pose =
+          estimator::Pose2{static_cast<float>(r.truth.x_m), static_cast<float>(r.truth.y_m),
+                           static_cast<float>(r.truth.theta_rad)};
     }
   }
   if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
@@ -98,7 +101,8 @@ int run(int argc, char** argv) {
         runner.on_scan(r.scan);
         break;
       case logio::RecordType::kTruth:
-        runner.on_truth(logio::seconds_to_us(r.truth.t_s), r.truth.x_m, r.truth.y_m, r.truth.theta_rad);
+        runner.on_truth(logio::seconds_to_us(r.truth.t_s), r.truth.x_m, r.truth.y_m,
+                        r.truth.theta_rad);
         break;
       case logio::RecordType::kLandmark:
       case logio::RecordType::kParam:

@@ -1,11 +1,11 @@
 // `poleslam sim`: the simulated robot end to end on a chosen backend, scored against truth.
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <string>
-#include <unistd.h>
 
 #include "backend_factory.hpp"
 #include "command.hpp"
@@ -30,7 +30,8 @@ int run(int argc, char** argv) {
   bool json = false;
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
   app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")->check(CLI::IsMember({"thesis", "fastslam1"}));
+  app.add_option("--mode", mode_text, "thesis | fastslam1")
+      ->check(CLI::IsMember({"thesis", "fastslam1"}));
   app.add_option("--seed", seed, "seed of the simulator and the filter");
   app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
@@ -67,9 +68,9 @@ int run(int argc, char** argv) {
   sim::SimTick tick;
   if (!simulator.next(&tick)) return fail(kCmd, "the world's path produced no motion", 1);
   // The filter starts at the first truth pose (so the map frame is the world frame).
-  cfg.initial_pose = estimator::Pose2{static_cast<float>(tick.truth_x_m),
-                                      static_cast<float>(tick.truth_y_m),
-                                      static_cast<float>(tick.truth_theta_rad)};
+  cfg.initial_pose =
+      estimator::Pose2{static_cast<float>(tick.truth_x_m), static_cast<float>(tick.truth_y_m),
+                       static_cast<float>(tick.truth_theta_rad)};
   std::string why;
   std::unique_ptr<estimator::Filter> filter = bench::make_filter(backend, &why);
   if (!filter) return fail(kCmd, why, 1);
@@ -104,7 +105,9 @@ int run(int argc, char** argv) {
   const bool progress = isatty(STDERR_FILENO) != 0;
   int last_pct = -1;
   runner.on_truth(tick.stamp_us, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
-  if (log) log->truth(logio::us_to_seconds(tick.stamp_us), tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
+  if (log)
+    log->truth(logio::us_to_seconds(tick.stamp_us), tick.truth_x_m, tick.truth_y_m,
+               tick.truth_theta_rad);
   int64_t ticks = 1;
   double driven_m = 0.0;
   while (simulator.next(&tick)) {
@@ -122,7 +125,8 @@ int run(int argc, char** argv) {
           pipeline::view_of(simulator.scan(), tick.stamp_us, reflective, valid);
       const estimator::Status st = estimator::extract_reflectors(view, refl, &scan, &rstats);
       if (st != estimator::Status::kOk && st != estimator::Status::kCapacity) {
-        return fail(kCmd, std::string("reflector extraction failed: ") + estimator::to_string(st), 1);
+        return fail(kCmd, std::string("reflector extraction failed: ") + estimator::to_string(st),
+                    1);
       }
       scan.stamp_us = tick.stamp_us;
       runner.on_scan(scan);
@@ -149,7 +153,8 @@ int run(int argc, char** argv) {
     for (const sim::Wall& w : world.walls) {
       walls.push_back(eval::PlotSegment{{w.a.x_m, w.a.y_m}, {w.b.x_m, w.b.y_m}, w.reflective});
     }
-    if (!write_plot(plot_file, "poleslam sim: " + world.name, walls, runner, *filter, truth_lm, &err)) {
+    if (!write_plot(plot_file, "poleslam sim: " + world.name, walls, runner, *filter, truth_lm,
+                    &err)) {
       return fail(kCmd, err, 1);
     }
   }

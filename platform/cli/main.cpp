@@ -17,7 +17,8 @@ Entry g_commands[kMaxCommands];
 int g_count = 0;
 
 void usage(FILE* to) {
-  std::fprintf(to, "usage: poleslam <command> [options]   (poleslam <command> --help)\n\ncommands:\n");
+  std::fprintf(to,
+               "usage: poleslam <command> [options]   (poleslam <command> --help)\n\ncommands:\n");
   for (int i = 0; i < g_count; ++i) {
     std::fprintf(to, "  %-14s %s\n", g_commands[i].name, g_commands[i].summary);
   }

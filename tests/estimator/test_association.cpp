@@ -66,7 +66,8 @@ TEST_CASE("each observation goes to its own nearby landmark") {
   CHECK(f.p.lx[0] < 3.0f);
 }
 
-TEST_CASE("two observations competing for one landmark: the closer wins, the other does not merge") {
+TEST_CASE(
+    "two observations competing for one landmark: the closer wins, the other does not merge") {
   Fixture f;
   f.add_landmark(4.0f, 0.0f, 0.01f, 5);
   Scan s;
@@ -162,9 +163,9 @@ TEST_CASE("map-full policies") {
 
 TEST_CASE("tentative landmarks that stay unseen in view are removed; confirmed ones survive") {
   Fixture f;
-  f.add_landmark(3.0f, 0.0f, 0.01f, 1);    // tentative, in view
-  f.add_landmark(2.0f, 1.0f, 0.01f, 10);   // confirmed, in view
-  f.add_landmark(-3.0f, 0.0f, 0.01f, 1);   // tentative, behind the robot: not expected
+  f.add_landmark(3.0f, 0.0f, 0.01f, 1);   // tentative, in view
+  f.add_landmark(2.0f, 1.0f, 0.01f, 10);  // confirmed, in view
+  f.add_landmark(-3.0f, 0.0f, 0.01f, 1);  // tentative, behind the robot: not expected
   Scan empty;
   empty.count = 0;
   for (int i = 0; i < f.cfg.fastslam.tentative_max_misses; ++i) f.run(empty);
@@ -210,8 +211,9 @@ TEST_CASE("thesis mode: weight follows the arccos/range Gaussian of the text") {
   const double sa = f.cfg.thesis.weight_sigma_bearing_rad;
   const double sr = f.cfg.thesis.weight_sigma_range_m;
   const double da = std::acos(std::cos(0.0) * std::cos(0.05) + std::sin(0.0) * std::sin(0.05));
-  const double expected = std::log(std::exp(-0.5 * (da / sa) * (da / sa)) / (sa * std::sqrt(2 * M_PI)) *
-                                   std::exp(-0.5 * (0.2 / sr) * (0.2 / sr)) / (sr * std::sqrt(2 * M_PI)));
+  const double expected =
+      std::log(std::exp(-0.5 * (da / sa) * (da / sa)) / (sa * std::sqrt(2 * M_PI)) *
+               std::exp(-0.5 * (0.2 / sr) * (0.2 / sr)) / (sr * std::sqrt(2 * M_PI)));
   CHECK(f.p.log_w == doctest::Approx(expected).epsilon(1e-4));
 }
 

@@ -42,7 +42,8 @@ RunResult run(ParticleFilterCpu& f, const SyntheticWorld& w, int steps, uint64_t
     REQUIRE(f.predict(s.wheels) == Status::kOk);
     REQUIRE(f.update(s.scan) == Status::kOk);
     const Estimate& e = f.estimate();
-    const double d2 = (e.pose.x_m - s.x) * (e.pose.x_m - s.x) + (e.pose.y_m - s.y) * (e.pose.y_m - s.y);
+    const double d2 =
+        (e.pose.x_m - s.x) * (e.pose.x_m - s.x) + (e.pose.y_m - s.y) * (e.pose.y_m - s.y);
     se += d2;
     r.final_err = std::sqrt(d2);
   }

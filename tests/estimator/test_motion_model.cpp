@@ -94,7 +94,8 @@ TEST_CASE("zero noise gives the deterministic motion exactly") {
   n.wheel_abs_sigma_rad = 0.0f;
   Particle p{};
   particle_reset(&p, Pose2{1.0f, 2.0f, 0.3f});
-  particle_predict_wheels(&p, 1.0f, 1.5f, g, n, Mode::kFastSlam1, RngKey{1, 1, 0, RngStream::kMotion});
+  particle_predict_wheels(&p, 1.0f, 1.5f, g, n, Mode::kFastSlam1,
+                          RngKey{1, 1, 0, RngStream::kMotion});
   float ds, dth;
   wheels_to_motion(1.0f, 1.5f, g, &ds, &dth);
   const Pose2 e = motion_arc(Pose2{1.0f, 2.0f, 0.3f}, ds, dth);

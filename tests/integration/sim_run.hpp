@@ -30,9 +30,9 @@ inline SimOutcome run_sim(const sim::WorldConfig& world, estimator::Mode mode, i
   sim::SimTick tick;
   SimOutcome out;
   if (!simulator.next(&tick)) return out;
-  cfg.initial_pose = estimator::Pose2{static_cast<float>(tick.truth_x_m),
-                                      static_cast<float>(tick.truth_y_m),
-                                      static_cast<float>(tick.truth_theta_rad)};
+  cfg.initial_pose =
+      estimator::Pose2{static_cast<float>(tick.truth_x_m), static_cast<float>(tick.truth_y_m),
+                       static_cast<float>(tick.truth_theta_rad)};
   estimator::ParticleFilterCpu filter;
   if (filter.init(cfg) != estimator::Status::kOk) return out;
   pipeline::SlamRunner runner(&filter);
@@ -44,7 +44,8 @@ inline SimOutcome run_sim(const sim::WorldConfig& world, estimator::Mode mode, i
     runner.on_odom(tick.stamp_us, tick.left_increment_rad, tick.right_increment_rad);
     runner.on_truth(tick.stamp_us, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
     if (!tick.has_scan) continue;
-    const auto view = pipeline::view_of(simulator.scan(), tick.stamp_us, reflective.data(), valid.data());
+    const auto view =
+        pipeline::view_of(simulator.scan(), tick.stamp_us, reflective.data(), valid.data());
     (void)estimator::extract_reflectors(view, refl, &scan, &rs);
     scan.stamp_us = tick.stamp_us;
     runner.on_scan(scan);

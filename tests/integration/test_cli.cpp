@@ -2,12 +2,12 @@
 // crash; --json puts one JSON object on the last line.
 #include <doctest/doctest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "test_support.hpp"
 
@@ -97,9 +97,9 @@ TEST_CASE("replay --json ends with one JSON object carrying the contract keys") 
   const size_t last = o.output.rfind('{');
   REQUIRE(last != std::string::npos);
   const std::string j = o.output.substr(last);
-  for (const char* key : {"pose_rmse_m", "pose_rmse_aligned_m", "heading_rmse_rad", "map_rmse_m",
-                          "landmarks_found", "landmarks_true", "landmarks_spurious", "steps",
-                          "mean_step_us"}) {
+  for (const char* key :
+       {"pose_rmse_m", "pose_rmse_aligned_m", "heading_rmse_rad", "map_rmse_m", "landmarks_found",
+        "landmarks_true", "landmarks_spurious", "steps", "mean_step_us"}) {
     CHECK_MESSAGE(j.find(std::string("\"") + key + "\"") != std::string::npos, key);
   }
 }
@@ -107,7 +107,8 @@ TEST_CASE("replay --json ends with one JSON object carrying the contract keys") 
 TEST_CASE("bench --json reports the contract keys") {
   const Outcome o = run("bench --particles 64 --steps 20 --json");
   REQUIRE(o.exit_code == 0);
-  for (const char* key : {"particles", "mode", "backend", "threads", "median_step_us", "p99_step_us"}) {
+  for (const char* key :
+       {"particles", "mode", "backend", "threads", "median_step_us", "p99_step_us"}) {
     CHECK_MESSAGE(o.output.find(std::string("\"") + key + "\"") != std::string::npos, key);
   }
 }

@@ -1,7 +1,8 @@
 // Golden trace ("change indication"): a short simulated log is replayed through the product
 // pipeline in both modes and every estimate is compared, digit for digit, with the committed
 // trace. Any change of output fails this test. To accept a change on purpose:
-//   POLESLAM_REGENERATE_GOLDEN=1 build/tests/test_golden   (then review and commit tests/data/golden)
+//   POLESLAM_REGENERATE_GOLDEN=1 build/tests/test_golden   (then review and commit
+//   tests/data/golden)
 #include <doctest/doctest.h>
 
 #include <cstdio>
@@ -32,9 +33,9 @@ std::string replay_trace(estimator::Mode mode) {
   bool have_start = false;
   while (reader.next(&r, &err) == logio::ReadStatus::kRecord) {
     if (r.type == logio::RecordType::kTruth && !have_start) {
-      cfg.initial_pose = estimator::Pose2{static_cast<float>(r.truth.x_m),
-                                          static_cast<float>(r.truth.y_m),
-                                          static_cast<float>(r.truth.theta_rad)};
+      cfg.initial_pose =
+          estimator::Pose2{static_cast<float>(r.truth.x_m), static_cast<float>(r.truth.y_m),
+                           static_cast<float>(r.truth.theta_rad)};
       have_start = true;
     }
     records.push_back(r);
@@ -91,5 +92,9 @@ void check_golden(estimator::Mode mode, const std::string& name) {
 
 }  // namespace
 
-TEST_CASE("golden trace: fastslam1") { check_golden(estimator::Mode::kFastSlam1, "lab_short_fastslam1.csv"); }
-TEST_CASE("golden trace: thesis") { check_golden(estimator::Mode::kThesis, "lab_short_thesis.csv"); }
+TEST_CASE("golden trace: fastslam1") {
+  check_golden(estimator::Mode::kFastSlam1, "lab_short_fastslam1.csv");
+}
+TEST_CASE("golden trace: thesis") {
+  check_golden(estimator::Mode::kThesis, "lab_short_thesis.csv");
+}

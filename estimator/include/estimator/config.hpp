@@ -24,7 +24,7 @@ enum class MapFullPolicy : uint8_t {
 
 struct RobotGeometry {
   float wheel_radius_m = 0.10f;
-  float track_width_m = 0.53f;   ///< distance between the wheel contact points
+  float track_width_m = 0.53f;  ///< distance between the wheel contact points
 };
 
 struct MotionNoise {
@@ -38,7 +38,7 @@ struct MotionNoise {
   float twist_v_rel = 0.05f;
   float twist_v_abs_mps = 0.01f;
   float twist_w_rel = 0.05f;
-  float twist_w_per_v = 0.02f;   ///< rad/s of heading noise per m/s of speed
+  float twist_w_per_v = 0.02f;  ///< rad/s of heading noise per m/s of speed
   float twist_w_abs_radps = 0.005f;
 };
 
@@ -47,9 +47,9 @@ struct SensorModel {
   /// (0.5 deg steps, 1 cm resolution) as 1.0 cm and 0.0019 rad r.m.s., inflated ~1.5x.
   float sigma_range_m = 0.015f;
   float sigma_bearing_rad = 0.003f;
-  float max_range_m = 8.0f;        ///< landmarks beyond are not expected to be seen
+  float max_range_m = 8.0f;  ///< landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
-  float fov_rad = 3.14159265f;     ///< full field of view, centred on R's x axis
+  float fov_rad = 3.14159265f;  ///< full field of view, centred on R's x axis
   /// Landmarks within this margin of the range limit or field edge are not "expected": a
   /// sighting there is not reliable enough to count a miss against the landmark.
   float view_margin_m = 0.5f;
@@ -58,32 +58,33 @@ struct SensorModel {
 
 /// Thesis mode parameters (Appendix A constants converted to SI; see docs/thesis_mode.md).
 struct ThesisParams {
-  float association_gate_m = 1.0f;   ///< Euclidean distance for "same landmark" (100 cm)
+  float association_gate_m = 1.0f;  ///< Euclidean distance for "same landmark" (100 cm)
   float weight_sigma_bearing_rad = 0.08f;
   float weight_sigma_range_m = 1.0f;
-  int32_t prune_min_seen = 100;      ///< landmarks seen fewer times than this ...
-  int32_t prune_after_steps = 50;    ///< ... and unseen this many scans are removed
+  int32_t prune_min_seen = 100;    ///< landmarks seen fewer times than this ...
+  int32_t prune_after_steps = 50;  ///< ... and unseen this many scans are removed
 };
 
 /// FastSLAM 1.0 parameters.
 struct FastSlamParams {
-  float gate_mahalanobis2 = 9.21f;       ///< chi2(2) 99%: beyond this never associate
-  float new_landmark_mahalanobis2 = 13.8f;  ///< chi2(2) 99.9%: beyond this start a landmark
-  float new_landmark_log_likelihood = -8.0f;///< log weight factor charged for a new landmark
-  float unmatched_log_likelihood = -8.0f;   ///< observation in the ambiguous band (gate..new)
-  int32_t confirm_seen = 3;        ///< seen this often = confirmed landmark (reported, kept)
-  int32_t tentative_max_misses = 3;///< tentative landmark expected but missed this often: removed
-  int32_t confirmed_max_misses = 50;///< confirmed landmark missed this many scans in a row: removed
-  float resample_neff_ratio = 0.5f;///< resample when Neff < ratio * M
+  float gate_mahalanobis2 = 9.21f;            ///< chi2(2) 99%: beyond this never associate
+  float new_landmark_mahalanobis2 = 13.8f;    ///< chi2(2) 99.9%: beyond this start a landmark
+  float new_landmark_log_likelihood = -8.0f;  ///< log weight factor charged for a new landmark
+  float unmatched_log_likelihood = -8.0f;     ///< observation in the ambiguous band (gate..new)
+  int32_t confirm_seen = 3;          ///< seen this often = confirmed landmark (reported, kept)
+  int32_t tentative_max_misses = 3;  ///< tentative landmark expected but missed this often: removed
+  int32_t confirmed_max_misses =
+      50;  ///< confirmed landmark missed this many scans in a row: removed
+  float resample_neff_ratio = 0.5f;  ///< resample when Neff < ratio * M
 };
 
 struct FilterConfig {
   Mode mode = Mode::kFastSlam1;
   int32_t particles = 1000;
   uint64_t seed = 1;
-  int32_t threads = 1;             ///< CPU worker threads (results identical for any count)
-  Pose2 initial_pose{};            ///< the thesis started at (0, 0, pi/2)
-  float initial_sigma_xy_m = 0.0f; ///< spread of the initial particle cloud
+  int32_t threads = 1;              ///< CPU worker threads (results identical for any count)
+  Pose2 initial_pose{};             ///< the thesis started at (0, 0, pi/2)
+  float initial_sigma_xy_m = 0.0f;  ///< spread of the initial particle cloud
   float initial_sigma_theta_rad = 0.0f;
   RobotGeometry geometry;
   MotionNoise motion;

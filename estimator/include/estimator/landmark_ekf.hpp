@@ -23,7 +23,9 @@ struct Mat2 {
   float m00, m01, m10, m11;
 };
 
-PS_HD_INLINE float det(const Sym2& s) { return s.a * s.c - s.b * s.b; }
+PS_HD_INLINE float det(const Sym2& s) {
+  return s.a * s.c - s.b * s.b;
+}
 
 /// Inverse of a symmetric positive-definite 2x2. @return false when singular.
 PS_HD_INLINE bool inverse(const Sym2& s, Sym2* out) {
@@ -72,8 +74,8 @@ PS_HD_INLINE bool predict_observation(const Pose2& pose, float lx, float ly, flo
 
 /// Landmark position from an observation taken at `pose`, and the Jacobian of the position
 /// w.r.t. (range, bearing): used to initialise a new landmark's covariance as G R G^T.
-PS_HD_INLINE void invert_observation(const Pose2& pose, float range_m, float bearing_rad,
-                                     float* lx, float* ly, Mat2* g) {
+PS_HD_INLINE void invert_observation(const Pose2& pose, float range_m, float bearing_rad, float* lx,
+                                     float* ly, Mat2* g) {
   const float phi = pose.theta_rad + bearing_rad;
   const float c = cosf(phi);
   const float s = sinf(phi);
@@ -93,8 +95,7 @@ PS_HD_INLINE void innovation(float z_r, float z_b, float zhat_r, float zhat_b, f
 /// innovation covariance S = H P H^T + R (already computed for gating). Joseph-free form
 /// P' = P - K S K^T, then symmetrised by construction (Sym2). @return false if S is singular.
 PS_HD_INLINE void ekf_update_with_inverse(float* mx, float* my, Sym2* p, const Mat2& h,
-                                          const Sym2& s, const Sym2& s_inv, float nu_r,
-                                          float nu_b);
+                                          const Sym2& s, const Sym2& s_inv, float nu_r, float nu_b);
 
 PS_HD_INLINE bool ekf_update(float* mx, float* my, Sym2* p, const Mat2& h, const Sym2& s,
                              float nu_r, float nu_b) {

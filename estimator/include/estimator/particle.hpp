@@ -17,17 +17,17 @@ namespace poleslam::estimator {
 
 struct Particle {
   Pose2 pose;
-  float log_w;                      ///< log weight, relative (max over particles kept near 0)
-  int32_t n;                        ///< landmarks in use: slots [0, n)
-  float lx[kMaxLandmarks];          ///< landmark mean, world frame [m]
+  float log_w;              ///< log weight, relative (max over particles kept near 0)
+  int32_t n;                ///< landmarks in use: slots [0, n)
+  float lx[kMaxLandmarks];  ///< landmark mean, world frame [m]
   float ly[kMaxLandmarks];
-  float pxx[kMaxLandmarks];         ///< landmark covariance [m^2] (fastslam1; 0 in thesis mode)
+  float pxx[kMaxLandmarks];  ///< landmark covariance [m^2] (fastslam1; 0 in thesis mode)
   float pxy[kMaxLandmarks];
   float pyy[kMaxLandmarks];
-  int32_t seen[kMaxLandmarks];      ///< number of sightings
-  int32_t misses[kMaxLandmarks];    ///< consecutive scans expected in view but not seen
-  uint32_t last_seen[kMaxLandmarks];///< scan index of the latest sighting
-  int32_t id[kMaxLandmarks];        ///< known id (data sets with ids) or -1
+  int32_t seen[kMaxLandmarks];        ///< number of sightings
+  int32_t misses[kMaxLandmarks];      ///< consecutive scans expected in view but not seen
+  uint32_t last_seen[kMaxLandmarks];  ///< scan index of the latest sighting
+  int32_t id[kMaxLandmarks];          ///< known id (data sets with ids) or -1
 };
 
 static_assert(std::is_trivially_copyable<Particle>::value, "particles are copied as bytes");

@@ -57,7 +57,7 @@ class ParticleFilterCpu final : public Filter {
   FilterConfig config_;
   UpdateParams params_{};
   bool initialized_ = false;
-  uint64_t step_ = 0;          ///< RNG step counter: one per predict/update call
+  uint64_t step_ = 0;  ///< RNG step counter: one per predict/update call
   uint32_t scan_index_ = 0;
   std::unique_ptr<Particle[]> buf_a_;
   Particle* particles_ = nullptr;

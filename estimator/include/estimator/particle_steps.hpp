@@ -33,7 +33,8 @@ PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float rig
   float ds;
   float dth;
   wheels_to_motion(l, r, g, &ds, &dth);
-  p->pose = (mode == Mode::kThesis) ? motion_thesis(p->pose, ds, dth) : motion_arc(p->pose, ds, dth);
+  p->pose =
+      (mode == Mode::kThesis) ? motion_thesis(p->pose, ds, dth) : motion_arc(p->pose, ds, dth);
 }
 
 /// Samples the particle's new pose from a body twist held for dt.
@@ -206,8 +207,8 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
       if ((by_id || d2 < u.gate_d2) && pairs < kMaxPairs) {
         // Pairs stay where they are; an index list is kept sorted by d2 (ties keep discovery
         // order: deterministic).
-        pair[pairs] = Pair{d2, nr, nb, det(sm), h, sm, si, static_cast<uint8_t>(j),
-                           static_cast<uint8_t>(k)};
+        pair[pairs] =
+            Pair{d2, nr, nb, det(sm), h, sm, si, static_cast<uint8_t>(j), static_cast<uint8_t>(k)};
         int32_t at = pairs;
         while (at > 0 && pair[order[at - 1]].d2 > d2) {
           order[at] = order[at - 1];

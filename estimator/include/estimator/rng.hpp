@@ -35,8 +35,8 @@ PS_HD_INLINE r123::Philox4x32::ctr_type rng_block(const RngKey& k, uint32_t bloc
   r123::Philox4x32::ctr_type ctr = {{static_cast<uint32_t>(k.step),
                                      static_cast<uint32_t>(k.step >> 32), k.particle,
                                      (static_cast<uint32_t>(k.stream) << 24) ^ block}};
-  r123::Philox4x32::key_type key = {{static_cast<uint32_t>(k.seed),
-                                     static_cast<uint32_t>(k.seed >> 32)}};
+  r123::Philox4x32::key_type key = {
+      {static_cast<uint32_t>(k.seed), static_cast<uint32_t>(k.seed >> 32)}};
   return gen(ctr, key);
 }
 

@@ -10,10 +10,10 @@ namespace poleslam::estimator {
 
 struct ScanContext {
   int32_t count = 0;
-  uint32_t scan_index = 0;             ///< 1-based count of updates since init/reset
+  uint32_t scan_index = 0;  ///< 1-based count of updates since init/reset
   float range_m[kMaxObservations];
   float bearing_rad[kMaxObservations];
-  float cx_m[kMaxObservations];        ///< observation in the robot frame, Cartesian
+  float cx_m[kMaxObservations];  ///< observation in the robot frame, Cartesian
   float cy_m[kMaxObservations];
   int32_t known_id[kMaxObservations];
 };
@@ -24,10 +24,10 @@ struct UpdateParams {
   float sigma_bearing_rad;
   float min_range_m;
   float max_range_m;
-  float half_fov_rad;                  ///< fov/2: predictions outside are not "simulated" (thesis)
-  float cos_half_fov_exact;            ///< cos(fov/2), -1 for a full circle
-  float cos_half_fov;                  ///< cos(fov/2 - margin) for the "expected in view" test
-  float view_margin_m;                 ///< landmarks this close to the range limit are not missed
+  float half_fov_rad;        ///< fov/2: predictions outside are not "simulated" (thesis)
+  float cos_half_fov_exact;  ///< cos(fov/2), -1 for a full circle
+  float cos_half_fov;        ///< cos(fov/2 - margin) for the "expected in view" test
+  float view_margin_m;       ///< landmarks this close to the range limit are not missed
   // fastslam1
   float gate_d2;
   float new_d2;
@@ -43,7 +43,7 @@ struct UpdateParams {
   float thesis_sigma_range_m;
   int32_t thesis_prune_min_seen;
   int32_t thesis_prune_after;
-  float thesis_log_norm;               ///< log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi))
+  float thesis_log_norm;  ///< log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi))
 };
 
 /// Per-particle counters of one update (summed by the host in particle order).

@@ -16,13 +16,13 @@ namespace poleslam::estimator {
 struct Pose2 {
   float x_m = 0.0f;
   float y_m = 0.0f;
-  float theta_rad = 0.0f;   ///< wrapped to (-pi, pi]
+  float theta_rad = 0.0f;  ///< wrapped to (-pi, pi]
 };
 
 /// Wheel rotation increments since the previous input (encoders, after the gear ratio).
 struct WheelInput {
   uint64_t stamp_us = 0;
-  float left_rad = 0.0f;    ///< positive = wheel drives the robot forward
+  float left_rad = 0.0f;  ///< positive = wheel drives the robot forward
   float right_rad = 0.0f;
 };
 
@@ -31,14 +31,14 @@ struct TwistInput {
   uint64_t stamp_us = 0;
   float v_mps = 0.0f;
   float omega_radps = 0.0f;
-  float dt_s = 0.0f;        ///< > 0
+  float dt_s = 0.0f;  ///< > 0
 };
 
 /// One pole seen from the robot centre.
 struct Observation {
-  float range_m = 0.0f;     ///< > 0, from the origin of R
-  float bearing_rad = 0.0f; ///< from R's x axis, CCW positive
-  int32_t known_id = -1;    ///< landmark id when the data set provides one, else -1
+  float range_m = 0.0f;      ///< > 0, from the origin of R
+  float bearing_rad = 0.0f;  ///< from R's x axis, CCW positive
+  int32_t known_id = -1;     ///< landmark id when the data set provides one, else -1
 };
 
 /// All poles of one scan (one instant). Fixed capacity; `count` <= kMaxObservations.
@@ -54,19 +54,19 @@ struct MapLandmark {
   float y_m = 0.0f;
   float cov_xx = 0.0f, cov_xy = 0.0f, cov_yy = 0.0f;  ///< m^2 (fastslam1); 0 in thesis mode
   int32_t seen_count = 0;
-  int32_t id = -1;          ///< known id if the data set gave one, else -1
+  int32_t id = -1;  ///< known id if the data set gave one, else -1
 };
 
 /// The filter's answer after a step.
 struct Estimate {
   uint64_t stamp_us = 0;
-  Pose2 pose;               ///< weighted mean (circular mean for theta)
-  double cov[3][3] = {};    ///< weighted particle covariance of (x, y, theta) [m^2, m rad, rad^2]
-  double neff = 0.0;        ///< effective sample size before any resampling of this step
-  bool resampled = false;   ///< this step resampled
+  Pose2 pose;              ///< weighted mean (circular mean for theta)
+  double cov[3][3] = {};   ///< weighted particle covariance of (x, y, theta) [m^2, m rad, rad^2]
+  double neff = 0.0;       ///< effective sample size before any resampling of this step
+  bool resampled = false;  ///< this step resampled
   int32_t best_particle = 0;
-  int32_t landmark_count = 0;          ///< landmarks in the best particle's map
-  MapLandmark map[kMaxLandmarks];      ///< first landmark_count entries valid
+  int32_t landmark_count = 0;      ///< landmarks in the best particle's map
+  MapLandmark map[kMaxLandmarks];  ///< first landmark_count entries valid
 };
 
 }  // namespace poleslam::estimator

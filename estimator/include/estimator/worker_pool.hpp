@@ -32,7 +32,8 @@ class WorkerPool {
   /// Convenience: f(begin, end) for any callable, without std::function (no allocation).
   template <typename F>
   void for_ranges(int32_t n, F& f) {
-    run(n, [](void* c, int32_t b, int32_t e) { (*static_cast<F*>(c))(b, e); }, &f);
+    run(
+        n, [](void* c, int32_t b, int32_t e) { (*static_cast<F*>(c))(b, e); }, &f);
   }
 
  private:

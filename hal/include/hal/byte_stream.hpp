@@ -34,7 +34,11 @@ class ByteStream {
 };
 
 /// Converts a negative `read()` result back into its Status.
-constexpr Status read_error(int32_t n) { return static_cast<Status>(-n); }
-constexpr int32_t read_error_code(Status s) { return -static_cast<int32_t>(s); }
+constexpr Status read_error(int32_t n) {
+  return static_cast<Status>(-n);
+}
+constexpr int32_t read_error_code(Status s) {
+  return -static_cast<int32_t>(s);
+}
 
 }  // namespace poleslam::hal

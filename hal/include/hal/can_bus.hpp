@@ -14,10 +14,10 @@ struct CanFrame {
   static constexpr uint32_t kErrorFlag = 0x20000000u;     ///< error frame (id holds error class)
   static constexpr uint32_t kIdMask = 0x1FFFFFFFu;
 
-  uint32_t id = 0;          ///< identifier plus the flags above
-  uint8_t dlc = 0;          ///< data length 0..8
+  uint32_t id = 0;  ///< identifier plus the flags above
+  uint8_t dlc = 0;  ///< data length 0..8
   uint8_t data[8] = {};
-  uint64_t stamp_us = 0;    ///< host monotonic receive time (kernel stamp where available)
+  uint64_t stamp_us = 0;  ///< host monotonic receive time (kernel stamp where available)
 
   uint32_t raw_id() const { return id & kIdMask; }
   bool is_error() const { return (id & kErrorFlag) != 0; }
@@ -27,11 +27,16 @@ enum class CanBusState : uint8_t { kStopped, kErrorActive, kErrorWarning, kError
 
 constexpr const char* to_string(CanBusState s) {
   switch (s) {
-    case CanBusState::kStopped: return "stopped";
-    case CanBusState::kErrorActive: return "error_active";
-    case CanBusState::kErrorWarning: return "error_warning";
-    case CanBusState::kErrorPassive: return "error_passive";
-    case CanBusState::kBusOff: return "bus_off";
+    case CanBusState::kStopped:
+      return "stopped";
+    case CanBusState::kErrorActive:
+      return "error_active";
+    case CanBusState::kErrorWarning:
+      return "error_warning";
+    case CanBusState::kErrorPassive:
+      return "error_passive";
+    case CanBusState::kBusOff:
+      return "bus_off";
   }
   return "unknown";
 }
@@ -60,9 +65,9 @@ constexpr uint8_t kCrtlActive = 0x40;
 struct CanBusStats {
   uint64_t rx_frames = 0;
   uint64_t tx_frames = 0;
-  uint64_t rx_errors = 0;      ///< error frames / failed reads
+  uint64_t rx_errors = 0;  ///< error frames / failed reads
   uint64_t tx_errors = 0;
-  uint64_t rx_overruns = 0;    ///< frames the kernel or transport dropped
+  uint64_t rx_overruns = 0;  ///< frames the kernel or transport dropped
   uint64_t bus_off_events = 0;
 };
 
@@ -97,8 +102,9 @@ class CanBus {
   /// Sends one frame, waiting at most `timeout_us` for room. @return kOk, kTimeout, kBusOff,
   /// kIoError, or kDisconnected when a connection-oriented substitute transport lost its peer.
   virtual Status send(const CanFrame& frame, uint32_t timeout_us) = 0;
-  /// Receives one frame (stamped) within `timeout_us`. @return kOk, kTimeout, kDisconnected, kIoError.
-  /// Error frames are delivered too (is_error()), so the caller sees bus trouble in order.
+  /// Receives one frame (stamped) within `timeout_us`. @return kOk, kTimeout, kDisconnected,
+  /// kIoError. Error frames are delivered too (is_error()), so the caller sees bus trouble in
+  /// order.
   virtual Status receive(CanFrame* out, uint32_t timeout_us) = 0;
   virtual CanBusState state() const = 0;
   virtual CanBusStats stats() const = 0;

@@ -11,11 +11,11 @@ namespace poleslam::hal {
 /// Health counters every scanner driver keeps (the daemon logs and publishes them).
 struct ScannerStats {
   uint64_t scans_ok = 0;
-  uint64_t scans_dropped = 0;        ///< gaps in the device scan counter
-  uint64_t telegrams_rejected = 0;   ///< checksum / decode failures
-  uint64_t bytes_discarded = 0;      ///< framing garbage
+  uint64_t scans_dropped = 0;       ///< gaps in the device scan counter
+  uint64_t telegrams_rejected = 0;  ///< checksum / decode failures
+  uint64_t bytes_discarded = 0;     ///< framing garbage
   uint64_t reconnects = 0;
-  uint64_t watchdog_trips = 0;       ///< device silent longer than the configured limit
+  uint64_t watchdog_trips = 0;  ///< device silent longer than the configured limit
 };
 
 /// Scanner. poll() is called from one thread; it never blocks longer than timeout_us.

@@ -15,7 +15,7 @@ struct WheelIncrement {
   uint64_t stamp_us = 0;
   double left_rad = 0.0;
   double right_rad = 0.0;
-  double dt_s = 0.0;         ///< time covered by this increment (device or host time)
+  double dt_s = 0.0;  ///< time covered by this increment (device or host time)
 };
 
 /// Wheel encoder pair. poll() is called from one thread.

@@ -74,8 +74,8 @@ void SlamRunner::finish() {
 estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
                                uint8_t* valid) {
   estimator::RawScanView v;
-  const uint32_t n = frame.beam_count <= hal::ScanFrame::kMaxBeams ? frame.beam_count
-                                                                   : hal::ScanFrame::kMaxBeams;
+  const uint32_t n =
+      frame.beam_count <= hal::ScanFrame::kMaxBeams ? frame.beam_count : hal::ScanFrame::kMaxBeams;
   for (uint32_t i = 0; i < n; ++i) {
     valid[i] = (frame.flags[i] & hal::kBeamValid) != 0;
     reflective[i] = valid[i] && (frame.flags[i] & hal::kBeamReflective) != 0;

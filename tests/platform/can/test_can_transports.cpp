@@ -250,7 +250,7 @@ TEST_CASE("seqpacket substitute: concurrent sender and receiver threads keep ord
 TEST_CASE("UDP transport on 127.0.0.1: both directions, wire bytes, wrong sizes, strangers") {
   UdpCanBus a, b;
   UdpCanConfig ca;
-  ca.peer_port = 9;  // placeholder until b's port is known
+  ca.peer_port = 9;  // the discard port until b's own port is known
   REQUIRE(a.open(ca) == Status::kOk);
   REQUIRE(a.local_port() != 0);
   UdpCanConfig cb;

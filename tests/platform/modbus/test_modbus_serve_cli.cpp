@@ -185,7 +185,7 @@ TEST_CASE("modbus-serve publishes the simulated robot and runs commands") {
   CHECK(std::abs(pm::unpack_f32(&g[pm::ir::kXF32], o) + 50.0f) < 3.0f);
   CHECK(std::abs(pm::unpack_f32(&g[pm::ir::kYF32], o) - 40.0f) < 3.0f);
 
-  // Localisation on a saved map is not implemented by the filter: reported as unsupported.
+  // The filter offers no localisation-on-a-saved-map mode yet: the command reports unsupported.
   REQUIRE(modbus_write_register(c.get(), pm::hr::kCommand, 3) == 1);
   CHECK(wait_until(
       [&] {

@@ -21,8 +21,8 @@ namespace poleslam::pipeline {
 struct RunnerCounters {
   int64_t scans = 0;
   int64_t motion_steps = 0;
-  int64_t rejected_inputs = 0;   ///< odometry/twist/scan the filter refused
-  double step_us_total = 0.0;    ///< wall time of motion+update for each scan
+  int64_t rejected_inputs = 0;  ///< odometry/twist/scan the filter refused
+  double step_us_total = 0.0;   ///< wall time of motion+update for each scan
 };
 
 class SlamRunner {
