@@ -26,7 +26,7 @@ option(POLESLAM_CORE_ONLY
 set(POLESLAM_WITH_CUDA "AUTO" CACHE STRING "Build the CUDA backend: ON, OFF or AUTO (when nvcc is found)")
 option(POLESLAM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(POLESLAM_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-set(POLESLAM_MAX_LANDMARKS 20 CACHE STRING "Landmark slots per particle (compile-time capacity)")
+set(POLESLAM_MAX_LANDMARKS 20 CACHE STRING "Landmark slots per particle (compile-time capacity, 1..64)")
 set(POLESLAM_MAX_OBSERVATIONS 32 CACHE STRING "Observations per scan (compile-time capacity)")
 # Header-only dependencies unpacked with `dpkg -x` for a machine without a package registry.
 set(POLESLAM_DEPS_ROOT "" CACHE PATH "Prefix holding usr/include of unpacked Debian packages")

@@ -67,6 +67,9 @@ Status validate(const FilterConfig& c, const char** why) {
       "fastslam.*_log_likelihood: not finite");
   PS_CHECK(f.confirm_seen >= 1 && f.tentative_max_misses >= 1 && f.confirmed_max_misses >= 1,
            "fastslam.confirm_seen / *_max_misses: must be >= 1");
+  // The map-full eviction ranks tentative landmarks by one packed integer (particle_new_slot).
+  PS_CHECK(f.confirm_seen <= 128 && f.tentative_max_misses <= 65535,
+           "fastslam.confirm_seen must be <= 128 and tentative_max_misses <= 65535");
   PS_CHECK(std::isfinite(f.resample_neff_ratio) && f.resample_neff_ratio >= 0.0f &&
                f.resample_neff_ratio <= 1.0f,
            "fastslam.resample_neff_ratio: must be in [0, 1]");

@@ -75,8 +75,12 @@ int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t 
     const float b = wrap_angle(o.bearing_rad);
     out->range_m[k] = o.range_m;
     out->bearing_rad[k] = b;
-    out->cx_m[k] = o.range_m * std::cos(b);
-    out->cy_m[k] = o.range_m * std::sin(b);
+    const float cb = std::cos(b);
+    const float sb = std::sin(b);
+    out->cx_m[k] = o.range_m * cb;
+    out->cy_m[k] = o.range_m * sb;
+    out->ux[k] = cb;
+    out->uy[k] = sb;
     out->known_id[k] = o.known_id;
   }
   return skipped;

@@ -35,6 +35,14 @@ struct Fixture {
     o.known_id = id;
     return o;
   }
+  // A scan of two exact observations of world points.
+  Scan two_obs(float x0, float y0, float x1, float y1) const {
+    Scan s;
+    s.count = 2;
+    s.obs[0] = obs_of(p.pose, x0, y0);
+    s.obs[1] = obs_of(p.pose, x1, y1);
+    return s;
+  }
   void run(const Scan& scan, Mode mode = Mode::kFastSlam1) {
     ScanContext sc;
     make_scan_context(scan, cfg.sensor, ++scan_index, &sc);
@@ -70,11 +78,7 @@ TEST_CASE(
     "two observations competing for one landmark: the closer wins, the other does not merge") {
   Fixture f;
   f.add_landmark(4.0f, 0.0f, 0.01f, 5);
-  Scan s;
-  s.count = 2;
-  s.obs[0] = Fixture::obs_of(f.p.pose, 4.10f, 0.0f);
-  s.obs[1] = Fixture::obs_of(f.p.pose, 4.01f, 0.0f);
-  f.run(s);
+  f.run(f.two_obs(4.10f, 0.0f, 4.01f, 0.0f));
   CHECK(f.p.seen[0] == 6);  // used once only
   // Updated towards the closer observation (4.01), much less than half way to 4.10.
   CHECK(f.p.lx[0] == doctest::Approx(4.01f).epsilon(0.003));
@@ -159,6 +163,113 @@ TEST_CASE("map-full policies") {
     f.run(s);
     CHECK(f.st.map_full_drops == 1);
   }
+}
+
+TEST_CASE("map full, replace weakest: fewest sightings, then most misses, then lowest slot") {
+  Fixture f;
+  f.cfg.map_full = MapFullPolicy::kReplaceWeakest;
+  f.u = make_update_params(f.cfg);
+  // Behind the robot (never "expected in view", so misses stay as set here).
+  for (int k = 0; k < kMaxLandmarks; ++k) f.add_landmark(-1.0f * k - 1.0f, 5.0f, 0.01f, 10);
+  f.p.seen[3] = 2;
+  f.p.misses[3] = 1;
+  f.p.seen[5] = 1;  // fewest sightings: first victim, though 9 has as few and more misses? no:
+  f.p.misses[5] = 0;
+  f.p.seen[9] = 1;  // as few sightings as 5 and more misses: the very first victim
+  f.p.misses[9] = 2;
+  f.p.seen[12] = 1;  // ties with 5 (seen 1, misses 0): 5 goes first, being the lower slot
+  f.p.misses[12] = 0;
+  Scan s;
+  s.count = 4;  // four new poles in one scan, far apart: each needs a slot
+  s.obs[0] = Fixture::obs_of(f.p.pose, 3.0f, -2.0f);
+  s.obs[1] = Fixture::obs_of(f.p.pose, 3.0f, 2.0f);
+  s.obs[2] = Fixture::obs_of(f.p.pose, 5.0f, 0.0f);
+  s.obs[3] = Fixture::obs_of(f.p.pose, 2.0f, 0.0f);
+  f.run(s);
+  CHECK(f.st.map_full_evictions == 4);
+  // Order 9, 5, 12, 3; slots written this scan are never evicted by a later observation.
+  CHECK(f.p.lx[9] == doctest::Approx(3.0f).epsilon(1e-4));
+  CHECK(f.p.ly[9] == doctest::Approx(-2.0f).epsilon(1e-4));
+  CHECK(f.p.ly[5] == doctest::Approx(2.0f).epsilon(1e-4));
+  CHECK(f.p.lx[12] == doctest::Approx(5.0f).epsilon(1e-4));
+  CHECK(f.p.lx[3] == doctest::Approx(2.0f).epsilon(1e-4));
+  for (int k = 0; k < kMaxLandmarks; ++k) {
+    if (k != 3 && k != 5 && k != 9 && k != 12) CHECK(f.p.lx[k] < 0.0f);
+  }
+}
+
+TEST_CASE("a landmark claimed by a closer observation sends the other one to its second choice") {
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.01f, 5);
+  f.add_landmark(4.0f, 0.25f, 0.01f, 5);
+  // Both are nearest to landmark 0; observation 1 is the closer, so observation 0 takes
+  // landmark 1 (its second choice, still inside the gate).
+  f.run(f.two_obs(4.0f, 0.11f, 4.0f, 0.01f));
+  REQUIRE(f.p.n == 2);
+  CHECK(f.p.seen[0] == 6);
+  CHECK(f.p.seen[1] == 6);
+  CHECK(f.p.ly[0] > 0.0f);
+  CHECK(f.p.ly[0] < 0.011f);
+  CHECK(f.p.ly[1] < 0.25f);  // pulled towards 0.11
+}
+
+TEST_CASE("a crowd of candidates near the first observations does not starve the later ones") {
+  // 17 landmarks within a centimetre and 8 observations on them: 136 gated candidates, more
+  // than the table's 128 and more than one evaluation round. Three more observations, each
+  // on its own distant landmark, come last and must still find them.
+  static_assert(kMaxLandmarks >= 20, "test needs 20 slots");
+  Fixture f;
+  for (int k = 0; k < 17; ++k) {
+    f.add_landmark(5.0f + 0.0005f * static_cast<float>(k), 0.0f, 0.01f, 5);
+  }
+  f.add_landmark(3.0f, 2.0f, 0.01f, 5);   // 17
+  f.add_landmark(3.0f, -2.0f, 0.01f, 5);  // 18
+  f.add_landmark(2.0f, 1.0f, 0.01f, 5);   // 19
+  Scan s;
+  s.count = 11;
+  for (int j = 0; j < 8; ++j) {
+    s.obs[j] = Fixture::obs_of(f.p.pose, 5.0f, 0.0003f * static_cast<float>(j));
+  }
+  s.obs[8] = Fixture::obs_of(f.p.pose, 3.01f, 2.0f);
+  s.obs[9] = Fixture::obs_of(f.p.pose, 3.0f, -2.01f);
+  s.obs[10] = Fixture::obs_of(f.p.pose, 2.0f, 1.01f);
+  f.run(s);
+  CHECK(f.p.n == 20);
+  CHECK(f.p.seen[17] == 6);
+  CHECK(f.p.seen[18] == 6);
+  CHECK(f.p.seen[19] == 6);
+  // In the crowd: no landmark explains two observations, and some explain one.
+  int used = 0;
+  for (int k = 0; k < 17; ++k) {
+    CHECK(f.p.seen[k] <= 6);
+    used += f.p.seen[k] - 5;
+  }
+  CHECK(used >= 4);
+  CHECK(used <= 8);
+  CHECK(std::isfinite(f.p.log_w));
+}
+
+TEST_CASE("more candidates than the pair table holds: bounded, each landmark used once") {
+  // 32 observations and 20 landmarks all within a centimetre: 640 candidates.
+  Fixture f;
+  for (int k = 0; k < kMaxLandmarks; ++k) {
+    f.add_landmark(5.0f + 0.0005f * static_cast<float>(k), 0.0f, 0.01f, 5);
+  }
+  Scan s;
+  s.count = kMaxObservations;
+  for (int j = 0; j < s.count; ++j) {
+    s.obs[j] = Fixture::obs_of(f.p.pose, 5.0f, 0.0003f * static_cast<float>(j));
+  }
+  f.run(s);
+  CHECK(f.p.n == kMaxLandmarks);
+  int used = 0;
+  for (int k = 0; k < kMaxLandmarks; ++k) {
+    CHECK(f.p.seen[k] >= 5);
+    CHECK(f.p.seen[k] <= 6);
+    used += f.p.seen[k] - 5;
+  }
+  CHECK(used >= 4);
+  CHECK(std::isfinite(f.p.log_w));
 }
 
 TEST_CASE("tentative landmarks that stay unseen in view are removed; confirmed ones survive") {

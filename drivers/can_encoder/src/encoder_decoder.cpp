@@ -165,6 +165,20 @@ double EncoderDecoder::counts_to_rad(Side side, int64_t delta_counts) const {
   return static_cast<double>(delta_counts) * wheel_[static_cast<int>(side)].rad_per_count;
 }
 
+bool EncoderDecoder::reject_sequence(WheelStats& ws, unsigned seq_d, unsigned modulo) {
+  if (seq_d == 0) {
+    ++ws.duplicates;
+    note(Fault::kDuplicate);
+    return true;
+  }
+  if (seq_d > modulo / 2) {  // behind the last accepted counter: a late frame
+    ++ws.out_of_order;
+    note(Fault::kOutOfOrder);
+    return true;
+  }
+  return false;
+}
+
 void EncoderDecoder::note(Fault f) {
   if (last_fault_ == Fault::kNone || last_fault_ == Fault::kWrap || last_fault_ == Fault::kIgnored)
     last_fault_ = f;
@@ -466,16 +480,7 @@ Status EncoderDecoder::handle_tpdo(int side, const CanFrame& f, hal::WheelIncrem
     bool realign = false;
     if (has_seq && w.have_seq) {
       const uint64_t elapsed = epoch_ - w.last_seq_epoch;
-      if (seq_d == 0) {
-        ++ws.duplicates;
-        note(Fault::kDuplicate);
-        return Status::kWouldBlock;
-      }
-      if (seq_d > m / 2) {
-        ++ws.out_of_order;
-        note(Fault::kOutOfOrder);
-        return Status::kWouldBlock;
-      }
+      if (reject_sequence(ws, seq_d, m)) return Status::kWouldBlock;
       // The drive sends one TPDO per SYNC: its counter must have advanced by the number of
       // SYNC epochs since the last accepted sample. More: the frame belongs to a later SYNC
       // (reordered); fewer: it is a late frame of an earlier SYNC (or the drive skipped SYNCs).
@@ -514,16 +519,7 @@ Status EncoderDecoder::handle_tpdo(int side, const CanFrame& f, hal::WheelIncrem
   w.have_last_tpdo = true;
   w.last_tpdo_us = f.stamp_us;
   if (has_seq && w.have_seq) {
-    if (seq_d == 0) {
-      ++ws.duplicates;
-      note(Fault::kDuplicate);
-      return Status::kWouldBlock;
-    }
-    if (seq_d > m / 2) {
-      ++ws.out_of_order;
-      note(Fault::kOutOfOrder);
-      return Status::kWouldBlock;
-    }
+    if (reject_sequence(ws, seq_d, m)) return Status::kWouldBlock;
   } else if (!has_seq && w.ref.valid && config_.expected_period_us > 0 && !w.stale) {
     const uint64_t period = config_.expected_period_us;
     if (gap_us < period / 2 && raw == w.ref.raw) {

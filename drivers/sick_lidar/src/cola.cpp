@@ -14,33 +14,8 @@ constexpr uint8_t kEtx = 0x03;
 // ---------------------------------------------------------------------------------------------
 // Framers
 
-void ColaBFramer::reset() {
-  start_ = end_ = 0;
-  out_start_ = out_size_ = pending_ = 0;
-}
-
 FrameEvent ColaBFramer::feed(const uint8_t** data, size_t* len) {
-  if (pending_ > 0) {
-    start_ += pending_;
-    pending_ = 0;
-    out_size_ = 0;
-  }
-  for (;;) {
-    const FrameEvent ev = scan();
-    if (ev != FrameEvent::kNeedMore) return ev;
-    if (*len == 0) return FrameEvent::kNeedMore;
-    if (start_ > 0) {
-      std::memmove(buf_, buf_ + start_, end_ - start_);
-      end_ -= start_;
-      start_ = 0;
-    }
-    const size_t room = sizeof(buf_) - end_;
-    const size_t n = *len < room ? *len : room;
-    std::memcpy(buf_ + end_, *data, n);
-    end_ += n;
-    *data += n;
-    *len -= n;
-  }
+  return feed_in_place(buf_, sizeof(buf_), data, len, [this] { return scan(); });
 }
 
 FrameEvent ColaBFramer::scan() {
@@ -65,20 +40,10 @@ FrameEvent ColaBFramer::scan() {
     }
     const size_t total = 8 + static_cast<size_t>(len) + 1;
     if (avail < total) return FrameEvent::kNeedMore;
-    if (cola_b_xor(buf_ + start_ + 8, len) != buf_[start_ + 8 + len]) {
-      ++stats_.rejected;
-      ++stats_.bytes_discarded;
-      ++start_;
-      return FrameEvent::kRejected;
-    }
-    out_start_ = start_ + 8;
-    out_size_ = len;
-    pending_ = total;
-    ++stats_.telegrams;
-    return FrameEvent::kTelegram;
+    if (cola_b_xor(buf_ + start_ + 8, len) != buf_[start_ + 8 + len]) return reject_first_byte();
+    return deliver(start_ + 8, len, total);
   }
-  start_ = end_ = 0;
-  return FrameEvent::kNeedMore;
+  return drained();
 }
 
 void ColaAFramer::reset() {
@@ -244,6 +209,17 @@ Status parse_cola_message(const uint8_t* payload, size_t len, ColaMessage* out) 
 
 namespace {
 
+/// A 32-bit field read as uint32 and reinterpreted: INT as two's complement, REAL as its
+/// IEEE-754 bits (CoLa A sends both as hex, CoLa B as four big-endian bytes).
+template <class Reader, class T>
+bool read_bits32(Reader& r, T* v) {
+  static_assert(sizeof(T) == 4, "32-bit fields only");
+  uint32_t u = 0;
+  if (!r.u32(&u)) return false;
+  std::memcpy(v, &u, 4);
+  return true;
+}
+
 class BinReader {
  public:
   BinReader(const uint8_t* p, size_t n) : p_(p), n_(n) {}
@@ -276,18 +252,8 @@ class BinReader {
     pos_ += 4;
     return true;
   }
-  bool i32(int32_t* v) {
-    uint32_t u = 0;
-    if (!u32(&u)) return false;
-    std::memcpy(v, &u, 4);
-    return true;
-  }
-  bool f32(float* v) {
-    uint32_t u = 0;
-    if (!u32(&u)) return false;
-    std::memcpy(v, &u, 4);
-    return true;
-  }
+  bool i32(int32_t* v) { return read_bits32(*this, v); }
+  bool f32(float* v) { return read_bits32(*this, v); }
   bool fixed(char* out, size_t len) {  // exactly len bytes; out has len + 1
     if (n_ - pos_ < len) return false;
     for (size_t i = 0; i < len; ++i) out[i] = static_cast<char>(p_[pos_ + i]);
@@ -356,12 +322,7 @@ class AsciiReader {
     std::memcpy(v, &u, 4);
     return true;
   }
-  bool f32(float* v) {
-    uint32_t u = 0;
-    if (!u32(&u)) return false;
-    std::memcpy(v, &u, 4);
-    return true;
-  }
+  bool f32(float* v) { return read_bits32(*this, v); }
   bool fixed(char* out, size_t len) {
     const uint8_t* t = nullptr;
     size_t l = 0;

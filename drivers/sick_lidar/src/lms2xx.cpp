@@ -86,33 +86,8 @@ size_t encode_lms2xx_request_scan(uint8_t* out, size_t cap) {
   return encode_lms2xx(0x00, kLmsCmdRequestValues, &all, 1, out, cap);
 }
 
-void Lms2xxFramer::reset() {
-  start_ = end_ = 0;
-  out_start_ = out_size_ = pending_ = 0;
-}
-
 FrameEvent Lms2xxFramer::feed(const uint8_t** data, size_t* len) {
-  if (pending_ > 0) {
-    start_ += pending_;
-    pending_ = 0;
-    out_size_ = 0;
-  }
-  for (;;) {
-    const FrameEvent ev = scan();
-    if (ev != FrameEvent::kNeedMore) return ev;
-    if (*len == 0) return FrameEvent::kNeedMore;
-    if (start_ > 0) {  // scan() guarantees end_ - start_ < kMaxTelegram here
-      std::memmove(buf_, buf_ + start_, end_ - start_);
-      end_ -= start_;
-      start_ = 0;
-    }
-    const size_t room = sizeof(buf_) - end_;
-    const size_t n = *len < room ? *len : room;
-    std::memcpy(buf_ + end_, *data, n);
-    end_ += n;
-    *data += n;
-    *len -= n;
-  }
+  return feed_in_place(buf_, sizeof(buf_), data, len, [this] { return scan(); });
 }
 
 FrameEvent Lms2xxFramer::scan() {
@@ -149,21 +124,10 @@ FrameEvent Lms2xxFramer::scan() {
     const uint16_t want = lms2xx_crc16(buf_ + start_, 4 + len_field);
     const uint16_t got =
         static_cast<uint16_t>(buf_[start_ + 4 + len_field] | (buf_[start_ + 5 + len_field] << 8));
-    if (want != got) {
-      // Only the STX goes: a real telegram may start inside the rejected bytes.
-      ++stats_.rejected;
-      ++stats_.bytes_discarded;
-      ++start_;
-      return FrameEvent::kRejected;
-    }
-    out_start_ = start_;
-    out_size_ = total;
-    pending_ = total;
-    ++stats_.telegrams;
-    return FrameEvent::kTelegram;
+    if (want != got) return reject_first_byte();
+    return deliver(start_, total, total);
   }
-  start_ = end_ = 0;
-  return FrameEvent::kNeedMore;
+  return drained();
 }
 
 Status parse_lms2xx(TelegramView t, bool is_reply, Lms2xxTelegram* out) {

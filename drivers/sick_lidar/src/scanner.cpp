@@ -92,6 +92,95 @@ void SickScannerBase::finish_scan(hal::ScanFrame* out, uint64_t now, bool has_de
   backoff_us_ = timing_.backoff_initial_us;
 }
 
+bool SickScannerBase::reply_overdue(uint64_t now) {
+  if (now < step_deadline_us_) return false;
+  ++stats_.reply_timeouts;
+  return true;
+}
+
+bool SickScannerBase::reply_pending(uint64_t now) {
+  if (!reply_overdue(now)) return true;
+  go_down(now);
+  return false;
+}
+
+void SickScannerBase::on_start_reply(bool accepted, uint64_t now) {
+  if (accepted) {
+    state_ = State::kStreaming;
+    started_ = true;
+    last_scan_us_ = now;  // the watchdog waits for the first scan from here
+  } else {
+    ++stats_.naks;
+    go_down(now);
+  }
+}
+
+bool SickScannerBase::set_line_baud(uint32_t baud, uint64_t now) {
+  const Status s = stream_.set_baud_rate(baud);
+  if (s == Status::kOk || s == Status::kUnsupported) return true;
+  ++stats_.disconnects;
+  go_down(now);
+  return false;
+}
+
+Status SickScannerBase::send_stop(const uint8_t* cmd, size_t n) {
+  if (!started_ || state_ == State::kDown) return Status::kNotReady;
+  started_ = false;
+  return stream_.write(cmd, n, timing_.reply_timeout_us);
+}
+
+Status SickScannerBase::poll(hal::ScanFrame* out, uint32_t timeout_us) {
+  if (out == nullptr) return Status::kInvalidArgument;
+  const uint64_t deadline = clock_.now_us() + timeout_us;
+  Status result = Status::kTimeout;
+  for (;;) {
+    uint64_t now = clock_.now_us();
+    if (state_ == State::kDown) {
+      if (!try_reconnect(now)) {
+        result = Status::kDisconnected;
+        break;
+      }
+      begin_handshake();
+    }
+    if (state_ == State::kHandshake && !advance_handshake(now)) {
+      result = Status::kDisconnected;
+      break;
+    }
+    const Drain drained = drain_rx(out, now);
+    if (drained == Drain::kScan) {
+      // Checked before kDown: a CoLa request-mode send failure after the scan still delivers
+      // the scan.
+      result = Status::kOk;
+      break;
+    }
+    if (state_ == State::kDown) {
+      result = Status::kDisconnected;
+      break;
+    }
+    if (drained == Drain::kProgress) continue;  // send the next command
+    now = clock_.now_us();
+    if (state_ == State::kStreaming && now - last_scan_us_ > timing_.watchdog_us) {
+      ++stats_.base.watchdog_trips;
+      go_down(now);
+      result = Status::kStale;
+      break;
+    }
+    if (now >= deadline) break;
+    uint64_t until = deadline;
+    if (state_ == State::kHandshake && step_deadline_us_ < until) until = step_deadline_us_;
+    if (state_ == State::kStreaming && last_scan_us_ + timing_.watchdog_us + 1 < until)
+      until = last_scan_us_ + timing_.watchdog_us + 1;
+    if (!fill_rx(now, until)) {
+      result = Status::kDisconnected;
+      break;
+    }
+  }
+  const FramerStats& fs = framer_stats();
+  stats_.base.telegrams_rejected = fs.rejected + stats_.decode_errors;
+  stats_.base.bytes_discarded = fs.bytes_discarded;
+  return result;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Lms2xxScanner
 
@@ -121,18 +210,13 @@ bool Lms2xxScanner::advance_handshake(uint64_t now) {
   switch (step_) {
     case Step::kProbe: {
       if (probe_count_ > 0) {
-        const Status s = stream_.set_baud_rate(probe_bauds_[probe_idx_]);
-        if (s != Status::kOk && s != Status::kUnsupported) {
-          ++stats_.disconnects;
-          go_down(now);
-          return false;
-        }
+        if (!set_line_baud(probe_bauds_[probe_idx_], now)) return false;
       }
       framer_.reset();
       rx_pos_ = rx_len_ = 0;
       if (!send(cmd, encode_lms2xx_status_request(cmd, sizeof(cmd)), now)) return false;
       step_ = Step::kAwaitProbe;
-      step_deadline_us_ = now + timing_.reply_timeout_us;
+      await_reply(now);
       return true;
     }
     case Step::kSetBaud: {
@@ -143,19 +227,18 @@ bool Lms2xxScanner::advance_handshake(uint64_t now) {
       }
       if (!send(cmd, encode_lms2xx_mode(mode, cmd, sizeof(cmd)), now)) return false;
       step_ = Step::kAwaitBaud;
-      step_deadline_us_ = now + timing_.reply_timeout_us;
+      await_reply(now);
       return true;
     }
     case Step::kStart: {
       if (!send(cmd, encode_lms2xx_mode(kLmsModeContinuousAll, cmd, sizeof(cmd)), now))
         return false;
       step_ = Step::kAwaitStart;
-      step_deadline_us_ = now + timing_.reply_timeout_us;
+      await_reply(now);
       return true;
     }
     case Step::kAwaitProbe:
-      if (now < step_deadline_us_) return true;
-      ++stats_.reply_timeouts;
+      if (!reply_overdue(now)) return true;
       if (++probe_idx_ < probe_count_) {
         step_ = Step::kProbe;
         return advance_handshake(now);
@@ -164,10 +247,7 @@ bool Lms2xxScanner::advance_handshake(uint64_t now) {
       return false;
     case Step::kAwaitBaud:
     case Step::kAwaitStart:
-      if (now < step_deadline_us_) return true;
-      ++stats_.reply_timeouts;
-      go_down(now);
-      return false;
+      return reply_pending(now);
   }
   return true;
 }
@@ -195,12 +275,7 @@ bool Lms2xxScanner::on_telegram(hal::ScanFrame* out, uint64_t now) {
         if (t.command != kLmsReplyModeSelect) return false;
         if (t.data_len >= 1 && t.data[0] == 0x00) {
           // The LMS replied at the old speed; only now does the host follow.
-          const Status s = stream_.set_baud_rate(cfg_.target_baud);
-          if (s != Status::kOk && s != Status::kUnsupported) {
-            ++stats_.disconnects;
-            go_down(now);
-            return false;
-          }
+          if (!set_line_baud(cfg_.target_baud, now)) return false;
           framer_.reset();
           rx_pos_ = rx_len_ = 0;
           stats_.line_baud = cfg_.target_baud;
@@ -212,14 +287,7 @@ bool Lms2xxScanner::on_telegram(hal::ScanFrame* out, uint64_t now) {
         return false;
       case Step::kAwaitStart:
         if (t.command == kLmsReplyModeSelect) {
-          if (t.data_len >= 1 && t.data[0] == 0x00) {
-            state_ = State::kStreaming;
-            started_ = true;
-            last_scan_us_ = now;
-          } else {
-            ++stats_.naks;
-            go_down(now);
-          }
+          on_start_reply(t.data_len >= 1 && t.data[0] == 0x00, now);
           return false;
         }
         if (t.command != kLmsReplyValues) return false;
@@ -240,73 +308,21 @@ bool Lms2xxScanner::on_telegram(hal::ScanFrame* out, uint64_t now) {
   return true;
 }
 
-Status Lms2xxScanner::poll(hal::ScanFrame* out, uint32_t timeout_us) {
-  if (out == nullptr) return Status::kInvalidArgument;
-  const uint64_t deadline = clock_.now_us() + timeout_us;
-  Status result = Status::kTimeout;
+SickScannerBase::Drain Lms2xxScanner::drain_rx(hal::ScanFrame* out, uint64_t now) {
+  const State before = state_;
+  const Step step_before = step_;
   for (;;) {
-    uint64_t now = clock_.now_us();
-    if (state_ == State::kDown) {
-      if (!try_reconnect(now)) {
-        result = Status::kDisconnected;
-        break;
-      }
-      begin_handshake();
-    }
-    if (state_ == State::kHandshake && !advance_handshake(now)) {
-      result = Status::kDisconnected;
-      break;
-    }
-    bool got = false;
-    const State before = state_;
-    const Step step_before = step_;
-    for (;;) {
-      const uint8_t* p = rx_ + rx_pos_;
-      size_t len = rx_len_ - rx_pos_;
-      const FrameEvent ev = framer_.feed(&p, &len);
-      rx_pos_ = rx_len_ - len;
-      if (ev == FrameEvent::kNeedMore) break;
-      if (ev == FrameEvent::kTelegram) got = on_telegram(out, now);
-      if (ev == FrameEvent::kAck || ev == FrameEvent::kNak) on_ack_nak(ev == FrameEvent::kAck);
-      if (got || state_ != before || step_ != step_before) break;
-    }
-    if (got) {
-      result = Status::kOk;
-      break;
-    }
-    if (state_ == State::kDown) {
-      result = Status::kDisconnected;
-      break;
-    }
-    if (state_ != before || step_ != step_before) continue;  // send the next command
-    now = clock_.now_us();
-    if (state_ == State::kStreaming && now - last_scan_us_ > timing_.watchdog_us) {
-      ++stats_.base.watchdog_trips;
-      go_down(now);
-      result = Status::kStale;
-      break;
-    }
-    if (now >= deadline) break;
-    uint64_t until = deadline;
-    if (state_ == State::kHandshake && step_deadline_us_ < until) until = step_deadline_us_;
-    if (state_ == State::kStreaming && last_scan_us_ + timing_.watchdog_us + 1 < until)
-      until = last_scan_us_ + timing_.watchdog_us + 1;
-    if (!fill_rx(now, until)) {
-      result = Status::kDisconnected;
-      break;
-    }
+    const FrameEvent ev = feed_rx(framer_);
+    if (ev == FrameEvent::kNeedMore) return Drain::kNeedMore;
+    if (ev == FrameEvent::kTelegram && on_telegram(out, now)) return Drain::kScan;
+    if (ev == FrameEvent::kAck || ev == FrameEvent::kNak) on_ack_nak(ev == FrameEvent::kAck);
+    if (state_ != before || step_ != step_before) return Drain::kProgress;
   }
-  stats_.base.telegrams_rejected = framer_.stats().rejected + stats_.decode_errors;
-  stats_.base.bytes_discarded = framer_.stats().bytes_discarded;
-  return result;
 }
 
 Status Lms2xxScanner::stop() {
-  if (!started_ || state_ == State::kDown) return Status::kNotReady;
   uint8_t cmd[16];
-  const size_t n = encode_lms2xx_mode(kLmsModeOnRequest, cmd, sizeof(cmd));
-  started_ = false;
-  return stream_.write(cmd, n, timing_.reply_timeout_us);
+  return send_stop(cmd, encode_lms2xx_mode(kLmsModeOnRequest, cmd, sizeof(cmd)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -339,7 +355,7 @@ bool ColaScanner::advance_handshake(uint64_t now) {
                 now))
         return false;
       step_ = Step::kAwaitLogin;
-      step_deadline_us_ = now + timing_.reply_timeout_us;
+      await_reply(now);
       return true;
     case Step::kStart: {
       const size_t n = cfg_.request_mode
@@ -347,15 +363,12 @@ bool ColaScanner::advance_handshake(uint64_t now) {
                            : encode_cola_scan_stream(cfg_.variant, true, cmd, sizeof(cmd));
       if (!send(cmd, n, now)) return false;
       step_ = Step::kAwaitStart;
-      step_deadline_us_ = now + timing_.reply_timeout_us;
+      await_reply(now);
       return true;
     }
     case Step::kAwaitLogin:
     case Step::kAwaitStart:
-      if (now < step_deadline_us_) return true;
-      ++stats_.reply_timeouts;
-      go_down(now);
-      return false;
+      return reply_pending(now);
   }
   return true;
 }
@@ -387,14 +400,7 @@ bool ColaScanner::on_telegram(const uint8_t* p, size_t n, hal::ScanFrame* out, u
     }
     if (step_ == Step::kAwaitStart && !cfg_.request_mode && std::strcmp(m.type, "sEA") == 0 &&
         std::strcmp(m.name, "LMDscandata") == 0) {
-      if (cola_first_param(cfg_.variant, m, &v) == Status::kOk && v == 1) {
-        state_ = State::kStreaming;
-        started_ = true;
-        last_scan_us_ = now;
-      } else {
-        ++stats_.naks;
-        go_down(now);
-      }
+      on_start_reply(cola_first_param(cfg_.variant, m, &v) == Status::kOk && v == 1, now);
       return false;
     }
     if (step_ != Step::kAwaitStart || !is_scan) return false;
@@ -414,82 +420,28 @@ bool ColaScanner::on_telegram(const uint8_t* p, size_t n, hal::ScanFrame* out, u
   return true;
 }
 
-Status ColaScanner::poll(hal::ScanFrame* out, uint32_t timeout_us) {
-  if (out == nullptr) return Status::kInvalidArgument;
-  const uint64_t deadline = clock_.now_us() + timeout_us;
-  Status result = Status::kTimeout;
+SickScannerBase::Drain ColaScanner::drain_rx(hal::ScanFrame* out, uint64_t now) {
+  const State before = state_;
+  const Step step_before = step_;
   for (;;) {
-    uint64_t now = clock_.now_us();
-    if (state_ == State::kDown) {
-      if (!try_reconnect(now)) {
-        result = Status::kDisconnected;
-        break;
-      }
-      begin_handshake();
+    FrameEvent ev;
+    TelegramView tv;
+    if (cfg_.variant == ColaVariant::kB) {
+      ev = feed_rx(framer_b_);
+      tv = framer_b_.telegram();
+    } else {
+      ev = feed_rx(framer_a_);
+      tv = framer_a_.telegram();
     }
-    if (state_ == State::kHandshake && !advance_handshake(now)) {
-      result = Status::kDisconnected;
-      break;
-    }
-    bool got = false;
-    const State before = state_;
-    const Step step_before = step_;
-    for (;;) {
-      const uint8_t* p = rx_ + rx_pos_;
-      size_t len = rx_len_ - rx_pos_;
-      FrameEvent ev;
-      TelegramView tv;
-      if (cfg_.variant == ColaVariant::kB) {
-        ev = framer_b_.feed(&p, &len);
-        tv = framer_b_.telegram();
-      } else {
-        ev = framer_a_.feed(&p, &len);
-        tv = framer_a_.telegram();
-      }
-      rx_pos_ = rx_len_ - len;
-      if (ev == FrameEvent::kNeedMore) break;
-      if (ev == FrameEvent::kTelegram) got = on_telegram(tv.data, tv.size, out, now);
-      if (got || state_ != before || step_ != step_before) break;
-    }
-    if (got) {
-      // A request-mode send failure after the scan still delivers the scan.
-      result = Status::kOk;
-      break;
-    }
-    if (state_ == State::kDown) {
-      result = Status::kDisconnected;
-      break;
-    }
-    if (state_ != before || step_ != step_before) continue;
-    now = clock_.now_us();
-    if (state_ == State::kStreaming && now - last_scan_us_ > timing_.watchdog_us) {
-      ++stats_.base.watchdog_trips;
-      go_down(now);
-      result = Status::kStale;
-      break;
-    }
-    if (now >= deadline) break;
-    uint64_t until = deadline;
-    if (state_ == State::kHandshake && step_deadline_us_ < until) until = step_deadline_us_;
-    if (state_ == State::kStreaming && last_scan_us_ + timing_.watchdog_us + 1 < until)
-      until = last_scan_us_ + timing_.watchdog_us + 1;
-    if (!fill_rx(now, until)) {
-      result = Status::kDisconnected;
-      break;
-    }
+    if (ev == FrameEvent::kNeedMore) return Drain::kNeedMore;
+    if (ev == FrameEvent::kTelegram && on_telegram(tv.data, tv.size, out, now)) return Drain::kScan;
+    if (state_ != before || step_ != step_before) return Drain::kProgress;
   }
-  const FramerStats& fs = framer_stats();
-  stats_.base.telegrams_rejected = fs.rejected + stats_.decode_errors;
-  stats_.base.bytes_discarded = fs.bytes_discarded;
-  return result;
 }
 
 Status ColaScanner::stop() {
-  if (!started_ || state_ == State::kDown) return Status::kNotReady;
   uint8_t cmd[32];
-  const size_t n = encode_cola_scan_stream(cfg_.variant, false, cmd, sizeof(cmd));
-  started_ = false;
-  return stream_.write(cmd, n, timing_.reply_timeout_us);
+  return send_stop(cmd, encode_cola_scan_stream(cfg_.variant, false, cmd, sizeof(cmd)));
 }
 
 }  // namespace poleslam::drivers::sick

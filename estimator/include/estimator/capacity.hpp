@@ -20,7 +20,8 @@ constexpr int kMaxObservations = POLESLAM_MAX_OBSERVATIONS;
 /// Largest particle count init() accepts (memory, not maths, is the limit).
 constexpr int32_t kMaxParticles = 1 << 22;
 
-static_assert(kMaxLandmarks > 0 && kMaxLandmarks <= 255, "landmark index must fit in uint8_t");
+static_assert(kMaxLandmarks > 0 && kMaxLandmarks <= 64,
+              "landmark slots: 1..64 (slot sets are 64-bit masks, indices uint8_t)");
 static_assert(kMaxObservations > 0 && kMaxObservations <= 63,
               "observations per scan: 1..63 (pair indices are uint8_t)");
 

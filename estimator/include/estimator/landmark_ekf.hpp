@@ -72,16 +72,21 @@ PS_HD_INLINE bool predict_observation(const Pose2& pose, float lx, float ly, flo
   return true;
 }
 
-/// Landmark position from an observation taken at `pose`, and the Jacobian of the position
-/// w.r.t. (range, bearing): used to initialise a new landmark's covariance as G R G^T.
+/// Landmark position from an observation taken at `pose` along the world direction
+/// (cos_phi, sin_phi), and the Jacobian of the position w.r.t. (range, bearing): used to
+/// initialise a new landmark's covariance as G R G^T.
+PS_HD_INLINE void invert_observation_dir(const Pose2& pose, float range_m, float cos_phi,
+                                         float sin_phi, float* lx, float* ly, Mat2* g) {
+  *lx = pose.x_m + range_m * cos_phi;
+  *ly = pose.y_m + range_m * sin_phi;
+  if (g != nullptr) *g = Mat2{cos_phi, -range_m * sin_phi, sin_phi, range_m * cos_phi};
+}
+
+/// The same from the bearing (one sincos).
 PS_HD_INLINE void invert_observation(const Pose2& pose, float range_m, float bearing_rad, float* lx,
                                      float* ly, Mat2* g) {
   const float phi = pose.theta_rad + bearing_rad;
-  const float c = cosf(phi);
-  const float s = sinf(phi);
-  *lx = pose.x_m + range_m * c;
-  *ly = pose.y_m + range_m * s;
-  if (g != nullptr) *g = Mat2{c, -range_m * s, s, range_m * c};
+  invert_observation_dir(pose, range_m, cosf(phi), sinf(phi), lx, ly, g);
 }
 
 /// Innovation of observation z against prediction zhat, bearing wrapped.

@@ -11,13 +11,16 @@
 namespace poleslam::estimator {
 
 /// Exact constant-curvature arc: travel `ds_m` along an arc that turns by `dtheta_rad`.
-/// The chord has length 2 (ds/dtheta) sin(dtheta/2) and points along theta + dtheta/2; for a
-/// straight line (|dtheta| tiny) the series limit ds (1 - dtheta^2/24) is used.
+/// The chord has length 2 (ds/dtheta) sin(dtheta/2) = ds sin(h)/h (h = dtheta/2) and points
+/// along theta + h. For |h| < 0.05 rad (every step of a robot at wheel-encoder rates) the series
+/// 1 - h^2/6 + h^4/120 - h^6/5040 replaces sin(h)/h: its error, below h^8/9! < 1e-16, is far
+/// under float resolution, and it saves a sinf and a division per particle.
 PS_HD_INLINE Pose2 motion_arc(const Pose2& p, float ds_m, float dtheta_rad) {
   const float half = 0.5f * dtheta_rad;
   float chord;
-  if (fabsf(dtheta_rad) < 1e-4f) {
-    chord = ds_m * (1.0f - dtheta_rad * dtheta_rad * (1.0f / 24.0f));
+  if (fabsf(half) < 0.05f) {
+    const float h2 = half * half;
+    chord = ds_m * (1.0f - h2 * (1.0f / 6.0f - h2 * (1.0f / 120.0f - h2 * (1.0f / 5040.0f))));
   } else {
     chord = ds_m * sinf(half) / half;
   }

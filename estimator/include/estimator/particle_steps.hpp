@@ -10,6 +10,7 @@
 #include "estimator/config.hpp"
 #include "estimator/hd.hpp"
 #include "estimator/landmark_ekf.hpp"
+#include "estimator/landmark_mask.hpp"
 #include "estimator/motion_model.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/rng.hpp"
@@ -63,21 +64,29 @@ PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, 
 // Map-full policy
 // ---------------------------------------------------------------------------------------------
 
-/// Slot for a new landmark, or -1 when the policy drops it. `fresh` marks slots touched this
+/// Slot for a new landmark, or -1 when the policy drops it. `fresh` holds the slots touched this
 /// scan (never evicted). Eviction picks the tentative landmark with the fewest sightings, then
 /// the most misses, then the lowest index: a deterministic choice.
-PS_HD_INLINE int32_t particle_new_slot(Particle* p, const uint8_t* fresh, const UpdateParams& u,
+PS_HD_INLINE int32_t particle_new_slot(Particle* p, LandmarkMask fresh, const UpdateParams& u,
                                        ParticleUpdateStats* st) {
   if (p->n < kMaxLandmarks) return p->n++;
   if (u.map_full == MapFullPolicy::kReplaceWeakest) {
-    int32_t victim = -1;
+    // One integer per slot orders (fewest sightings, most misses, lowest slot): keys in one
+    // vectorisable loop, this scan's slots masked out, then a minimum (a compare-and-branch
+    // per slot mispredicted; a running argmin was a serial chain). Eligible slots are
+    // tentative (seen < confirm_seen <= 128) with misses < tentative_max_misses <= 65535
+    // (FilterConfig validation), so the fields fit.
+    uint32_t key[kMaxLandmarks];
     for (int32_t k = 0; k < p->n; ++k) {
-      if (fresh[k] || p->seen[k] >= u.confirm_seen) continue;
-      if (victim < 0 || p->seen[k] < p->seen[victim] ||
-          (p->seen[k] == p->seen[victim] && p->misses[k] > p->misses[victim])) {
-        victim = k;
-      }
+      const uint32_t packed = (static_cast<uint32_t>(p->seen[k]) << 24) |
+                              (((0xffffu - static_cast<uint32_t>(p->misses[k])) & 0xffffu) << 8) |
+                              static_cast<uint32_t>(k);
+      key[k] = p->seen[k] < u.confirm_seen ? packed : 0xffffffffu;
     }
+    for (LandmarkMask f = fresh; f != 0; f &= f - 1) key[mask_lowest(f)] = 0xffffffffu;
+    uint32_t best = 0xffffffffu;
+    for (int32_t k = 0; k < p->n; ++k) best = key[k] < best ? key[k] : best;
+    const int32_t victim = best == 0xffffffffu ? -1 : static_cast<int32_t>(best & 0xffu);
     if (victim >= 0) {
       st->map_full_evictions++;
       return victim;
@@ -91,6 +100,166 @@ PS_HD_INLINE int32_t particle_new_slot(Particle* p, const uint8_t* fresh, const 
 // FastSLAM 1.0 measurement update (one particle)
 // ---------------------------------------------------------------------------------------------
 
+/// The (observation, landmark) candidates of one particle and their predictions, struct of
+/// arrays. Entries [0, gated) are inside the association gate; [gated, count) wait for
+/// pair_table_evaluate. Evaluating waiting entries together in one branch-free loop lets the
+/// host compiler run several per vector instruction (-O3; the same bits as one by one); the GPU
+/// runs the same loop per thread. Gated entries keep what their EKF update needs, so no
+/// prediction, division or inverse is computed twice.
+constexpr int32_t kPairsPerObservation = 4;
+constexpr int32_t kMaxGatedPairs = kPairsPerObservation * kMaxObservations;
+constexpr int32_t kPairWait = 16;  ///< waiting room: evaluation runs at least this many at once
+constexpr int32_t kPairSlots = kMaxGatedPairs + kPairWait;
+static_assert(kPairSlots <= 255, "pair indices are uint8_t");
+struct PairTable {
+  int32_t count;
+  int32_t gated;
+  int32_t run_j;      ///< observation of the latest gated entries (-1: none yet)
+  int32_t run_first;  ///< its first gated entry
+  uint8_t j[kPairSlots];
+  uint8_t k[kPairSlots];
+  // Inputs: landmark in the robot frame, its world offset from the robot, its covariance, the
+  // observed range and the unit vector of the observation (robot frame).
+  float rx[kPairSlots], ry[kPairSlots], wx[kPairSlots], wy[kPairSlots];
+  float pa[kPairSlots], pb[kPairSlots], pc[kPairSlots];
+  float zr[kPairSlots], ux[kPairSlots], uy[kPairSlots];
+  // Outputs. state: 0 unusable (landmark on the robot, singular S), 1 ready, 2 bearing needs
+  // atan2 (the fix-up pass sets it, then 1).
+  int32_t state[kPairSlots];
+  float d2[kPairSlots], nr[kPairSlots], nb[kPairSlots], det[kPairSlots];
+  float h00[kPairSlots], h01[kPairSlots], h10[kPairSlots], h11[kPairSlots];
+  float sa[kPairSlots], sb[kPairSlots], sc[kPairSlots];
+  float ia[kPairSlots], ib[kPairSlots], ic[kPairSlots];
+};
+
+PS_HD_INLINE Mat2 pair_h(const PairTable& t, int32_t i) {
+  return Mat2{t.h00[i], t.h01[i], t.h10[i], t.h11[i]};
+}
+
+/// Predicted range and bearing, Jacobian (world frame), innovation covariance S = H P H^T + R,
+/// its inverse and determinant, innovation and Mahalanobis distance of the waiting entries.
+PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2) {
+  for (int32_t i = t->gated; i < t->count; ++i) {
+    const float lrx = t->rx[i];
+    const float lry = t->ry[i];
+    const float q = lrx * lrx + lry * lry;
+    const float r = sqrtf(q);
+    const float inv_r = 1.0f / r;
+    const float inv_q = inv_r * inv_r;
+    const Mat2 h{t->wx[i] * inv_r, t->wy[i] * inv_r, -t->wy[i] * inv_q, t->wx[i] * inv_q};
+    Sym2 sm = congruence(h, Sym2{t->pa[i], t->pb[i], t->pc[i]});
+    sm.a += sr2;
+    sm.c += sb2;
+    const float d = det(sm);
+    const float inv = 1.0f / d;  // as inverse(); used only where d > 0
+    const Sym2 si{sm.c * inv, -sm.b * inv, sm.a * inv};
+    // Bearing innovation = signed angle from the predicted to the observed direction; for the
+    // small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
+    const float cross = lrx * t->uy[i] - lry * t->ux[i];
+    const float dot = lrx * t->ux[i] + lry * t->uy[i];
+    const float tn = cross / dot;
+    const float t2 = tn * tn;
+    const float series = tn * (1.0f - t2 * (1.0f / 3.0f - t2 * (0.2f - t2 * (1.0f / 7.0f))));
+    const int32_t small = (dot > 0.0f) & (fabsf(cross) < 0.1f * dot);
+    // series * 1 is exact; where the series does not apply (possibly inf or NaN here) the
+    // fix-up pass below replaces the bearing and the distance.
+    const float nb = series * static_cast<float>(small);
+    const float nr = t->zr[i] - r;
+    const int32_t usable = (q > 1e-12f) & (d > 0.0f);
+    t->state[i] = usable * (2 - small);
+    t->d2[i] = quad(si, nr, nb);
+    t->nr[i] = nr;
+    t->nb[i] = nb;
+    t->det[i] = d;
+    t->h00[i] = h.m00;
+    t->h01[i] = h.m01;
+    t->h10[i] = h.m10;
+    t->h11[i] = h.m11;
+    t->sa[i] = sm.a;
+    t->sb[i] = sm.b;
+    t->sc[i] = sm.c;
+    t->ia[i] = si.a;
+    t->ib[i] = si.b;
+    t->ic[i] = si.c;
+  }
+  // The rare entries outside the series' range: exact bearing, then their distance.
+  for (int32_t i = t->gated; i < t->count; ++i) {
+    if (t->state[i] != 2) continue;
+    const float cross = t->rx[i] * t->uy[i] - t->ry[i] * t->ux[i];
+    const float dot = t->rx[i] * t->ux[i] + t->ry[i] * t->uy[i];
+    t->nb[i] = atan2f(cross, dot);
+    t->d2[i] = quad(Sym2{t->ia[i], t->ib[i], t->ic[i]}, t->nr[i], t->nb[i]);
+    t->state[i] = 1;
+  }
+}
+
+/// Copies what the association and update read of entry `from` to entry `to`.
+PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
+  t->j[to] = t->j[from];
+  t->k[to] = t->k[from];
+  t->d2[to] = t->d2[from];
+  t->nr[to] = t->nr[from];
+  t->nb[to] = t->nb[from];
+  t->det[to] = t->det[from];
+  t->h00[to] = t->h00[from];
+  t->h01[to] = t->h01[from];
+  t->h10[to] = t->h10[from];
+  t->h11[to] = t->h11[from];
+  t->sa[to] = t->sa[from];
+  t->sb[to] = t->sb[from];
+  t->sc[to] = t->sc[from];
+  t->ia[to] = t->ia[from];
+  t->ib[to] = t->ib[from];
+  t->ic[to] = t->ic[from];
+}
+
+/// Gating of the evaluated waiting entries, in their order: the least distance per
+/// observation (for the new-landmark decision) and the entries inside the gate (any distance
+/// for a known id), moved down to [0, gated). Then nothing waits.
+///
+/// An observation keeps at most kPairsPerObservation gated landmarks, its nearest (a farther
+/// one replaces its farthest). With the table's room of kPairsPerObservation per observation a
+/// crowd of landmarks near the first observations can therefore never starve the later ones;
+/// the greedy pass loses nothing it would use unless that many closer observations took the
+/// nearer landmarks first.
+PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const UpdateParams& u,
+                                  float* best_d2, int32_t* best_pair) {
+  int32_t g = t->gated;
+  for (int32_t i = t->gated; i < t->count; ++i) {
+    // Selects, not branches, in the common path: which candidates pass is data.
+    const bool usable = t->state[i] != 0;
+    const int32_t j = t->j[i];
+    const float d2 = t->d2[i];
+    best_d2[j] = (usable & (d2 < best_d2[j])) ? d2 : best_d2[j];
+    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2));
+    if (j != t->run_j) {  // the gated entries of one observation are contiguous
+      t->run_j = j;
+      t->run_first = g;
+    }
+    if (accept && g - t->run_first >= kPairsPerObservation) {
+      // Full: replace the farthest kept entry (the last of equals) if this one is nearer.
+      int32_t worst = t->run_first;
+      for (int32_t e = t->run_first + 1; e < g; ++e) {
+        if (t->d2[e] >= t->d2[worst]) worst = e;
+      }
+      if (d2 < t->d2[worst]) {
+        const bool was_best = best_pair[j] == worst;
+        const bool better = was_best || d2 < t->d2[best_pair[j]];
+        pair_table_move(t, i, worst);
+        if (better) best_pair[j] = worst;
+      }
+      continue;
+    }
+    const int32_t bp = best_pair[j];
+    const bool better = accept & ((bp < 0) | (d2 < t->d2[bp < 0 ? 0 : bp]));
+    best_pair[j] = better ? g : bp;
+    if (accept && g != i) pair_table_move(t, i, g);  // outputs only are read from here on
+    g += accept ? 1 : 0;
+  }
+  t->gated = g;
+  t->count = g;
+}
+
 /// Association, EKF updates, weight and landmark bookkeeping for one particle.
 ///
 /// Association is maximum likelihood per observation with a Mahalanobis gate, resolved
@@ -99,11 +268,8 @@ PS_HD_INLINE int32_t particle_new_slot(Particle* p, const uint8_t* fresh, const 
 /// landmark starts a new one (weight factor exp(new_log_lik)); one in the band between the gate
 /// and `new_d2`, or one that lost its landmark to a closer observation, changes nothing but
 /// the weight (exp(unmatched_log_lik)). Landmarks expected in view but not seen count a miss.
-static_assert(4 * kMaxObservations <= 255, "pair indices are uint8_t");
-
 PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
-  constexpr int kMaxPairs = 4 * kMaxObservations;
   const Pose2 pose = p->pose;
   const float c = cosf(pose.theta_rad);
   const float s = sinf(pose.theta_rad);
@@ -111,19 +277,11 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
 
-  float best_d2[kMaxObservations];
-  int32_t assigned[kMaxObservations];
-  for (int32_t j = 0; j < sc.count; ++j) {
-    best_d2[j] = 3.0e38f;
-    assigned[j] = -1;
-  }
-  uint8_t fresh[kMaxLandmarks];
-  for (int32_t k = 0; k < kMaxLandmarks; ++k) fresh[k] = 0;
-
-  // Landmarks in the robot frame, once per landmark (shared by all observations).
-  float rx[kMaxLandmarks];
-  float ry[kMaxLandmarks];
-  float tr_p[kMaxLandmarks];
+  // Landmarks in the robot frame, once per landmark (shared by all observations), padded to a
+  // multiple of four for near_mask.
+  float rx[kLandmarkLanes];
+  float ry[kLandmarkLanes];
+  float tr_p[kLandmarkLanes];
   for (int32_t k = 0; k < n0; ++k) {
     const float dx = p->lx[k] - pose.x_m;
     const float dy = p->ly[k] - pose.y_m;
@@ -131,116 +289,117 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     ry[k] = -s * dx + c * dy;
     tr_p[k] = u.new_d2 * (p->pxx[k] + p->pyy[k]);
   }
+  for (int32_t k = n0; k < ((n0 + 3) & ~3); ++k) {
+    rx[k] = kFarPaddingM;
+    ry[k] = kFarPaddingM;
+    tr_p[k] = 0.0f;
+  }
 
   // Candidate pairs. A Euclidean pre-test skips the full prediction: the Mahalanobis distance is
   // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr2 + r^2 sb2, so a
-  // pair failing it cannot be within new_d2. Predictions of the pairs that pass are kept for the
-  // update, so nothing is computed twice.
-  // Everything the update needs is kept per pair, so no prediction, division or inverse is
-  // computed twice.
-  struct Pair {
-    float d2, nr, nb, det;
-    Mat2 h;
-    Sym2 s, si;
-    uint8_t j, k;
-  };
-  Pair pair[kMaxPairs];
-  uint8_t order[kMaxPairs];
-  int32_t pairs = 0;
+  // pair failing it cannot be within new_d2. Candidates are evaluated in batches (see
+  // PairBatch), in discovery order: observation by observation, landmarks by increasing slot.
+  PairTable pt;
+  pt.count = 0;
+  pt.gated = 0;
+  pt.run_j = -1;
+  pt.run_first = 0;
+  float best_d2[kMaxObservations];      // over all evaluated landmarks: decides "new landmark"
+  int32_t best_pair[kMaxObservations];  // the gated pair of least d2 (first of equals), or -1
   for (int32_t j = 0; j < sc.count; ++j) {
-    const bool by_id = sc.known_id[j] >= 0;
-    const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
-    const float inv_rj = 1.0f / sc.range_m[j];
-    const float ux = sc.cx_m[j] * inv_rj;  // unit vector of the observation, robot frame
-    const float uy = sc.cy_m[j] * inv_rj;
-    // Branch-free pre-test over all landmarks (the loop vectorises, counting its hits), then
-    // the full test on the few survivors; the scan stops at the last hit.
-    int32_t hit[kMaxLandmarks];
-    int32_t remaining = 0;
-    if (by_id) {
+    best_d2[j] = 3.0e38f;
+    best_pair[j] = -1;
+    LandmarkMask cand = 0;
+    if (sc.known_id[j] >= 0) {
       for (int32_t k = 0; k < n0; ++k) {
-        hit[k] = p->id[k] == sc.known_id[j] ? 1 : 0;
-        remaining += hit[k];
+        cand |= static_cast<LandmarkMask>(p->id[k] == sc.known_id[j]) << k;
       }
     } else {
-      const float ox = sc.cx_m[j];
-      const float oy = sc.cy_m[j];
-      for (int32_t k = 0; k < n0; ++k) {
-        const float ex = rx[k] - ox;
-        const float ey = ry[k] - oy;
-        hit[k] = (ex * ex + ey * ey) <= bound + tr_p[k] ? 1 : 0;
-        remaining += hit[k];
-      }
+      const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
+      cand = near_mask(rx, ry, tr_p, n0, sc.cx_m[j], sc.cy_m[j], bound);
     }
-    for (int32_t k = 0; remaining > 0; ++k) {
-      if (!hit[k]) continue;
-      --remaining;
-      const float q = rx[k] * rx[k] + ry[k] * ry[k];
-      if (!(q > 1e-12f)) continue;
-      const float r = sqrtf(q);
-      const float inv_r = 1.0f / r;
-      const float inv_q = inv_r * inv_r;
-      // H in the world frame (what the EKF needs), from the world offset of the landmark.
-      const float dxw = p->lx[k] - pose.x_m;
-      const float dyw = p->ly[k] - pose.y_m;
-      const Mat2 h{dxw * inv_r, dyw * inv_r, -dyw * inv_q, dxw * inv_q};
-      Sym2 sm = congruence(h, Sym2{p->pxx[k], p->pxy[k], p->pyy[k]});
-      sm.a += sr2;
-      sm.c += sb2;
-      Sym2 si;
-      if (!inverse(sm, &si)) continue;
-      // Bearing innovation = signed angle from the predicted to the observed direction; for
-      // the small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
-      const float cross = rx[k] * uy - ry[k] * ux;
-      const float dot = rx[k] * ux + ry[k] * uy;
-      float nb;
-      if (dot > 0.0f && fabsf(cross) < 0.1f * dot) {
-        const float t = cross / dot;
-        const float t2 = t * t;
-        nb = t * (1.0f - t2 * (1.0f / 3.0f - t2 * (0.2f - t2 * (1.0f / 7.0f))));
-      } else {
-        nb = atan2f(cross, dot);
-      }
-      const float nr = sc.range_m[j] - r;
-      const float d2 = quad(si, nr, nb);
-      if (d2 < best_d2[j]) best_d2[j] = d2;
-      if ((by_id || d2 < u.gate_d2) && pairs < kMaxPairs) {
-        // Pairs stay where they are; an index list is kept sorted by d2 (ties keep discovery
-        // order: deterministic).
-        pair[pairs] =
-            Pair{d2, nr, nb, det(sm), h, sm, si, static_cast<uint8_t>(j), static_cast<uint8_t>(k)};
-        int32_t at = pairs;
-        while (at > 0 && pair[order[at - 1]].d2 > d2) {
-          order[at] = order[at - 1];
-          --at;
-        }
-        order[at] = static_cast<uint8_t>(pairs);
-        ++pairs;
+    if (cand == 0) continue;
+    const float ux = sc.ux[j];
+    const float uy = sc.uy[j];
+    while (cand != 0) {
+      const int32_t k = mask_lowest(cand);  // increasing k: the discovery order
+      cand &= cand - 1;
+      const int32_t i = pt.count++;
+      pt.j[i] = static_cast<uint8_t>(j);
+      pt.k[i] = static_cast<uint8_t>(k);
+      pt.rx[i] = rx[k];
+      pt.ry[i] = ry[k];
+      pt.wx[i] = p->lx[k] - pose.x_m;
+      pt.wy[i] = p->ly[k] - pose.y_m;
+      pt.pa[i] = p->pxx[k];
+      pt.pb[i] = p->pxy[k];
+      pt.pc[i] = p->pyy[k];
+      pt.zr[i] = sc.range_m[j];
+      pt.ux[i] = ux;
+      pt.uy[i] = uy;
+      if (pt.count == kPairSlots) {
+        pair_table_evaluate(&pt, sr2, sb2);
+        pair_table_take(&pt, sc, u, best_d2, best_pair);
       }
     }
   }
+  pair_table_evaluate(&pt, sr2, sb2);
+  pair_table_take(&pt, sc, u, best_d2, best_pair);
+  const int32_t pairs = pt.gated;
 
-  // Greedy one-to-one assignment in increasing distance, then the EKF update of each match.
-  // The Gaussian normalisers are multiplied (in double: 8 determinants of ~1e-9 underflow a
-  // float) so one logarithm serves all matches.
+  // Greedy one-to-one assignment over all pairs in increasing distance (ties: discovery
+  // order). When the observations' nearest landmarks are all different, the greedy pass gives
+  // each observation its nearest (the first pair taken for any observation is its best, and no
+  // other observation can have claimed that landmark), so the sort is only needed on a conflict.
+  int32_t assigned[kMaxObservations];  // pair index, or -1
+  LandmarkMask claimed = 0;
+  bool conflict = false;
+  for (int32_t j = 0; j < sc.count; ++j) {
+    const int32_t e = best_pair[j];
+    assigned[j] = e;
+    const LandmarkMask b = e >= 0 ? mask_bit(pt.k[e >= 0 ? e : 0]) : 0;
+    conflict = conflict | ((claimed & b) != 0);
+    claimed |= b;
+  }
+  if (conflict) {
+    uint8_t order[kMaxGatedPairs];
+    for (int32_t i = 0; i < pairs; ++i) {
+      int32_t at = i;
+      while (at > 0 && pt.d2[order[at - 1]] > pt.d2[i]) {
+        order[at] = order[at - 1];
+        --at;
+      }
+      order[at] = static_cast<uint8_t>(i);
+    }
+    for (int32_t j = 0; j < sc.count; ++j) assigned[j] = -1;
+    claimed = 0;
+    for (int32_t i = 0; i < pairs; ++i) {
+      const int32_t e = order[i];
+      if (assigned[pt.j[e]] >= 0 || (claimed & mask_bit(pt.k[e])) != 0) continue;
+      assigned[pt.j[e]] = e;
+      claimed |= mask_bit(pt.k[e]);
+    }
+  }
+
+  // EKF update of each match, in observation order. The Gaussian normalisers are multiplied (in
+  // double: 8 determinants of ~1e-9 underflow a float) so one logarithm serves all matches.
   float log_w = p->log_w;
   float d2_sum = 0.0f;
   double det_prod = 1.0;
   int32_t matches = 0;
-  for (int32_t i = 0; i < pairs; ++i) {
-    const Pair& pr = pair[order[i]];
-    const int32_t j = pr.j;
-    const int32_t k = pr.k;
-    if (assigned[j] >= 0 || fresh[k]) continue;
-    assigned[j] = k;
-    fresh[k] = 1;
-    d2_sum += pr.d2;
-    det_prod *= static_cast<double>(pr.det);
+  const LandmarkMask fresh_matched = claimed;
+  for (int32_t j = 0; j < sc.count; ++j) {
+    if (assigned[j] < 0) continue;
+    const int32_t e = assigned[j];
+    const int32_t k = pt.k[e];
+    d2_sum += pt.d2[e];
+    det_prod *= static_cast<double>(pt.det[e]);
     ++matches;
     Sym2 pk{p->pxx[k], p->pxy[k], p->pyy[k]};
     float mx = p->lx[k];
     float my = p->ly[k];
-    ekf_update_with_inverse(&mx, &my, &pk, pr.h, pr.s, pr.si, pr.nr, pr.nb);
+    ekf_update_with_inverse(&mx, &my, &pk, pair_h(pt, e), Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
+                            Sym2{pt.ia[e], pt.ib[e], pt.ic[e]}, pt.nr[e], pt.nb[e]);
     p->lx[k] = mx;
     p->ly[k] = my;
     p->pxx[k] = pk.a;
@@ -257,24 +416,35 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   }
 
   // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
-  // (Before new landmarks are added: new ones and evicted slots are never "missed".)
+  // (Before new landmarks are added: new ones and evicted slots are never "missed".) Highest
+  // slot first, so a removal only moves slots already visited.
   const float max_r = u.max_range_m - u.view_margin_m;
   const float max_r2 = max_r > 0.0f ? max_r * max_r : 0.0f;
   const float min_r2 = u.min_range_m * u.min_range_m;
   const float ch = u.cos_half_fov;
-  for (int32_t k = n0 - 1; k >= 0; --k) {
-    if (fresh[k]) continue;
+  const bool narrow = ch >= 0.0f;  // field of view up to 180 degrees
+  int32_t in_view[kLandmarkLanes];
+  for (int32_t k = 0; k < n0; ++k) {
     const float r2 = rx[k] * rx[k] + ry[k] * ry[k];
     // rx >= |r| cos(half field), written without a square root.
-    const bool in_field = ch >= 0.0f ? (rx[k] >= 0.0f && rx[k] * rx[k] >= r2 * ch * ch)
-                                     : (rx[k] >= 0.0f || rx[k] * rx[k] <= r2 * ch * ch);
-    if (!(r2 >= min_r2 && r2 <= max_r2 && in_field)) continue;
+    const bool front = rx[k] >= 0.0f;
+    const bool cone = narrow ? rx[k] * rx[k] >= r2 * ch * ch : rx[k] * rx[k] <= r2 * ch * ch;
+    const bool in_field = narrow ? (front & cone) : (front | cone);
+    in_view[k] = ((r2 >= min_r2) & (r2 <= max_r2) & in_field) ? 1 : 0;
+  }
+  LandmarkMask expected = 0;
+  for (int32_t k = 0; k < n0; ++k) expected |= static_cast<LandmarkMask>(in_view[k]) << k;
+  LandmarkMask fresh = fresh_matched;
+  expected &= ~fresh;
+  while (expected != 0) {
+    const int32_t k = mask_highest(expected);
+    expected &= ~mask_bit(k);
     p->misses[k] += 1;
     const bool tentative = p->seen[k] < u.confirm_seen;
     if ((tentative && p->misses[k] >= u.tentative_max_misses) ||
         p->misses[k] >= u.confirmed_max_misses) {
       particle_remove_landmark(p, k);
-      for (int32_t i = k; i < p->n; ++i) fresh[i] = fresh[i + 1];
+      fresh = mask_remove_slot(fresh, k);
     }
   }
 
@@ -300,10 +470,13 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     float lx;
     float ly;
     Mat2 g;
-    invert_observation(pose, sc.range_m[j], sc.bearing_rad[j], &lx, &ly, &g);
+    // World direction of the observation from the angle sums (the heading's cos and sin are at
+    // hand): no sincos per new landmark.
+    invert_observation_dir(pose, sc.range_m[j], c * sc.ux[j] - s * sc.uy[j],
+                           s * sc.ux[j] + c * sc.uy[j], &lx, &ly, &g);
     const Sym2 pk = congruence(g, Sym2{sr2, 0.0f, sb2});
     particle_set_landmark(p, k, lx, ly, pk.a, pk.b, pk.c, sc.scan_index, sc.known_id[j]);
-    fresh[k] = 1;
+    fresh |= mask_bit(k);
   }
   p->log_w = log_w;
 }
@@ -331,8 +504,7 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
   const float sr = u.thesis_sigma_range_m;
   // log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi)): the normalisers of the weight formula.
   const float log_norm = u.thesis_log_norm;
-  uint8_t fresh[kMaxLandmarks];
-  for (int32_t k = 0; k < kMaxLandmarks; ++k) fresh[k] = 0;
+  LandmarkMask fresh = 0;
   float log_w = p->log_w;
 
   for (int32_t j = 0; j < sc.count; ++j) {
@@ -351,7 +523,7 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
       const int32_t k = particle_new_slot(p, fresh, u, st);
       if (k >= 0) {
         particle_set_landmark(p, k, wx, wy, 0.0f, 0.0f, 0.0f, sc.scan_index, sc.known_id[j]);
-        fresh[k] = 1;
+        fresh |= mask_bit(k);
       }
       continue;
     }
@@ -377,7 +549,7 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
     p->ly[k] = (p->ly[k] * cnt + wy) / (cnt + 1.0f);
     p->seen[k] += 1;
     p->last_seen[k] = sc.scan_index;
-    fresh[k] = 1;
+    fresh |= mask_bit(k);
   }
   p->log_w = log_w;
 

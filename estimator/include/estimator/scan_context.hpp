@@ -15,6 +15,8 @@ struct ScanContext {
   float bearing_rad[kMaxObservations];
   float cx_m[kMaxObservations];  ///< observation in the robot frame, Cartesian
   float cy_m[kMaxObservations];
+  float ux[kMaxObservations];  ///< unit vector of the observation (cos, sin of the bearing)
+  float uy[kMaxObservations];
   int32_t known_id[kMaxObservations];
 };
 

@@ -38,7 +38,7 @@ struct ColaEmulator::Impl {
   detail::Rng rng;
 };
 
-ColaEmulator::ColaEmulator(ScanSource& source, Options opt) : source_(source), opt_(opt) {}
+ColaEmulator::ColaEmulator(ScanSource& source, Options opt) : SickEmulatorBase(source), opt_(opt) {}
 
 ColaEmulator::~ColaEmulator() {
   stop();
@@ -65,14 +65,12 @@ hal::Status ColaEmulator::start() {
   port_ = ntohs(a.sin_port);
   impl_->listen_fd = std::move(fd);
   impl_->epoch_us = platform::monotonic_us();
-  running_ = true;
-  thread_ = std::thread(&ColaEmulator::run, this);
+  start_thread([this] { run(); });
   return hal::Status::kOk;
 }
 
 void ColaEmulator::stop() {
-  if (!running_.exchange(false)) return;
-  if (thread_.joinable()) thread_.join();
+  if (!stop_thread()) return;
   delete impl_;
   impl_ = nullptr;
 }

@@ -58,7 +58,7 @@ uint32_t termios_baud(int fd) {
 }  // namespace
 
 Lms2xxEmulator::Lms2xxEmulator(ScanSource& source, Options opt)
-    : source_(source), opt_(std::move(opt)) {}
+    : SickEmulatorBase(source), opt_(std::move(opt)) {}
 
 Lms2xxEmulator::~Lms2xxEmulator() {
   stop();
@@ -76,14 +76,12 @@ hal::Status Lms2xxEmulator::start() {
     return s;
   }
   stats.connections++;
-  running_ = true;
-  thread_ = std::thread(&Lms2xxEmulator::run, this);
+  start_thread([this] { run(); });
   return hal::Status::kOk;
 }
 
 void Lms2xxEmulator::stop() {
-  if (!running_.exchange(false)) return;
-  if (thread_.joinable()) thread_.join();
+  if (!stop_thread()) return;
   delete impl_;
   impl_ = nullptr;
   (void)::unlink(opt_.link_path.c_str());

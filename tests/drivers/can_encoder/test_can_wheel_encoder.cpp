@@ -92,15 +92,25 @@ ce::AdapterConfig adapter_config() {
   return a;
 }
 
+// The adapter as SYNC producer (every 20 ms) on a bus whose drives answer each SYNC; not yet
+// initialised, so a test can look at it before init().
+struct SyncProducerRig {
+  static ce::AdapterConfig config() {
+    ce::AdapterConfig a = adapter_config();
+    a.produce_sync_period_us = 20000;
+    return a;
+  }
+  SyncProducerRig() { bus.drives = true; }
+
+  SimClock clock;
+  ScriptedBus bus{clock};
+  ce::CanWheelEncoder enc{bus, clock, config()};
+};
+
 }  // namespace
 
-TEST_CASE("adapter as SYNC producer: increments at the SYNC grid with the exact rotation") {
-  SimClock clock;
-  ScriptedBus bus(clock);
-  bus.drives = true;
-  ce::AdapterConfig a = adapter_config();
-  a.produce_sync_period_us = 20000;
-  ce::CanWheelEncoder enc(bus, clock, a);
+TEST_CASE_FIXTURE(SyncProducerRig,
+                  "adapter as SYNC producer: increments at the SYNC grid with the exact rotation") {
   WheelIncrement w;
   CHECK(enc.poll(&w, 1000) == Status::kNotReady);
   REQUIRE(enc.init(nullptr) == Status::kOk);
@@ -126,13 +136,8 @@ TEST_CASE("adapter as SYNC producer: increments at the SYNC grid with the exact 
   CHECK(enc.stats().increments == 10);
 }
 
-TEST_CASE("adapter reports kStale promptly when a drive goes silent, kTimeout otherwise") {
-  SimClock clock;
-  ScriptedBus bus(clock);
-  bus.drives = true;
-  ce::AdapterConfig a = adapter_config();
-  a.produce_sync_period_us = 20000;
-  ce::CanWheelEncoder enc(bus, clock, a);
+TEST_CASE_FIXTURE(SyncProducerRig,
+                  "adapter reports kStale promptly when a drive goes silent, kTimeout otherwise") {
   REQUIRE(enc.init(nullptr) == Status::kOk);
   WheelIncrement w;
   int ok = 0;
@@ -209,13 +214,8 @@ TEST_CASE("adapter with SYNC from another node, and transport failures passed th
   CHECK(why != nullptr);
 }
 
-TEST_CASE("SYNC producer: a failed SYNC send opens no epoch; bus-off is reported") {
-  SimClock clock;
-  ScriptedBus bus(clock);
-  bus.drives = true;
-  ce::AdapterConfig a = adapter_config();
-  a.produce_sync_period_us = 20000;
-  ce::CanWheelEncoder enc(bus, clock, a);
+TEST_CASE_FIXTURE(SyncProducerRig,
+                  "SYNC producer: a failed SYNC send opens no epoch; bus-off is reported") {
   REQUIRE(enc.init(nullptr) == Status::kOk);
   bus.fail_send = Status::kTimeout;
   WheelIncrement w;

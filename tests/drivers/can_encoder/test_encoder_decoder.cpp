@@ -91,6 +91,11 @@ struct Harness {
     feed(tpdo(1, l, t + 200, lseq));
     feed(tpdo(2, r, t + 400, rseq));
   }
+  // Increment i turned the wheels by these encoder counts.
+  void check_counts(size_t i, double left, double right) const {
+    CHECK(incs[i].left_rad == doctest::Approx(left * kRadPerCount));
+    CHECK(incs[i].right_rad == doctest::Approx(right * kRadPerCount));
+  }
 };
 
 constexpr uint64_t kT0 = 1000000;
@@ -171,8 +176,7 @@ TEST_CASE("32-bit wrap-around in both directions gives the short-way increment")
   h.epoch(1, kT0, l, r);
   h.epoch(2, kT0 + kP, l + 0x200u, r - 0x100u);  // l wraps up past 0, r wraps down past 0
   REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].left_rad == doctest::Approx(512 * kRadPerCount));
-  CHECK(h.incs[0].right_rad == doctest::Approx(256 * kRadPerCount));
+  h.check_counts(0, 512, 256);
   CHECK(h.dec.stats().wheel[0].wraps == 1);
   CHECK(h.dec.stats().wheel[1].wraps == 1);
   // Backwards over the wrap: left goes back below 0xFFFFFFFF.
@@ -208,8 +212,7 @@ TEST_CASE("16-bit counters wrap at 2^16 and ignore the unused bytes") {
   h.feed(frame16(1, 0x0040, kT0 + kP + 100, 0x99));
   h.feed(frame16(2, 0xFFF0, kT0 + kP + 200, 0x77));
   REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].left_rad == doctest::Approx(128 * kRadPerCount));
-  CHECK(h.incs[0].right_rad == doctest::Approx(32 * kRadPerCount));
+  h.check_counts(0, 128, 32);
   CHECK(h.dec.stats().wheel[0].wraps == 1);
   CHECK(h.dec.stats().wheel[1].wraps == 1);
 }
@@ -224,8 +227,7 @@ TEST_CASE("missing TPDO: no increment for that epoch, the next one spans both") 
   CHECK(h.incs.size() == 1);
   h.epoch(4, kT0 + 3 * kP, 1300, 700);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(200 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(200 * kRadPerCount));
+  h.check_counts(1, 200, 200);
   CHECK(h.incs[1].dt_s == doctest::Approx(0.04));
   CHECK(h.dec.stats().wheel[0].missing == 1);
   CHECK(h.dec.stats().wheel[1].missing == 0);
@@ -259,8 +261,7 @@ TEST_CASE("without a sequence byte, two different TPDOs in one epoch poison that
   CHECK(h.incs.empty());
   h.epoch(3, kT0 + 2 * kP, 1300, 800);
   REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].left_rad == doctest::Approx(300 * kRadPerCount));
-  CHECK(h.incs[0].right_rad == doctest::Approx(200 * kRadPerCount));
+  h.check_counts(0, 300, 200);
   CHECK(h.incs[0].dt_s == doctest::Approx(0.04));
   CHECK(h.dec.stats().wheel[0].out_of_order == 1);
 }
@@ -282,8 +283,7 @@ TEST_CASE("sequence byte: a frame reordered across a SYNC is rejected, never pai
   CHECK(h.incs.size() == 1);
   h.epoch(5, kT0 + 4 * kP, 1400, 600, 14, 54);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(300 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(300 * kRadPerCount));
+  h.check_counts(1, 300, 300);
   CHECK(h.incs[1].dt_s == doctest::Approx(0.06));
   CHECK(h.dec.stats().wheel[0].out_of_order == 2);
   CHECK(h.dec.stats().incomplete_epochs == 2);
@@ -301,8 +301,7 @@ TEST_CASE("sequence byte: a repeated old frame after a SYNC is a duplicate; lost
   // epoch 3 fine (seq advanced by 2 over 2 epochs)
   h.epoch(3, kT0 + 2 * kP, 1200, 800, 202, 9);
   REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].left_rad == doctest::Approx(200 * kRadPerCount));
-  CHECK(h.incs[0].right_rad == doctest::Approx(200 * kRadPerCount));
+  h.check_counts(0, 200, 200);
   CHECK(h.dec.stats().wheel[0].duplicates == 1);
   // an old frame (seq behind) arriving alone in an epoch
   h.feed(sync_frame(4, kT0 + 3 * kP));
@@ -330,8 +329,7 @@ TEST_CASE("impossible jump is rejected; the next good sample measures the full r
   CHECK(h.incs.size() == 1);
   h.epoch(4, kT0 + 3 * kP, 1300, 700);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(200 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(200 * kRadPerCount));
+  h.check_counts(1, 200, 200);
   CHECK(h.dec.stats().wheel[0].jumps == 1);
   CHECK(h.dec.stats().resyncs == 0);
   // Fast but possible rotation (600 counts in 20 ms = 18.8 rad/s) is accepted.
@@ -356,8 +354,7 @@ TEST_CASE("a counter reset (persistent consistent jump) re-anchors without an in
   CHECK(h.incs.size() == 1);  // nothing invented across the reset
   h.epoch(6, kT0 + 5 * kP, 400, 500);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(100 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(100 * kRadPerCount));
+  h.check_counts(1, 100, 100);
   CHECK(h.incs[1].dt_s == doctest::Approx(0.02));
 }
 
@@ -399,8 +396,7 @@ TEST_CASE("stale wheel: reported as kStale, no increment, re-anchors when it ret
   CHECK_FALSE(h.dec.health(ce::Side::kRight).stale);
   h.epoch(12, kT0 + 11 * kP, 2100, 0xFFFFFF9Cu);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(100 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(100 * kRadPerCount));
+  h.check_counts(1, 100, 100);
   CHECK(h.dec.check(kT0 + 11 * kP + 1000) == Status::kOk);
   // missing was counted only until the wheel went stale (not for every stale epoch)
   CHECK(h.dec.stats().wheel[1].missing >= 1);
@@ -468,8 +464,7 @@ TEST_CASE("boot-up heartbeat: counter restart does not become a rotation") {
   CHECK(h.dec.stats().wheel[0].jumps == 0);
   h.epoch(4, kT0 + 3 * kP, 100, 700);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(100 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(100 * kRadPerCount));
+  h.check_counts(1, 100, 100);
   CHECK(h.dec.stats().resyncs == 1);
 }
 
@@ -525,8 +520,7 @@ TEST_CASE("SYNC without counter: DLC 0 SYNC opens epochs") {
   h.feed(tpdo(1, 20, kT0 + kP + 100));
   h.feed(tpdo(2, 0, kT0 + kP + 200));
   REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].left_rad == doctest::Approx(10 * kRadPerCount));
-  CHECK(h.incs[0].right_rad == doctest::Approx(10 * kRadPerCount));
+  h.check_counts(0, 10, 10);
 }
 
 TEST_CASE("malformed, foreign, RTR, extended and error frames never disturb the increments") {
@@ -607,8 +601,7 @@ TEST_CASE("free-running pairing: window, duplicates and gaps by time") {
   h.feed(tpdo(1, 1500, kT0 + 5 * kP));
   h.feed(tpdo(2, 500, kT0 + 5 * kP + 1000));
   REQUIRE(h.incs.size() == 3);
-  CHECK(h.incs[2].left_rad == doctest::Approx(300 * kRadPerCount));
-  CHECK(h.incs[2].right_rad == doctest::Approx(300 * kRadPerCount));
+  h.check_counts(2, 300, 300);
   CHECK(h.dec.stats().wheel[1].missing == 2);
   CHECK(h.dec.stats().unpaired == 2);
   // samples too far apart never pair
@@ -631,8 +624,7 @@ TEST_CASE("free-running with sequence bytes: duplicates, reordering and losses b
   h.feed(tpdo(1, 1200, kT0 + 3 * kP + 5, 2));  // ... and arrives late
   h.feed(tpdo(2, 700, kT0 + 3 * kP + 500, 3));
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(200 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(200 * kRadPerCount));
+  h.check_counts(1, 200, 200);
   CHECK(h.dec.stats().wheel[0].duplicates == 1);
   CHECK(h.dec.stats().wheel[0].out_of_order == 1);
   CHECK(h.dec.stats().wheel[0].missing == 1);
@@ -672,7 +664,6 @@ TEST_CASE("sequence byte: a drive that skipped a SYNC is re-aligned after consis
   CHECK(h.dec.stats().resyncs == 1);
   h.epoch(7, kT0 + 6 * kP, 1600, 400, 15, 26);
   REQUIRE(h.incs.size() == 2);
-  CHECK(h.incs[1].left_rad == doctest::Approx(100 * kRadPerCount));
-  CHECK(h.incs[1].right_rad == doctest::Approx(100 * kRadPerCount));
+  h.check_counts(1, 100, 100);
   CHECK(h.incs[1].dt_s == doctest::Approx(0.02));
 }

@@ -43,6 +43,15 @@ std::vector<uint8_t> scan_telegram(uint16_t counter, uint32_t time_us, bool asci
   return out;
 }
 
+/// The fake CoLa B device's answer to a host write: when it is "sEN LMDscandata 1", queues the
+/// "sEA LMDscandata 1" reply. @return true when it was.
+bool ack_stream_enable(test::ScriptedStream& s, const uint8_t* p, size_t n) {
+  const std::string w(reinterpret_cast<const char*>(p), n);
+  if (w.find("sEN LMDscandata \x01") == std::string::npos) return false;
+  s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
+  return true;
+}
+
 bool wrote(const test::ScriptedStream& s, const std::string& needle) {
   for (const auto& w : s.writes) {
     const std::string str(w.begin(), w.end());
@@ -93,11 +102,8 @@ TEST_CASE("CoLa B adapter: handshake, stream, drops, clock wrap") {
     scans.push_back(scan_telegram(static_cast<uint16_t>(65530 + i), t0 + i * 20000u));
   }
   s.on_write = [&](const uint8_t* p, size_t n) {
-    const std::string w(reinterpret_cast<const char*>(p), n);
-    if (w.find("sEN LMDscandata \x01") != std::string::npos) {
-      s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
+    if (ack_stream_enable(s, p, n))
       for (const auto& t : scans) s.push(t);
-    }
   };
   s.max_chunk = 333;  // telegrams arrive torn
   ColaScannerConfig cfg;
@@ -177,10 +183,8 @@ TEST_CASE("CoLa adapter: silent device trips the watchdog, then reconnects with 
   test::ScriptedStream s(clock);
   int enables = 0;
   s.on_write = [&](const uint8_t* p, size_t n) {
-    const std::string w(reinterpret_cast<const char*>(p), n);
-    if (w.find("sEN LMDscandata \x01") == std::string::npos) return;
+    if (!ack_stream_enable(s, p, n)) return;
     ++enables;
-    s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
     s.push(scan_telegram(static_cast<uint16_t>(enables * 100), 5000));
     // then nothing: the device goes silent
   };
@@ -213,9 +217,7 @@ TEST_CASE("CoLa adapter: transport disconnect, failing reconnects back off and d
   test::FakeClock clock;
   test::ScriptedStream s(clock);
   s.on_write = [&](const uint8_t* p, size_t n) {
-    const std::string w(reinterpret_cast<const char*>(p), n);
-    if (w.find("sEN LMDscandata \x01") == std::string::npos) return;
-    s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
+    if (!ack_stream_enable(s, p, n)) return;
     s.push(scan_telegram(1, 1000));
   };
   ColaScannerConfig cfg;
@@ -247,9 +249,7 @@ TEST_CASE("CoLa adapter: corrupted and garbage telegrams are counted, good ones 
   test::FakeClock clock;
   test::ScriptedStream s(clock);
   s.on_write = [&](const uint8_t* p, size_t n) {
-    const std::string w(reinterpret_cast<const char*>(p), n);
-    if (w.find("sEN LMDscandata \x01") == std::string::npos) return;
-    s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
+    if (!ack_stream_enable(s, p, n)) return;
     auto bad = scan_telegram(1, 1000);
     bad.back() ^= 0xFF;
     s.push(bad);

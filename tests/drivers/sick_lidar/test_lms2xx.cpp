@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sick_fakes.hpp"
@@ -35,22 +36,13 @@ std::vector<uint8_t> b0_data(const std::vector<uint16_t>& values, uint16_t unit_
 test::FrameCounts feed_split(Lms2xxFramer& f, const std::vector<uint8_t>& bytes,
                              std::vector<size_t> cuts) {
   test::FrameCounts c;
-  cuts.push_back(bytes.size());
-  size_t from = 0;
-  for (size_t cut : cuts) {
-    const uint8_t* p = bytes.data() + from;
-    size_t len = cut - from;
-    for (;;) {
-      const FrameEvent ev = f.feed(&p, &len);
-      if (ev == FrameEvent::kNeedMore) break;
-      if (ev == FrameEvent::kTelegram) ++c.telegrams;
-      if (ev == FrameEvent::kRejected) ++c.rejected;
-      if (ev == FrameEvent::kAck) ++c.acks;
-      if (ev == FrameEvent::kNak) ++c.naks;
-    }
-    CHECK(len == 0);
-    from = cut;
-  }
+  const size_t left = test::feed_pieces(f, bytes, std::move(cuts), [&c](FrameEvent ev) {
+    if (ev == FrameEvent::kTelegram) ++c.telegrams;
+    if (ev == FrameEvent::kRejected) ++c.rejected;
+    if (ev == FrameEvent::kAck) ++c.acks;
+    if (ev == FrameEvent::kNak) ++c.naks;
+  });
+  CHECK(left == 0);
   return c;
 }
 

@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "sick_fakes.hpp"
 #include "sick_lidar/cola.hpp"
 #include "test_support.hpp"
 
@@ -39,29 +41,34 @@ Counts run(ColaVariant v, const std::vector<uint8_t>& bytes, std::vector<size_t>
   static hal::ScanFrame frame;
   static LmdScanData meta;
   Counts c;
-  cuts.push_back(bytes.size());
-  size_t from = 0;
-  for (size_t cut : cuts) {
-    const uint8_t* p = bytes.data() + from;
-    size_t len = cut - from;
-    for (;;) {
-      const FrameEvent ev = f.feed(&p, &len);
-      if (ev == FrameEvent::kNeedMore) break;
-      if (ev == FrameEvent::kRejected) ++c.rejected;
-      if (ev != FrameEvent::kTelegram) continue;
-      ++c.good;
-      const TelegramView t = f.telegram();
-      if (decode_lmdscandata(v, t.data, t.size, {}, &meta, &frame) == hal::Status::kOk) {
-        ++c.decoded;
-        c.scan_counters.push_back(meta.scan_counter);
-        c.telegram_counters.push_back(meta.telegram_counter);
-        c.times.push_back(meta.time_since_startup_us);
-      }
+  test::feed_pieces(f, bytes, std::move(cuts), [&c, v](FrameEvent ev) {
+    if (ev == FrameEvent::kRejected) ++c.rejected;
+    if (ev != FrameEvent::kTelegram) return;
+    ++c.good;
+    const TelegramView t = f.telegram();
+    if (decode_lmdscandata(v, t.data, t.size, {}, &meta, &frame) == hal::Status::kOk) {
+      ++c.decoded;
+      c.scan_counters.push_back(meta.scan_counter);
+      c.telegram_counters.push_back(meta.telegram_counter);
+      c.times.push_back(meta.time_since_startup_us);
     }
-    from = cut;
-  }
+  });
   c.discarded = f.stats().bytes_discarded;
   return c;
+}
+
+/// Frames a file that holds exactly one telegram and decodes it (both must succeed).
+/// @return the framer's counters.
+template <typename Framer>
+FramerStats decode_one(ColaVariant v, const std::vector<uint8_t>& tel, const ColaDecodeOptions& opt,
+                       LmdScanData* m, hal::ScanFrame* s) {
+  Framer f;
+  const uint8_t* p = tel.data();
+  size_t len = tel.size();
+  REQUIRE(f.feed(&p, &len) == FrameEvent::kTelegram);
+  REQUIRE(decode_lmdscandata(v, f.telegram().data, f.telegram().size, opt, m, s) ==
+          hal::Status::kOk);
+  return f.stats();
 }
 
 template <typename Framer>
@@ -130,15 +137,9 @@ void robustness(ColaVariant v, const std::vector<uint8_t>& tel, bool has_checksu
 TEST_CASE("real LMS111 CoLa B telegram: fields as recorded") {
   const auto tel = load("lms111_lmdscandata_dist_cola_b.bin");
   REQUIRE(tel.size() == 1191);
-  ColaBFramer f;
-  const uint8_t* p = tel.data();
-  size_t len = tel.size();
-  REQUIRE(f.feed(&p, &len) == FrameEvent::kTelegram);
-  CHECK(f.stats().rejected == 0);
   LmdScanData m;
   static hal::ScanFrame s;
-  REQUIRE(decode_lmdscandata(ColaVariant::kB, f.telegram().data, f.telegram().size, {}, &m, &s) ==
-          hal::Status::kOk);
+  CHECK(decode_one<ColaBFramer>(ColaVariant::kB, tel, {}, &m, &s).rejected == 0);
   CHECK(std::string(m.command_type) == "sSN");
   CHECK(m.version_number == 1);
   CHECK(m.device_number == 1);
@@ -193,16 +194,11 @@ TEST_CASE("real LMS111 session: first 5 sSN scans count up by one at 50 Hz") {
 TEST_CASE("real TiM781S CoLa B telegram with DIST1 + RSSI1") {
   const auto tel = load("tim781s_lmdscandata_dist_rssi16_cola_b.bin");
   REQUIRE(tel.size() == 3374);
-  ColaBFramer f;
-  const uint8_t* p = tel.data();
-  size_t len = tel.size();
-  REQUIRE(f.feed(&p, &len) == FrameEvent::kTelegram);
   LmdScanData m;
   static hal::ScanFrame s;
   ColaDecodeOptions opt;
   opt.rssi_reflective_threshold = 1;
-  REQUIRE(decode_lmdscandata(ColaVariant::kB, f.telegram().data, f.telegram().size, opt, &m, &s) ==
-          hal::Status::kOk);
+  decode_one<ColaBFramer>(ColaVariant::kB, tel, opt, &m, &s);
   REQUIRE(m.channel16_count == 2);
   CHECK(std::string(m.channels16[0].name) == "DIST1");
   CHECK(std::string(m.channels16[1].name) == "RSSI1");
@@ -252,14 +248,9 @@ TEST_CASE("real TiM781S stream: 16 telegrams, counters step by one, any chunking
 
 TEST_CASE("real TiM571 CoLa A telegram: fields and the name block with a space") {
   const auto tel = load("tim571_osgar_cola_a_lmdscandata.txt");
-  ColaAFramer f;
-  const uint8_t* p = tel.data();
-  size_t len = tel.size();
-  REQUIRE(f.feed(&p, &len) == FrameEvent::kTelegram);
   LmdScanData m;
   static hal::ScanFrame s;
-  REQUIRE(decode_lmdscandata(ColaVariant::kA, f.telegram().data, f.telegram().size, {}, &m, &s) ==
-          hal::Status::kOk);
+  decode_one<ColaAFramer>(ColaVariant::kA, tel, {}, &m, &s);
   CHECK(std::string(m.command_type) == "sRA");
   CHECK(m.serial_number == 0x10A719Eu);
   CHECK(m.telegram_counter == 0x20F9);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "estimator/reflector_extraction.hpp"
+#include "platform/sim/sim_scan_view.hpp"
 #include "sim/simulator.hpp"
 
 using namespace poleslam;
@@ -26,24 +27,14 @@ Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near
   cfg.mount_y_m = static_cast<float>(w.lidar.mount_y_m);
   cfg.mount_yaw_rad = static_cast<float>(w.lidar.mount_yaw_rad);
   cfg.max_range_m = static_cast<float>(w.lidar.max_range_m);
-  std::vector<uint8_t> refl(hal::ScanFrame::kMaxBeams), valid(hal::ScanFrame::kMaxBeams);
+  test::SimScanView masks;
   sim::SimTick t;
   Result r;
   for (long k = 0; k < max_ticks && s.next(&t); ++k) {
     if (!t.has_scan) continue;
     ++r.scans;
-    const hal::ScanFrame& f = s.scan();
-    sim::beam_masks(f, refl.data(), valid.data());
-    estimator::RawScanView v;
-    v.beam_count = f.beam_count;
-    v.start_angle_rad = f.start_angle_rad;
-    v.step_rad = f.step_rad;
-    v.range_m = f.range_m;
-    v.reflective = refl.data();
-    v.valid = valid.data();
-    v.stamp_us = f.host_stamp_us;
     estimator::Scan out;
-    REQUIRE(estimator::extract_reflectors(v, cfg, &out, nullptr) !=
+    REQUIRE(estimator::extract_reflectors(masks.view_of(s.scan()), cfg, &out, nullptr) !=
             estimator::Status::kInvalidArgument);
     r.visible += sim::count_visible_poles(w, t.truth_x_m, t.truth_y_m, t.truth_theta_rad);
     const double c = std::cos(t.truth_theta_rad), sn = std::sin(t.truth_theta_rad);

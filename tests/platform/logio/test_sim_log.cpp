@@ -6,6 +6,7 @@
 
 #include "estimator/reflector_extraction.hpp"
 #include "logio/log.hpp"
+#include "platform/sim/sim_scan_view.hpp"
 #include "sim/simulator.hpp"
 
 using namespace poleslam;
@@ -19,7 +20,7 @@ TEST_CASE("a simulated run round-trips through the log") {
   for (const sim::Pole& p : w.poles) lw.landmark(p.id, p.centre.x_m, p.centre.y_m);
   estimator::ReflectorConfig rc;
   rc.mount_x_m = static_cast<float>(w.lidar.mount_x_m);
-  std::vector<uint8_t> refl(hal::ScanFrame::kMaxBeams), valid(hal::ScanFrame::kMaxBeams);
+  test::SimScanView masks;
   std::vector<sim::SimTick> ticks;
   std::vector<estimator::Scan> scans;
   sim::SimTick t;
@@ -29,18 +30,9 @@ TEST_CASE("a simulated run round-trips through the log") {
     lw.odom(ts, t.left_increment_rad, t.right_increment_rad);
     lw.truth(ts, t.truth_x_m, t.truth_y_m, t.truth_theta_rad);
     if (t.has_scan) {
-      const hal::ScanFrame& f = s.scan();
-      sim::beam_masks(f, refl.data(), valid.data());
-      estimator::RawScanView v;
-      v.beam_count = f.beam_count;
-      v.start_angle_rad = f.start_angle_rad;
-      v.step_rad = f.step_rad;
-      v.range_m = f.range_m;
-      v.reflective = refl.data();
-      v.valid = valid.data();
-      v.stamp_us = f.host_stamp_us;
       estimator::Scan sc;
-      REQUIRE(estimator::extract_reflectors(v, rc, &sc, nullptr) == estimator::Status::kOk);
+      REQUIRE(estimator::extract_reflectors(masks.view_of(s.scan()), rc, &sc, nullptr) ==
+              estimator::Status::kOk);
       lw.scan(sc);
       scans.push_back(sc);
     }

@@ -233,6 +233,9 @@ class EncoderDecoder {
   void close_epoch();
   void update_liveness(uint64_t now_us);
   void note(Fault f);
+  /// Counts a TPDO whose sequence byte repeats (duplicate) or went back (out of order), by
+  /// seq_d = (seq - last) mod `modulo`. @return true when the TPDO is to be dropped.
+  bool reject_sequence(WheelStats& ws, unsigned seq_d, unsigned modulo);
   int64_t delta_counts(int side, uint32_t from, uint32_t to) const;
   uint32_t read_position(int side, const hal::CanFrame& f) const;
   bool any_unhealthy() const;

@@ -23,22 +23,19 @@ enum class ColaVariant : uint8_t { kA, kB };
 
 /// CoLa B framer. Fixed buffer; bytes in any split; a bad XOR discards only the first STX so
 /// a telegram starting inside the rejected one is still found.
-class ColaBFramer {
+class ColaBFramer : private detail::InPlaceFramer {
  public:
   static constexpr size_t kMaxPayload = 16384;  ///< LMS5xx 5-echo scans stay below this
 
   /// Consumes bytes until an event. On kTelegram, telegram() is the PAYLOAD (no header/XOR).
   FrameEvent feed(const uint8_t** data, size_t* len);
   TelegramView telegram() const { return {buf_ + out_start_, out_size_}; }
-  const FramerStats& stats() const { return stats_; }
-  void reset();
+  using InPlaceFramer::reset;
+  using InPlaceFramer::stats;
 
  private:
   FrameEvent scan();
   uint8_t buf_[2 * (kMaxPayload + 9)];
-  size_t start_ = 0, end_ = 0;
-  size_t out_start_ = 0, out_size_ = 0, pending_ = 0;
-  FramerStats stats_;
 };
 
 /// CoLa A framer: STX ... ETX. A second STX before the ETX abandons the torn telegram

@@ -71,7 +71,7 @@ size_t encode_lms2xx_request_scan(uint8_t* out, size_t cap);        // 02 00 02 
 
 /// Incremental framer. Fixed buffer; accepts bytes in any split; no allocation.
 /// Not thread-safe (one owner).
-class Lms2xxFramer {
+class Lms2xxFramer : private detail::InPlaceFramer {
  public:
   static constexpr size_t kMaxTelegram = 2048;  ///< 721 values = 1450 bytes; LEN beyond is noise
 
@@ -83,17 +83,14 @@ class Lms2xxFramer {
   /// On kTelegram, telegram() holds the whole telegram (STX .. CRC) until the next feed().
   FrameEvent feed(const uint8_t** data, size_t* len);
   TelegramView telegram() const { return {buf_ + out_start_, out_size_}; }
-  const FramerStats& stats() const { return stats_; }
+  using InPlaceFramer::stats;
   /// Drops buffered bytes (after a reconnect or a baud change).
-  void reset();
+  using InPlaceFramer::reset;
 
  private:
   FrameEvent scan();
   bool replies_;
   uint8_t buf_[2 * kMaxTelegram];
-  size_t start_ = 0, end_ = 0;
-  size_t out_start_ = 0, out_size_ = 0, pending_ = 0;
-  FramerStats stats_;
 };
 
 /// A parsed telegram (views into the framer buffer).

@@ -58,16 +58,56 @@ struct SickDriverStats {
 /// Shared plumbing of both adapters (not used directly).
 class SickScannerBase : public hal::RangeScanner {
  public:
+  /// Reconnect, handshake, framing, watchdog and back-off as described at the top of this file;
+  /// the protocol parts are the adapter's hooks below.
+  hal::Status poll(hal::ScanFrame* out, uint32_t timeout_us) override;
   hal::ScannerStats stats() const override;
   const SickDriverStats& detail() const { return stats_; }
   /// Microseconds until the next reconnect attempt (0 when not waiting).
   uint32_t retry_in_us() const;
   bool streaming() const { return state_ == State::kStreaming; }
+  /// Counters of the framer the adapter reads with.
+  virtual const FramerStats& framer_stats() const = 0;
 
  protected:
   enum class State : uint8_t { kDown, kHandshake, kStreaming };
+  /// What drain_rx() stopped on.
+  enum class Drain : uint8_t {
+    kNeedMore,  ///< rx_ is used up with nothing to act on
+    kScan,      ///< *out holds a scan
+    kProgress,  ///< state or handshake step changed: poll() acts on it before reading more
+  };
   SickScannerBase(hal::ByteStream& stream, const hal::Clock& clock, const AdapterTiming& t)
       : stream_(stream), clock_(clock), timing_(t), backoff_us_(t.backoff_initial_us) {}
+
+  /// Adapter hooks called by poll(). begin_handshake() resets the framer(s) and the first step
+  /// after a (re)connect; advance_handshake() sends the command of the current step or times
+  /// out its reply (false when it went down); drain_rx() feeds rx_ to the framer.
+  virtual void begin_handshake() = 0;
+  virtual bool advance_handshake(uint64_t now) = 0;
+  virtual Drain drain_rx(hal::ScanFrame* out, uint64_t now) = 0;
+
+  /// Feeds the unread part of rx_ to `framer` up to its next event.
+  template <class Framer>
+  FrameEvent feed_rx(Framer& framer) {
+    const uint8_t* p = rx_ + rx_pos_;
+    size_t len = rx_len_ - rx_pos_;
+    const FrameEvent ev = framer.feed(&p, &len);
+    rx_pos_ = rx_len_ - len;
+    return ev;
+  }
+  /// Starts the reply timer of the handshake step just sent.
+  void await_reply(uint64_t now) { step_deadline_us_ = now + timing_.reply_timeout_us; }
+  /// @return true (and counts it) once the awaited reply is overdue.
+  bool reply_overdue(uint64_t now);
+  /// @return true while the awaited reply may still come; once overdue, goes down (false).
+  bool reply_pending(uint64_t now);
+  /// The device's answer to the start command: streaming from now on, or refused (down).
+  void on_start_reply(bool accepted, uint64_t now);
+  /// Sets the line speed; goes down when the transport fails. @return false when down.
+  bool set_line_baud(uint32_t baud, uint64_t now);
+  /// Sends a stop command if this adapter started streaming.
+  hal::Status send_stop(const uint8_t* cmd, size_t n);
   /// Enters kDown; the next attempt waits the current back-off, which then doubles.
   void go_down(uint64_t now);
   /// kDown handling: reconnect when due. @return true when the stream is open again.
@@ -85,6 +125,7 @@ class SickScannerBase : public hal::RangeScanner {
   uint64_t retry_at_us_ = 0;
   uint32_t backoff_us_;
   uint64_t last_scan_us_ = 0;
+  uint64_t step_deadline_us_ = 0;  ///< reply timeout of the current handshake step
   uint64_t rx_stamp_us_ = 0;
   uint8_t rx_[4096];
   size_t rx_pos_ = 0, rx_len_ = 0;
@@ -92,6 +133,7 @@ class SickScannerBase : public hal::RangeScanner {
   DeviceClockUnwrapper clock_unwrap_;
   ScanGapDetector gaps_{16};
   uint32_t host_sequence_ = 0;
+  bool started_ = false;  ///< this adapter started the stream (stop() undoes it)
 };
 
 struct Lms2xxScannerConfig {
@@ -106,26 +148,24 @@ struct Lms2xxScannerConfig {
 class Lms2xxScanner final : public SickScannerBase {
  public:
   Lms2xxScanner(hal::ByteStream& stream, const hal::Clock& clock, const Lms2xxScannerConfig& cfg);
-  hal::Status poll(hal::ScanFrame* out, uint32_t timeout_us) override;
   /// Returns the device to "values on request" (mode 0x25) if this adapter started streaming.
   hal::Status stop();
-  const FramerStats& framer_stats() const { return framer_.stats(); }
+  const FramerStats& framer_stats() const override { return framer_.stats(); }
 
  private:
   enum class Step : uint8_t { kProbe, kAwaitProbe, kSetBaud, kAwaitBaud, kStart, kAwaitStart };
-  void begin_handshake();
+  void begin_handshake() override;
   /// Handles one framed telegram. @return true when *out holds a scan.
   bool on_telegram(hal::ScanFrame* out, uint64_t now);
   void on_ack_nak(bool ack);
-  bool advance_handshake(uint64_t now);
+  bool advance_handshake(uint64_t now) override;
+  Drain drain_rx(hal::ScanFrame* out, uint64_t now) override;
 
   Lms2xxScannerConfig cfg_;
   Lms2xxFramer framer_;
   Step step_ = Step::kProbe;
-  uint64_t step_deadline_us_ = 0;
   uint32_t probe_bauds_[3] = {};
   int probe_count_ = 0, probe_idx_ = 0;
-  bool started_ = false;
 };
 
 struct ColaScannerConfig {
@@ -142,26 +182,24 @@ struct ColaScannerConfig {
 class ColaScanner final : public SickScannerBase {
  public:
   ColaScanner(hal::ByteStream& stream, const hal::Clock& clock, const ColaScannerConfig& cfg);
-  hal::Status poll(hal::ScanFrame* out, uint32_t timeout_us) override;
   /// Sends sEN LMDscandata 0 if this adapter enabled the stream.
   hal::Status stop();
-  const FramerStats& framer_stats() const;
+  const FramerStats& framer_stats() const override;
   /// Header fields of the last decoded scan.
   const LmdScanData& last_header() const { return meta_; }
 
  private:
   enum class Step : uint8_t { kLogin, kAwaitLogin, kStart, kAwaitStart };
-  void begin_handshake();
+  void begin_handshake() override;
   bool on_telegram(const uint8_t* p, size_t n, hal::ScanFrame* out, uint64_t now);
-  bool advance_handshake(uint64_t now);
+  bool advance_handshake(uint64_t now) override;
+  Drain drain_rx(hal::ScanFrame* out, uint64_t now) override;
 
   ColaScannerConfig cfg_;
   ColaAFramer framer_a_;
   ColaBFramer framer_b_;
   LmdScanData meta_;
   Step step_ = Step::kStart;
-  uint64_t step_deadline_us_ = 0;
-  bool started_ = false;
 };
 
 }  // namespace poleslam::drivers::sick

@@ -35,7 +35,36 @@ struct SickEmulatorStats {
   std::atomic<uint32_t> baud{9600};              ///< LMS2xx emulated line speed
 };
 
-class Lms2xxEmulator {
+/// The thread and the fault/statistics members both emulators share.
+class SickEmulatorBase {
+ public:
+  SickEmulatorBase(const SickEmulatorBase&) = delete;
+  SickEmulatorBase& operator=(const SickEmulatorBase&) = delete;
+  SickFaults faults;
+  SickEmulatorStats stats;
+
+ protected:
+  explicit SickEmulatorBase(ScanSource& source) : source_(source) {}
+  ~SickEmulatorBase() = default;  // the emulator's destructor stops the thread first
+  /// Runs `body` on the emulator thread; it loops while running_.
+  template <class Body>
+  void start_thread(Body body) {
+    running_ = true;
+    thread_ = std::thread(body);
+  }
+  /// Ends the thread and waits for it. @return false if it was not running.
+  bool stop_thread() {
+    if (!running_.exchange(false)) return false;
+    if (thread_.joinable()) thread_.join();
+    return true;
+  }
+
+  ScanSource& source_;
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+class Lms2xxEmulator : public SickEmulatorBase {
  public:
   struct Options {
     /// Symlink (replaced atomically) that always points at the current pty slave; the driver
@@ -47,26 +76,19 @@ class Lms2xxEmulator {
   };
   Lms2xxEmulator(ScanSource& source, Options opt);
   ~Lms2xxEmulator();
-  Lms2xxEmulator(const Lms2xxEmulator&) = delete;
-  Lms2xxEmulator& operator=(const Lms2xxEmulator&) = delete;
   /// Creates the pty and the link, starts the thread. @return kOk or the pty error.
   hal::Status start();
   void stop();
   const std::string& device_path() const { return opt_.link_path; }
-  SickFaults faults;
-  SickEmulatorStats stats;
 
  private:
   void run();
   struct Impl;
   Impl* impl_ = nullptr;
-  ScanSource& source_;
   Options opt_;
-  std::atomic<bool> running_{false};
-  std::thread thread_;
 };
 
-class ColaEmulator {
+class ColaEmulator : public SickEmulatorBase {
  public:
   enum class Variant : uint8_t { kAuto, kA, kB };  ///< kAuto: answer in the client's variant
   struct Options {
@@ -78,24 +100,17 @@ class ColaEmulator {
   };
   ColaEmulator(ScanSource& source, Options opt);
   ~ColaEmulator();
-  ColaEmulator(const ColaEmulator&) = delete;
-  ColaEmulator& operator=(const ColaEmulator&) = delete;
   /// Listens on 127.0.0.1, an ephemeral port. @return kOk or kIoError.
   hal::Status start();
   void stop();
   uint16_t port() const { return port_; }
-  SickFaults faults;
-  SickEmulatorStats stats;
 
  private:
   void run();
   struct Impl;
   Impl* impl_ = nullptr;
-  ScanSource& source_;
   Options opt_;
   uint16_t port_ = 0;
-  std::atomic<bool> running_{false};
-  std::thread thread_;
 };
 
 /// Encodes a ScanFrame as an LMDscandata payload (no frame), as the emulator sends it:

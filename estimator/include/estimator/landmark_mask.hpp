@@ -1,0 +1,100 @@
+// estimator/landmark_mask.hpp: sets of a particle's landmark slots as 64-bit masks.
+//
+// Why: the association visits the few landmarks near each observation. Finding them with one
+// vector comparison per four landmarks and then walking the set bits costs a fraction of a
+// per-landmark branch (measured: the branchy scan was a quarter of the fastslam1 update), and a
+// mask keeps GPU threads out of local-memory flag arrays.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/capacity.hpp"
+#include "estimator/hd.hpp"
+
+#if defined(__SSE2__) && !defined(__CUDACC__)
+#include <emmintrin.h>
+#define POLESLAM_MASK_SSE2 1
+#endif
+
+namespace poleslam::estimator {
+
+using LandmarkMask = uint64_t;
+
+static_assert(kMaxLandmarks <= 64, "landmark sets are 64-bit masks: at most 64 slots");
+
+/// Array length for per-landmark scratch arrays scanned four at a time.
+constexpr int32_t kLandmarkLanes = (kMaxLandmarks + 3) & ~3;
+
+/// Coordinate for padding slots [n, round_up4(n)): far enough that no test can pass, small
+/// enough that its square stays finite.
+constexpr float kFarPaddingM = 1.0e18f;
+
+PS_HD_INLINE LandmarkMask mask_bit(int32_t k) {
+  return LandmarkMask{1} << k;
+}
+
+/// Index of the lowest set bit; `m` must not be 0.
+PS_HD_INLINE int32_t mask_lowest(LandmarkMask m) {
+#if defined(__CUDA_ARCH__)
+  return __ffsll(static_cast<long long>(m)) - 1;
+#else
+  return __builtin_ctzll(m);
+#endif
+}
+
+/// Index of the highest set bit; `m` must not be 0.
+PS_HD_INLINE int32_t mask_highest(LandmarkMask m) {
+#if defined(__CUDA_ARCH__)
+  return 63 - __clzll(static_cast<long long>(m));
+#else
+  return 63 - __builtin_clzll(m);
+#endif
+}
+
+/// The mask after slot k was removed and the slots above it moved down by one
+/// (what particle_remove_landmark does to the arrays).
+PS_HD_INLINE LandmarkMask mask_remove_slot(LandmarkMask m, int32_t k) {
+  const LandmarkMask below = m & (mask_bit(k) - 1);
+  const LandmarkMask above = k < 63 ? (m >> (k + 1)) << k : 0;
+  return below | above;
+}
+
+/// The portable form of near_mask below (what the CUDA backend and non-x86 hosts run); exposed
+/// so a test can compare the two.
+PS_HD_INLINE LandmarkMask near_mask_scalar(const float* x, const float* y, const float* tol,
+                                           int32_t n, float ox, float oy, float bound) {
+  LandmarkMask m = 0;
+  for (int32_t k = 0; k < n; ++k) {
+    const float ex = x[k] - ox;
+    const float ey = y[k] - oy;
+    m |= static_cast<LandmarkMask>((ex * ex + ey * ey) <= bound + tol[k]) << k;
+  }
+  return m;
+}
+
+/// Slots k in [0, n) with (x[k]-ox)^2 + (y[k]-oy)^2 <= bound + tol[k].
+///
+/// The arrays are read up to round_up4(n); the caller pads them with kFarPaddingM (x, y) and 0
+/// (tol). The SSE2 path evaluates exactly the scalar expression (same operations in the same
+/// order, no contraction), so both give the same bits; tests/estimator checks it.
+PS_HD_INLINE LandmarkMask near_mask(const float* x, const float* y, const float* tol, int32_t n,
+                                    float ox, float oy, float bound) {
+#if defined(POLESLAM_MASK_SSE2)
+  LandmarkMask m = 0;
+  const __m128 vox = _mm_set1_ps(ox);
+  const __m128 voy = _mm_set1_ps(oy);
+  const __m128 vb = _mm_set1_ps(bound);
+  for (int32_t k = 0; k < n; k += 4) {
+    const __m128 ex = _mm_sub_ps(_mm_loadu_ps(x + k), vox);
+    const __m128 ey = _mm_sub_ps(_mm_loadu_ps(y + k), voy);
+    const __m128 d = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
+    const __m128 t = _mm_add_ps(vb, _mm_loadu_ps(tol + k));
+    m |= static_cast<LandmarkMask>(_mm_movemask_ps(_mm_cmple_ps(d, t))) << k;
+  }
+  return n >= 64 ? m : (m & (mask_bit(n) - 1));
+#else
+  return near_mask_scalar(x, y, tol, n, ox, oy, bound);
+#endif
+}
+
+}  // namespace poleslam::estimator
