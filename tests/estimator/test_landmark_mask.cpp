@@ -51,8 +51,4 @@ TEST_CASE("mask bit helpers") {
   CHECK(mask_highest(0b101000) == 5);
   CHECK(mask_lowest(LandmarkMask{1} << 63) == 63);
   CHECK(mask_highest(~LandmarkMask{0}) == 63);
-  // Removing slot 2 of {0, 2, 3, 5}: 3 -> 2, 5 -> 4.
-  CHECK(mask_remove_slot(0b101101, 2) == 0b10101);
-  CHECK(mask_remove_slot(0b101101, 0) == 0b10110);
-  CHECK(mask_remove_slot(~LandmarkMask{0}, 63) == (~LandmarkMask{0} >> 1));
 }

@@ -51,14 +51,6 @@ PS_HD_INLINE int32_t mask_highest(LandmarkMask m) {
 #endif
 }
 
-/// The mask after slot k was removed and the slots above it moved down by one
-/// (what particle_remove_landmark does to the arrays).
-PS_HD_INLINE LandmarkMask mask_remove_slot(LandmarkMask m, int32_t k) {
-  const LandmarkMask below = m & (mask_bit(k) - 1);
-  const LandmarkMask above = k < 63 ? (m >> (k + 1)) << k : 0;
-  return below | above;
-}
-
 /// The portable form of near_mask below (what the CUDA backend and non-x86 hosts run); exposed
 /// so a test can compare the two.
 PS_HD_INLINE LandmarkMask near_mask_scalar(const float* x, const float* y, const float* tol,

@@ -64,28 +64,31 @@ PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, 
 // Map-full policy
 // ---------------------------------------------------------------------------------------------
 
-/// Slot for a new landmark, or -1 when the policy drops it. `fresh` holds the slots touched this
-/// scan (never evicted). Eviction picks the tentative landmark with the fewest sightings, then
-/// the most misses, then the lowest index: a deterministic choice.
-PS_HD_INLINE int32_t particle_new_slot(Particle* p, LandmarkMask fresh, const UpdateParams& u,
+/// Slot for a new landmark, or -1 when the policy drops it. Slots touched this scan (their
+/// `last_seen` is `scan_index`: matched and new landmarks alike) are never evicted. Eviction
+/// picks the tentative landmark with the fewest sightings, then the most misses, then the
+/// lowest index: a deterministic choice.
+PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, const UpdateParams& u,
                                        ParticleUpdateStats* st) {
   if (p->n < kMaxLandmarks) return p->n++;
   if (u.map_full == MapFullPolicy::kReplaceWeakest) {
-    // One integer per slot orders (fewest sightings, most misses, lowest slot): keys in one
-    // vectorisable loop, this scan's slots masked out, then a minimum (a compare-and-branch
-    // per slot mispredicted; a running argmin was a serial chain). Eligible slots are
-    // tentative (seen < confirm_seen <= 128) with misses < tentative_max_misses <= 65535
-    // (FilterConfig validation), so the fields fit.
+    // One integer per slot orders (fewest sightings, most misses, lowest slot) and the victim
+    // is its minimum: one vectorised, branch-free loop (a compare-and-branch per slot
+    // mispredicted; a running argmin was a serial chain). Eligible slots are tentative
+    // (seen < confirm_seen <= 128) with misses < tentative_max_misses <= 65535 (FilterConfig
+    // validation), so the fields fit.
+    // (Two loops: the compiler vectorises each, not the two fused.)
     uint32_t key[kMaxLandmarks];
-    for (int32_t k = 0; k < p->n; ++k) {
+    const int32_t n = p->n;
+    for (int32_t k = 0; k < n; ++k) {
       const uint32_t packed = (static_cast<uint32_t>(p->seen[k]) << 24) |
                               (((0xffffu - static_cast<uint32_t>(p->misses[k])) & 0xffffu) << 8) |
                               static_cast<uint32_t>(k);
-      key[k] = p->seen[k] < u.confirm_seen ? packed : 0xffffffffu;
+      const bool eligible = (p->seen[k] < u.confirm_seen) & (p->last_seen[k] != scan_index);
+      key[k] = eligible ? packed : 0xffffffffu;
     }
-    for (LandmarkMask f = fresh; f != 0; f &= f - 1) key[mask_lowest(f)] = 0xffffffffu;
     uint32_t best = 0xffffffffu;
-    for (int32_t k = 0; k < p->n; ++k) best = key[k] < best ? key[k] : best;
+    for (int32_t k = 0; k < n; ++k) best = key[k] < best ? key[k] : best;
     const int32_t victim = best == 0xffffffffu ? -1 : static_cast<int32_t>(best & 0xffu);
     if (victim >= 0) {
       st->map_full_evictions++;
@@ -387,7 +390,6 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   float d2_sum = 0.0f;
   double det_prod = 1.0;
   int32_t matches = 0;
-  const LandmarkMask fresh_matched = claimed;
   for (int32_t j = 0; j < sc.count; ++j) {
     if (assigned[j] < 0) continue;
     const int32_t e = assigned[j];
@@ -434,8 +436,7 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   }
   LandmarkMask expected = 0;
   for (int32_t k = 0; k < n0; ++k) expected |= static_cast<LandmarkMask>(in_view[k]) << k;
-  LandmarkMask fresh = fresh_matched;
-  expected &= ~fresh;
+  expected &= ~claimed;  // matched this scan
   while (expected != 0) {
     const int32_t k = mask_highest(expected);
     expected &= ~mask_bit(k);
@@ -444,7 +445,6 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     if ((tentative && p->misses[k] >= u.tentative_max_misses) ||
         p->misses[k] >= u.confirmed_max_misses) {
       particle_remove_landmark(p, k);
-      fresh = mask_remove_slot(fresh, k);
     }
   }
 
@@ -465,7 +465,7 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
       continue;
     }
     log_w += u.new_log_lik;
-    const int32_t k = particle_new_slot(p, fresh, u, st);
+    const int32_t k = particle_new_slot(p, sc.scan_index, u, st);
     if (k < 0) continue;
     float lx;
     float ly;
@@ -476,7 +476,6 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
                            s * sc.ux[j] + c * sc.uy[j], &lx, &ly, &g);
     const Sym2 pk = congruence(g, Sym2{sr2, 0.0f, sb2});
     particle_set_landmark(p, k, lx, ly, pk.a, pk.b, pk.c, sc.scan_index, sc.known_id[j]);
-    fresh |= mask_bit(k);
   }
   p->log_w = log_w;
 }
@@ -504,7 +503,6 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
   const float sr = u.thesis_sigma_range_m;
   // log(sigma_a sqrt(2 pi)) + log(sigma_r sqrt(2 pi)): the normalisers of the weight formula.
   const float log_norm = u.thesis_log_norm;
-  LandmarkMask fresh = 0;
   float log_w = p->log_w;
 
   for (int32_t j = 0; j < sc.count; ++j) {
@@ -520,10 +518,9 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
       }
     }
     if (match < 0) {
-      const int32_t k = particle_new_slot(p, fresh, u, st);
+      const int32_t k = particle_new_slot(p, sc.scan_index, u, st);
       if (k >= 0) {
         particle_set_landmark(p, k, wx, wy, 0.0f, 0.0f, 0.0f, sc.scan_index, sc.known_id[j]);
-        fresh |= mask_bit(k);
       }
       continue;
     }
@@ -549,7 +546,6 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
     p->ly[k] = (p->ly[k] * cnt + wy) / (cnt + 1.0f);
     p->seen[k] += 1;
     p->last_seen[k] = sc.scan_index;
-    fresh |= mask_bit(k);
   }
   p->log_w = log_w;
 
