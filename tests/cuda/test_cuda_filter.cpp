@@ -191,22 +191,30 @@ TEST_CASE("motion-only: every particle matches the CPU backend (wheels and twist
   }
 }
 
+// Initialises both backends with `c`, runs the same steps (wheels, then scan) through them and
+// sums the per-step differences of their estimates.
+template <typename Steps>
+Diff run_both(ParticleFilterCpu* cpu, ParticleFilterCuda* gpu, const FilterConfig& c,
+              const Steps& steps) {
+  REQUIRE(cpu->init(c) == Status::kOk);
+  REQUIRE(gpu->init(c) == Status::kOk);
+  Diff d;
+  for (const auto& s : steps) {
+    REQUIRE(cpu->predict(s.wheels) == Status::kOk);
+    REQUIRE(gpu->predict(s.wheels) == Status::kOk);
+    REQUIRE(cpu->update(s.scan) == Status::kOk);
+    REQUIRE(gpu->update(s.scan) == Status::kOk);
+    accumulate_diff(cpu->estimate(), gpu->estimate(), &d);
+  }
+  return d;
+}
+
 TEST_CASE("fastslam1: per-step estimate, Neff, map and particles match the CPU backend") {
   if (!gpu_available()) return;
   const FilterConfig c = make_config(Mode::kFastSlam1, 2500, 11);
   ParticleFilterCpu cpu;
   ParticleFilterCuda gpu;
-  REQUIRE(cpu.init(c) == Status::kOk);
-  REQUIRE(gpu.init(c) == Status::kOk);
-  const auto data = SyntheticWorld{}.generate(120, 5);
-  Diff d;
-  for (const auto& s : data) {
-    REQUIRE(cpu.predict(s.wheels) == Status::kOk);
-    REQUIRE(gpu.predict(s.wheels) == Status::kOk);
-    REQUIRE(cpu.update(s.scan) == Status::kOk);
-    REQUIRE(gpu.update(s.scan) == Status::kOk);
-    accumulate_diff(cpu.estimate(), gpu.estimate(), &d);
-  }
+  const Diff d = run_both(&cpu, &gpu, c, SyntheticWorld{}.generate(120, 5));
   print_diff("fastslam1 per-step", d);
   CHECK(d.pose_m < kCpuGpuEstimateToleranceM);
   CHECK(d.heading_rad < kCpuGpuEstimateHeadingToleranceRad);
@@ -251,17 +259,7 @@ TEST_CASE("thesis: per-step estimate and Neff match the CPU backend (sum-tree re
   const FilterConfig c = make_config(Mode::kThesis, 3000, 13);
   ParticleFilterCpu cpu;
   ParticleFilterCuda gpu;
-  REQUIRE(cpu.init(c) == Status::kOk);
-  REQUIRE(gpu.init(c) == Status::kOk);
-  const auto data = SyntheticWorld{}.generate(120, 9);
-  Diff d;
-  for (const auto& s : data) {
-    REQUIRE(cpu.predict(s.wheels) == Status::kOk);
-    REQUIRE(gpu.predict(s.wheels) == Status::kOk);
-    REQUIRE(cpu.update(s.scan) == Status::kOk);
-    REQUIRE(gpu.update(s.scan) == Status::kOk);
-    accumulate_diff(cpu.estimate(), gpu.estimate(), &d);
-  }
+  const Diff d = run_both(&cpu, &gpu, c, SyntheticWorld{}.generate(120, 9));
   print_diff("thesis per-step", d);
   CHECK(d.pose_m < kCpuGpuThesisEstimateToleranceM);
   CHECK(d.neff_rel < kCpuGpuThesisNeffRelTolerance);
@@ -280,16 +278,7 @@ TEST_CASE("bench ring scenario: full maps (map-full policy) match the CPU backen
   c.initial_sigma_theta_rad = 0.0f;
   ParticleFilterCpu cpu;
   ParticleFilterCuda gpu;
-  REQUIRE(cpu.init(c) == Status::kOk);
-  REQUIRE(gpu.init(c) == Status::kOk);
-  Diff d;
-  for (const auto& st : sc.steps) {
-    REQUIRE(cpu.predict(st.wheels) == Status::kOk);
-    REQUIRE(gpu.predict(st.wheels) == Status::kOk);
-    REQUIRE(cpu.update(st.scan) == Status::kOk);
-    REQUIRE(gpu.update(st.scan) == Status::kOk);
-    accumulate_diff(cpu.estimate(), gpu.estimate(), &d);
-  }
+  const Diff d = run_both(&cpu, &gpu, c, sc.steps);
   print_diff("ring scenario per-step", d);
   CHECK(d.pose_m < kCpuGpuEstimateToleranceM);
   CHECK(d.neff_rel < kCpuGpuNeffRelTolerance);
