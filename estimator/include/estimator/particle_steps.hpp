@@ -300,8 +300,10 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
 
   // Candidate pairs. A Euclidean pre-test skips the full prediction: the Mahalanobis distance is
   // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr2 + r^2 sb2, so a
-  // pair failing it cannot be within new_d2. Candidates are evaluated in batches (see
-  // PairBatch), in discovery order: observation by observation, landmarks by increasing slot.
+  // pair failing it cannot be within new_d2. Candidates are evaluated in batches (PairTable),
+  // in discovery order: observation by observation, landmarks by increasing slot. At most
+  // kPairsPerObservation of each observation stay gated, so the gated entries never exceed
+  // kMaxGatedPairs and a full table always has kPairWait free slots after pair_table_take.
   PairTable pt;
   pt.count = 0;
   pt.gated = 0;
