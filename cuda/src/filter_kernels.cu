@@ -17,7 +17,6 @@
 namespace poleslam::cuda_backend {
 namespace {
 
-using estimator::MapLandmark;
 using estimator::Mode;
 using estimator::Particle;
 using estimator::Pose2;
@@ -368,20 +367,7 @@ __global__ void __launch_bounds__(kThreads)
   const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
   out->resampled = rs;
   // The best particle's confirmed landmarks are the published map.
-  const Particle& bp = b.cur[best];
-  int32_t n = 0;
-  for (int32_t k = 0; k < bp.n; ++k) {
-    if (bp.seen[k] < confirm_seen) continue;
-    MapLandmark& l = out->map[n++];
-    l.x_m = bp.lx[k];
-    l.y_m = bp.ly[k];
-    l.cov_xx = bp.pxx[k];
-    l.cov_xy = bp.pxy[k];
-    l.cov_yy = bp.pyy[k];
-    l.seen_count = bp.seen[k];
-    l.id = bp.id[k];
-  }
-  out->landmark_count = n;
+  out->landmark_count = estimator::particle_confirmed_map(b.cur[best], confirm_seen, out->map);
   b.state->scale = s;
   b.state->best_pose = ref;
   b.state->resample = rs;

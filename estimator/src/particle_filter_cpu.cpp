@@ -442,22 +442,9 @@ void ParticleFilterCpu::compute_estimate() {
 }
 
 void ParticleFilterCpu::publish_map() {
-  // Report the most likely particle's confirmed landmarks; tentative ones (seen fewer than
-  // confirm_seen times) are hypotheses, not map.
-  const Particle& p = particles_[estimate_.best_particle];
-  int32_t out = 0;
-  for (int32_t k = 0; k < p.n; ++k) {
-    if (p.seen[k] < config_.fastslam.confirm_seen) continue;
-    MapLandmark& l = estimate_.map[out++];
-    l.x_m = p.lx[k];
-    l.y_m = p.ly[k];
-    l.cov_xx = p.pxx[k];
-    l.cov_xy = p.pxy[k];
-    l.cov_yy = p.pyy[k];
-    l.seen_count = p.seen[k];
-    l.id = p.id[k];
-  }
-  estimate_.landmark_count = out;
+  // The most likely particle's map is the reported one.
+  estimate_.landmark_count = particle_confirmed_map(particles_[estimate_.best_particle],
+                                                    config_.fastslam.confirm_seen, estimate_.map);
 }
 
 }  // namespace poleslam::estimator

@@ -62,6 +62,25 @@ PS_HD_INLINE void particle_set_landmark(Particle* p, int32_t k, float x, float y
   p->id[k] = id;
 }
 
+/// Writes the particle's confirmed landmarks (seen at least `confirm_seen` times; tentative
+/// ones are hypotheses, not map) to `out` (room for kMaxLandmarks). @return how many.
+PS_HD_INLINE int32_t particle_confirmed_map(const Particle& p, int32_t confirm_seen,
+                                            MapLandmark* out) {
+  int32_t n = 0;
+  for (int32_t k = 0; k < p.n; ++k) {
+    if (p.seen[k] < confirm_seen) continue;
+    MapLandmark& l = out[n++];
+    l.x_m = p.lx[k];
+    l.y_m = p.ly[k];
+    l.cov_xx = p.pxx[k];
+    l.cov_xy = p.pxy[k];
+    l.cov_yy = p.pyy[k];
+    l.seen_count = p.seen[k];
+    l.id = p.id[k];
+  }
+  return n;
+}
+
 PS_HD_INLINE void particle_reset(Particle* p, const Pose2& pose) {
   p->pose = pose;
   p->log_w = 0.0f;
