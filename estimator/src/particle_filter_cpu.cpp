@@ -5,6 +5,7 @@
 
 #include "estimator/particle_steps.hpp"
 #include "estimator/resample.hpp"
+#include "isa/update_kernels.hpp"
 
 namespace poleslam::estimator {
 namespace {
@@ -86,7 +87,37 @@ int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t 
   return skipped;
 }
 
-ParticleFilterCpu::ParticleFilterCpu() = default;
+const char* to_string(CpuIsa isa) {
+  switch (isa) {
+    case CpuIsa::kAuto:
+      return "auto";
+    case CpuIsa::kBaseline:
+      return "baseline";
+    case CpuIsa::kAvx2:
+      return "avx2";
+  }
+  return "unknown";
+}
+
+bool cpu_isa_available(CpuIsa isa) {
+  switch (isa) {
+    case CpuIsa::kAuto:
+    case CpuIsa::kBaseline:
+      return true;
+    case CpuIsa::kAvx2:
+#if defined(POLESLAM_HAVE_AVX2_KERNELS)
+      // Checks the CPU and that the OS saves the AVX registers (GCC and Clang do both). The
+      // explicit init makes the answer valid during static initialisation too.
+      __builtin_cpu_init();
+      return __builtin_cpu_supports("avx2") != 0;
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+ParticleFilterCpu::ParticleFilterCpu(CpuIsa isa) : requested_isa_(isa) {}
 
 const Estimate& ParticleFilterCpu::estimate() const {
   if (estimate_dirty_) {
@@ -103,7 +134,16 @@ ParticleFilterCpu::~ParticleFilterCpu() = default;
 Status ParticleFilterCpu::init(const FilterConfig& config) {
   const char* why = nullptr;
   if (validate(config, &why) != Status::kOk) return Status::kInvalidArgument;
+  if (!cpu_isa_available(requested_isa_)) return Status::kInvalidArgument;
   initialized_ = false;
+  isa_ = requested_isa_;
+  if (isa_ == CpuIsa::kAuto) {
+    isa_ = cpu_isa_available(CpuIsa::kAvx2) ? CpuIsa::kAvx2 : CpuIsa::kBaseline;
+  }
+  update_range_ = isa::update_range_baseline;
+#if defined(POLESLAM_HAVE_AVX2_KERNELS)
+  if (isa_ == CpuIsa::kAvx2) update_range_ = isa::update_range_avx2;
+#endif
   config_ = config;
   params_ = make_update_params(config);
   const int32_t m = config.particles;
@@ -219,14 +259,7 @@ Status ParticleFilterCpu::update(const Scan& scan) {
 
   // 1. Per-particle association, landmark update and weight.
   auto per_particle = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      pstats_[i] = ParticleUpdateStats{0, 0};
-      if (config_.mode == Mode::kThesis) {
-        thesis_update_particle(&particles_[i], scan_, params_, &pstats_[i]);
-      } else {
-        fastslam1_update_particle(&particles_[i], scan_, params_, &pstats_[i]);
-      }
-    }
+    update_range_(config_.mode, particles_, b, e, scan_, params_, pstats_.get());
   };
   pool_.for_ranges(m, per_particle);
 

@@ -25,16 +25,22 @@ double normalize_log_weights(const float* log_w, int32_t n, double* w_out) {
 }
 
 void resample_systematic(const double* w, int32_t n, double u0, int32_t* idx_out) {
+  // A merge of the positions (i + u0) / n with the running sum of the weights, one step per
+  // iteration: either the position is below the sum (emit it) or the sum moves on. Selects
+  // instead of the nested loop's branches, which mispredicted at every particle boundary;
+  // the comparisons and the summation order are those of the nested loop, so are the results.
   double cdf = w[0];
   int32_t src = 0;
+  int32_t i = 0;
   const double step = 1.0 / static_cast<double>(n);
-  for (int32_t i = 0; i < n; ++i) {
+  while (i < n) {
     const double pos = (static_cast<double>(i) + u0) * step;
-    while (pos >= cdf && src < n - 1) {
-      ++src;
-      cdf += w[src];
-    }
-    idx_out[i] = src;
+    const bool advance = (pos >= cdf) & (src < n - 1);
+    idx_out[i] = src;  // rewritten when the sum moves on first
+    const int32_t next = src + 1 < n ? src + 1 : src;
+    cdf += advance ? w[next] : 0.0;  // cdf > 0: adding 0.0 changes nothing
+    src += advance ? 1 : 0;
+    i += advance ? 0 : 1;
   }
 }
 

@@ -12,10 +12,31 @@
 
 namespace poleslam::bench {
 
-/// @return the filter, or nullptr with *why (unknown name, CUDA not built, no GPU present).
-inline std::unique_ptr<estimator::Filter> make_filter(const std::string& backend,
-                                                      std::string* why) {
-  if (backend == "cpu") return std::make_unique<estimator::ParticleFilterCpu>();
+/// Parses "auto", "baseline" or "avx2". @return false for anything else.
+inline bool parse_cpu_isa(const std::string& text, estimator::CpuIsa* out) {
+  for (estimator::CpuIsa isa :
+       {estimator::CpuIsa::kAuto, estimator::CpuIsa::kBaseline, estimator::CpuIsa::kAvx2}) {
+    if (text == estimator::to_string(isa)) {
+      *out = isa;
+      return true;
+    }
+  }
+  return false;
+}
+
+/// @return the filter, or nullptr with *why (unknown name, CUDA not built, no GPU present, CPU
+/// instruction set not available here). `isa` applies to the CPU backend.
+inline std::unique_ptr<estimator::Filter> make_filter(
+    const std::string& backend, std::string* why,
+    estimator::CpuIsa isa = estimator::CpuIsa::kAuto) {
+  if (backend == "cpu") {
+    if (!estimator::cpu_isa_available(isa)) {
+      *why = std::string("CPU instruction set '") + estimator::to_string(isa) +
+             "' is not available on this host or build";
+      return nullptr;
+    }
+    return std::make_unique<estimator::ParticleFilterCpu>(isa);
+  }
   if (backend == "cuda") {
 #if defined(POLESLAM_HAVE_CUDA_BACKEND)
     std::string reason;
@@ -31,6 +52,12 @@ inline std::unique_ptr<estimator::Filter> make_filter(const std::string& backend
   }
   *why = "unknown backend '" + backend + "' (cpu or cuda)";
   return nullptr;
+}
+
+/// The instruction set a CPU filter's update runs with (after init), "-" for other backends.
+inline const char* filter_cpu_isa(const estimator::Filter& f) {
+  const auto* cpu = dynamic_cast<const estimator::ParticleFilterCpu*>(&f);
+  return cpu != nullptr ? estimator::to_string(cpu->cpu_isa()) : "-";
 }
 
 }  // namespace poleslam::bench

@@ -3,7 +3,7 @@
 // measurement behind the full CLI.
 //
 //   poleslam-bench [--particles N[,N...]] [--mode thesis|fastslam1] [--threads T[,T...]]
-//                  [--backend cpu|cuda] [--steps S] [--seed S]
+//                  [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] [--steps S] [--seed S]
 // Prints one JSON object per configuration, then a table.
 #include <cstdio>
 #include <cstdlib>
@@ -37,7 +37,8 @@ bool parse_list(const char* s, std::vector<long>* out) {
 int usage() {
   std::fprintf(stderr,
                "usage: poleslam-bench [--particles N[,N..]] [--mode thesis|fastslam1] "
-               "[--threads T[,T..]] [--backend cpu|cuda] [--steps S] [--seed S]\n");
+               "[--threads T[,T..]] [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] "
+               "[--steps S] [--seed S]\n");
   return 2;
 }
 
@@ -49,6 +50,7 @@ int main(int argc, char** argv) {
   std::vector<long> threads = {1};
   std::string mode = "fastslam1";
   std::string backend = "cpu";
+  estimator::CpuIsa isa = estimator::CpuIsa::kAuto;
   long steps = 300;
   long seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -66,6 +68,8 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(a, "--backend") == 0 && v) {
       backend = v;
       ++i;
+    } else if (std::strcmp(a, "--cpu-isa") == 0 && v && bench::parse_cpu_isa(v, &isa)) {
+      ++i;
     } else if (std::strcmp(a, "--steps") == 0 && v && parse_list(v, &one) && one.size() == 1) {
       steps = one[0];
       ++i;
@@ -80,12 +84,13 @@ int main(int argc, char** argv) {
   struct Row {
     long particles, threads;
     bench::BenchResult r;
+    std::string isa;
   };
   std::vector<Row> rows;
   for (long m : particles) {
     for (long t : threads) {
       std::string why;
-      auto filter = bench::make_filter(backend, &why);
+      auto filter = bench::make_filter(backend, &why, isa);
       if (!filter) {
         std::fprintf(stderr, "poleslam-bench: %s\n", why.c_str());
         return 77;  // "skipped" for scripts: the backend is not available here
@@ -102,23 +107,25 @@ int main(int argc, char** argv) {
         return 1;
       }
       std::printf(
-          "{\"particles\":%ld,\"mode\":\"%s\",\"backend\":\"%s\",\"threads\":%ld,\"steps\":%d,"
+          "{\"particles\":%ld,\"mode\":\"%s\",\"backend\":\"%s\",\"cpu_isa\":\"%s\","
+          "\"threads\":%ld,\"steps\":%d,"
           "\"median_step_us\":%.2f,\"p99_step_us\":%.2f,\"mean_step_us\":%.2f,\"median_cpu_us\":%."
           "2f,"
           "\"mean_observations\":%.2f,\"mean_landmarks\":%.2f,\"resamples\":%llu}\n",
-          m, mode.c_str(), filter->backend_name(), t, r.steps, r.median_step_us, r.p99_step_us,
-          r.mean_step_us, r.median_cpu_us, r.mean_observations, r.mean_landmarks,
-          static_cast<unsigned long long>(r.resamples));
+          m, mode.c_str(), filter->backend_name(), bench::filter_cpu_isa(*filter), t, r.steps,
+          r.median_step_us, r.p99_step_us, r.mean_step_us, r.median_cpu_us, r.mean_observations,
+          r.mean_landmarks, static_cast<unsigned long long>(r.resamples));
       std::fflush(stdout);
-      rows.push_back(Row{m, t, r});
+      rows.push_back(Row{m, t, r, bench::filter_cpu_isa(*filter)});
     }
   }
-  std::printf("\n%-10s %-9s %-7s %-8s %12s %12s %12s %6s %6s\n", "particles", "mode", "backend",
-              "threads", "median_us", "p99_us", "cpu_us", "obs", "lm");
+  std::printf("\n%-10s %-9s %-7s %-8s %-8s %12s %12s %12s %6s %6s\n", "particles", "mode",
+              "backend", "isa", "threads", "median_us", "p99_us", "cpu_us", "obs", "lm");
   for (const Row& row : rows) {
-    std::printf("%-10ld %-9s %-7s %-8ld %12.1f %12.1f %12.1f %6.2f %6.2f\n", row.particles,
-                mode.c_str(), backend.c_str(), row.threads, row.r.median_step_us, row.r.p99_step_us,
-                row.r.median_cpu_us, row.r.mean_observations, row.r.mean_landmarks);
+    std::printf("%-10ld %-9s %-7s %-8s %-8ld %12.1f %12.1f %12.1f %6.2f %6.2f\n", row.particles,
+                mode.c_str(), backend.c_str(), row.isa.c_str(), row.threads, row.r.median_step_us,
+                row.r.p99_step_us, row.r.median_cpu_us, row.r.mean_observations,
+                row.r.mean_landmarks);
   }
   return 0;
 }

@@ -18,7 +18,7 @@ constexpr const char* kCmd = "bench";
 
 int run(int argc, char** argv) {
   CLI::App app{"Time filter steps on the synthetic benchmark world", "poleslam bench"};
-  std::string mode_text = "fastslam1", backend = "cpu";
+  std::string mode_text = "fastslam1", backend = "cpu", isa_text = "auto";
   int particles = 1024, threads = 1, steps = 300;
   uint64_t seed = 1;
   bool json = false;
@@ -27,6 +27,8 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"thesis", "fastslam1"}));
   app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  app.add_option("--cpu-isa", isa_text, "CPU backend instruction set: auto | baseline | avx2")
+      ->check(CLI::IsMember({"auto", "baseline", "avx2"}));
   app.add_option("--steps", steps, "timed steps after the warm-up lap")
       ->check(CLI::Range(1, 1000000));
   app.add_option("--seed", seed, "filter seed");
@@ -37,7 +39,9 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
   std::string why;
-  auto filter = bench::make_filter(backend, &why);
+  estimator::CpuIsa isa = estimator::CpuIsa::kAuto;
+  bench::parse_cpu_isa(isa_text, &isa);  // checked by CLI11 above
+  auto filter = bench::make_filter(backend, &why, isa);
   if (!filter) return fail(kCmd, why, 1);
   estimator::FilterConfig cfg;
   pipeline::parse_mode(mode_text, &cfg.mode);
@@ -50,15 +54,17 @@ int run(int argc, char** argv) {
   const char* err = nullptr;
   if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
   std::printf(
-      "%s %d particles, %s, %d thread(s): median %.1f us/step, p99 %.1f us/step, "
+      "%s %d particles, %s (isa %s), %d thread(s): median %.1f us/step, p99 %.1f us/step, "
       "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
-      mode_text.c_str(), particles, filter->backend_name(), threads, r.median_step_us,
-      r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations, r.mean_landmarks);
+      mode_text.c_str(), particles, filter->backend_name(), bench::filter_cpu_isa(*filter), threads,
+      r.median_step_us, r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations,
+      r.mean_landmarks);
   if (json) {
     nlohmann::json j;
     j["particles"] = particles;
     j["mode"] = mode_text;
     j["backend"] = filter->backend_name();
+    j["cpu_isa"] = bench::filter_cpu_isa(*filter);
     j["threads"] = threads;
     j["median_step_us"] = r.median_step_us;
     j["p99_step_us"] = r.p99_step_us;

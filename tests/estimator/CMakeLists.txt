@@ -9,3 +9,10 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_allocations.cpp)
   poleslam_add_test(NAME test_estimator_allocations SOURCES test_allocations.cpp LIBS poleslam_estimator)
 endif()
+# The AVX2 update's object must define no symbol the linker could merge with the baseline's
+# (an AVX2 copy of an inline function would then run on CPUs without AVX2).
+if(TARGET poleslam_estimator_avx2)
+  add_test(NAME estimator_isa_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<TARGET_OBJECTS:poleslam_estimator_avx2>"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_isa_symbols.cmake)
+endif()

@@ -116,6 +116,40 @@ TEST_CASE("same seed and inputs give bit-identical particles; thread count does 
   }
 }
 
+TEST_CASE("the AVX2 update gives the baseline's bits" *
+          doctest::skip(!cpu_isa_available(CpuIsa::kAvx2))) {
+  SyntheticWorld w;
+  for (Mode mode : {Mode::kFastSlam1, Mode::kThesis}) {
+    INFO("mode " << static_cast<int>(mode));
+    ParticleFilterCpu a(CpuIsa::kBaseline);
+    ParticleFilterCpu b(CpuIsa::kAvx2);
+    FilterConfig cfg = base_config(mode, 2000, 1, 11);
+    cfg.thesis.weight_sigma_bearing_rad = 0.01f;
+    cfg.thesis.weight_sigma_range_m = 0.05f;
+    REQUIRE(a.init(cfg) == Status::kOk);
+    REQUIRE(b.init(cfg) == Status::kOk);
+    CHECK(a.cpu_isa() == CpuIsa::kBaseline);
+    CHECK(b.cpu_isa() == CpuIsa::kAvx2);
+    (void)run(a, w, 120, 5);
+    (void)run(b, w, 120, 5);
+    CHECK(same_particles(a, b));
+    CHECK(std::memcmp(&a.estimate(), &b.estimate(), sizeof(Estimate)) == 0);
+    CHECK(a.stats().resamples > 0);
+  }
+}
+
+TEST_CASE("init resolves the instruction set and refuses one this host lacks") {
+  FilterConfig cfg = base_config(Mode::kFastSlam1, 64, 1, 1);
+  ParticleFilterCpu f;
+  CHECK(f.cpu_isa() == CpuIsa::kAuto);
+  REQUIRE(f.init(cfg) == Status::kOk);
+  CHECK(f.cpu_isa() != CpuIsa::kAuto);
+  CHECK(cpu_isa_available(f.cpu_isa()));
+  CHECK(std::strcmp(to_string(f.cpu_isa()), "auto") != 0);
+  ParticleFilterCpu g(CpuIsa::kAvx2);
+  CHECK((g.init(cfg) == Status::kOk) == cpu_isa_available(CpuIsa::kAvx2));
+}
+
 TEST_CASE("a different seed gives a different cloud") {
   SyntheticWorld w;
   ParticleFilterCpu a, b;

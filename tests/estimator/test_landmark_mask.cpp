@@ -24,7 +24,7 @@ TEST_CASE("near_mask gives the bits of the portable loop, padding never hits") {
       y[k] = uniform();
       tol[k] = 0.5f * (uniform() + 8.0f);
     }
-    for (int32_t k = n; k < ((n + 3) & ~3); ++k) {
+    for (int32_t k = n; k < mask_padded(n); ++k) {
       x[k] = kFarPaddingM;
       y[k] = kFarPaddingM;
       tol[k] = 0.0f;

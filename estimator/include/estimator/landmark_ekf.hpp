@@ -110,31 +110,43 @@ PS_HD_INLINE bool ekf_update(float* mx, float* my, Sym2* p, const Mat2& h, const
   return true;
 }
 
-/// The same update when S^-1 is already known (the association computed it for gating).
-PS_HD_INLINE void ekf_update_with_inverse(float* mx, float* my, Sym2* p, const Mat2& h,
-                                          const Sym2& s, const Sym2& s_inv, float nu_r,
-                                          float nu_b) {
+/// The EKF step as a pure function: the mean correction (dmx, dmy) = K nu and the posterior
+/// covariance P - K S K^T, with K = P H^T S^-1 for a known S^-1. Written with selects, not
+/// branches, so that a loop over many candidate pairs vectorises (the association runs it for
+/// every gated pair in one pass).
+PS_HD_INLINE Sym2 ekf_posterior(const Sym2& p, const Mat2& h, const Sym2& s, const Sym2& s_inv,
+                                float nu_r, float nu_b, float* dmx, float* dmy) {
   // P H^T (2x2, general)
-  const float pht00 = p->a * h.m00 + p->b * h.m01;
-  const float pht01 = p->a * h.m10 + p->b * h.m11;
-  const float pht10 = p->b * h.m00 + p->c * h.m01;
-  const float pht11 = p->b * h.m10 + p->c * h.m11;
+  const float pht00 = p.a * h.m00 + p.b * h.m01;
+  const float pht01 = p.a * h.m10 + p.b * h.m11;
+  const float pht10 = p.b * h.m00 + p.c * h.m01;
+  const float pht11 = p.b * h.m10 + p.c * h.m11;
   // K = P H^T S^-1
   const Mat2 k{pht00 * s_inv.a + pht01 * s_inv.b, pht00 * s_inv.b + pht01 * s_inv.c,
                pht10 * s_inv.a + pht11 * s_inv.b, pht10 * s_inv.b + pht11 * s_inv.c};
-  *mx += k.m00 * nu_r + k.m01 * nu_b;
-  *my += k.m10 * nu_r + k.m11 * nu_b;
+  *dmx = k.m00 * nu_r + k.m01 * nu_b;
+  *dmy = k.m10 * nu_r + k.m11 * nu_b;
   const Sym2 kskt = congruence(k, s);
-  Sym2 np{p->a - kskt.a, p->b - kskt.b, p->c - kskt.c};
+  Sym2 np{p.a - kskt.a, p.b - kskt.b, p.c - kskt.c};
   // Guard against loss of positive definiteness from float round-off.
   const float floor_var = 1e-10f;
-  if (np.a < floor_var) np.a = floor_var;
-  if (np.c < floor_var) np.c = floor_var;
-  if (np.b * np.b > 0.998f * np.a * np.c) {
-    const float max_b = 0.999f * sqrtf(np.a * np.c);
-    np.b = np.b > 0.0f ? max_b : -max_b;
-  }
-  *p = np;
+  np.a = np.a < floor_var ? floor_var : np.a;
+  np.c = np.c < floor_var ? floor_var : np.c;
+  const float max_b = 0.999f * sqrtf(np.a * np.c);
+  const bool clamp = np.b * np.b > 0.998f * np.a * np.c;
+  np.b = clamp ? copysignf(max_b, np.b) : np.b;  // clamp implies np.b != 0
+  return np;
+}
+
+/// The same update applied in place, when S^-1 is already known.
+PS_HD_INLINE void ekf_update_with_inverse(float* mx, float* my, Sym2* p, const Mat2& h,
+                                          const Sym2& s, const Sym2& s_inv, float nu_r,
+                                          float nu_b) {
+  float dmx;
+  float dmy;
+  *p = ekf_posterior(*p, h, s, s_inv, nu_r, nu_b, &dmx, &dmy);
+  *mx += dmx;
+  *my += dmy;
 }
 
 /// log N(nu; 0, S) given S^-1 and det S: -0.5 d2 - log(2 pi) - 0.5 log det S.

@@ -22,10 +22,20 @@ using LandmarkMask = uint64_t;
 
 static_assert(kMaxLandmarks <= 64, "landmark sets are 64-bit masks: at most 64 slots");
 
-/// Array length for per-landmark scratch arrays scanned four at a time.
-constexpr int32_t kLandmarkLanes = (kMaxLandmarks + 3) & ~3;
+/// Slots one vector step of near_mask and flags_mask covers. Four (SSE2) also where the
+/// update is built for AVX2: 8-wide steps measured slower for 20 slots (three steps of 8 did
+/// worse than five of 4 on the benchmark host).
+constexpr int32_t kMaskGroup = 4;
 
-/// Coordinate for padding slots [n, round_up4(n)): far enough that no test can pass, small
+/// Array length for per-landmark scratch arrays scanned kMaskGroup at a time.
+constexpr int32_t kLandmarkLanes = (kMaxLandmarks + kMaskGroup - 1) / kMaskGroup * kMaskGroup;
+
+/// n rounded up to whole vector steps: the scratch arrays hold padding up to here.
+PS_HD_INLINE int32_t mask_padded(int32_t n) {
+  return (n + kMaskGroup - 1) / kMaskGroup * kMaskGroup;
+}
+
+/// Coordinate for padding slots [n, mask_padded(n)): far enough that no test can pass, small
 /// enough that its square stays finite.
 constexpr float kFarPaddingM = 1.0e18f;
 
@@ -66,9 +76,9 @@ PS_HD_INLINE LandmarkMask near_mask_scalar(const float* x, const float* y, const
 
 /// Slots k in [0, n) with (x[k]-ox)^2 + (y[k]-oy)^2 <= bound + tol[k].
 ///
-/// The arrays are read up to round_up4(n); the caller pads them with kFarPaddingM (x, y) and 0
-/// (tol). The SSE2 path evaluates exactly the scalar expression (same operations in the same
-/// order, no contraction), so both give the same bits; tests/estimator checks it.
+/// The arrays are read up to mask_padded(n); the caller pads them with kFarPaddingM (x, y) and
+/// 0 (tol). The vector paths evaluate exactly the scalar expression (same operations in the
+/// same order, no contraction), so all give the same bits; tests/estimator checks it.
 PS_HD_INLINE LandmarkMask near_mask(const float* x, const float* y, const float* tol, int32_t n,
                                     float ox, float oy, float bound) {
 #if defined(POLESLAM_MASK_SSE2)
@@ -86,6 +96,28 @@ PS_HD_INLINE LandmarkMask near_mask(const float* x, const float* y, const float*
   return n >= 64 ? m : (m & (mask_bit(n) - 1));
 #else
   return near_mask_scalar(x, y, tol, n, ox, oy, bound);
+#endif
+}
+
+/// The portable form of flags_mask below.
+PS_HD_INLINE LandmarkMask flags_mask_scalar(const int32_t* flags, int32_t n) {
+  LandmarkMask m = 0;
+  for (int32_t k = 0; k < n; ++k) m |= static_cast<LandmarkMask>(flags[k] != 0) << k;
+  return m;
+}
+
+/// Slots k in [0, n) whose flag is set; flags are 0 or -1 (all bits), as a vector comparison
+/// writes them. The array is read up to mask_padded(n); the bits past n are cleared.
+PS_HD_INLINE LandmarkMask flags_mask(const int32_t* flags, int32_t n) {
+#if defined(POLESLAM_MASK_SSE2)
+  LandmarkMask m = 0;
+  for (int32_t k = 0; k < n; k += 4) {
+    const __m128i f = _mm_loadu_si128(reinterpret_cast<const __m128i*>(flags + k));
+    m |= static_cast<LandmarkMask>(_mm_movemask_ps(_mm_castsi128_ps(f))) << k;
+  }
+  return n >= 64 ? m : (m & (mask_bit(n) - 1));
+#else
+  return flags_mask_scalar(flags, n);
 #endif
 }
 

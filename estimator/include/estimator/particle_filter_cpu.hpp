@@ -25,9 +25,23 @@ UpdateParams make_update_params(const FilterConfig& c);
 int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t scan_index,
                           ScanContext* out);
 
+/// Instruction set of the CPU backend's measurement update. Every choice gives the same bits
+/// (tests/estimator checks it); a wider one only takes less time.
+enum class CpuIsa : uint8_t {
+  kAuto = 0,      ///< the widest this CPU and build support
+  kBaseline = 1,  ///< what the whole build targets (e.g. x86-64 with SSE2)
+  kAvx2 = 2,      ///< x86-64 with AVX2 (built on x86-64 hosts with GCC or Clang)
+};
+
+const char* to_string(CpuIsa isa);
+
+/// Whether `isa` can run here: built in, and (for kAvx2) the CPU has it. kAuto: always.
+bool cpu_isa_available(CpuIsa isa);
+
 class ParticleFilterCpu final : public Filter {
  public:
-  ParticleFilterCpu();
+  /// `isa`: see CpuIsa; init() fails with kInvalidArgument if it is not available here.
+  explicit ParticleFilterCpu(CpuIsa isa = CpuIsa::kAuto);
   ~ParticleFilterCpu() override;
 
   Status init(const FilterConfig& config) override;
@@ -39,6 +53,9 @@ class ParticleFilterCpu final : public Filter {
   const FilterStats& stats() const override { return stats_; }
   const FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "cpu"; }
+
+  /// The instruction set the update runs with (resolved by init(); kAuto before).
+  CpuIsa cpu_isa() const { return isa_; }
 
   /// Read access for tests and diagnostics (valid after init).
   const Particle* particles() const { return particles_; }
@@ -54,6 +71,11 @@ class ParticleFilterCpu final : public Filter {
   void resample();
   void publish_map();
 
+  CpuIsa requested_isa_ = CpuIsa::kAuto;
+  CpuIsa isa_ = CpuIsa::kAuto;
+  /// The update loop of isa_ (estimator/src/isa/); an opaque pointer keeps that header private.
+  void (*update_range_)(Mode, Particle*, int32_t, int32_t, const ScanContext&, const UpdateParams&,
+                        ParticleUpdateStats*) = nullptr;
   FilterConfig config_;
   UpdateParams params_{};
   bool initialized_ = false;

@@ -107,92 +107,111 @@ PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, const U
 /// arrays. Entries [0, gated) are inside the association gate; [gated, count) wait for
 /// pair_table_evaluate. Evaluating waiting entries together in one branch-free loop lets the
 /// host compiler run several per vector instruction (-O3; the same bits as one by one); the GPU
-/// runs the same loop per thread. Gated entries keep what their EKF update needs, so no
-/// prediction, division or inverse is computed twice.
+/// runs the same loop per thread. The evaluation also computes each pair's EKF step, so the
+/// update of a matched landmark is only a write-back: nearly every gated pair is matched (in
+/// the benchmark 6.0 gated pairs per particle and scan, 5.9 matched), and the EKF maths
+/// vectorises here but not one match at a time.
 constexpr int32_t kPairsPerObservation = 4;
 constexpr int32_t kMaxGatedPairs = kPairsPerObservation * kMaxObservations;
 constexpr int32_t kPairWait = 16;  ///< waiting room: evaluation runs at least this many at once
 constexpr int32_t kPairSlots = kMaxGatedPairs + kPairWait;
 static_assert(kPairSlots <= 255, "pair indices are uint8_t");
+/// Evaluation runs over whole groups of four: up to three rows past the last entry are padded.
+constexpr int32_t kPairRows = kPairSlots + 3;
 struct PairTable {
   int32_t count;
   int32_t gated;
   int32_t run_j;      ///< observation of the latest gated entries (-1: none yet)
   int32_t run_first;  ///< its first gated entry
-  uint8_t j[kPairSlots];
-  uint8_t k[kPairSlots];
+  uint8_t j[kPairRows];
+  uint8_t k[kPairRows];
   // Inputs: landmark in the robot frame, its world offset from the robot, its covariance, the
   // observed range and the unit vector of the observation (robot frame).
-  float rx[kPairSlots], ry[kPairSlots], wx[kPairSlots], wy[kPairSlots];
-  float pa[kPairSlots], pb[kPairSlots], pc[kPairSlots];
-  float zr[kPairSlots], ux[kPairSlots], uy[kPairSlots];
+  float rx[kPairRows], ry[kPairRows], wx[kPairRows], wy[kPairRows];
+  float pa[kPairRows], pb[kPairRows], pc[kPairRows];
+  float zr[kPairRows], ux[kPairRows], uy[kPairRows];
   // Outputs. state: 0 unusable (landmark on the robot, singular S), 1 ready, 2 bearing needs
-  // atan2 (the fix-up pass sets it, then 1).
-  int32_t state[kPairSlots];
-  float d2[kPairSlots], nr[kPairSlots], nb[kPairSlots], det[kPairSlots];
-  float h00[kPairSlots], h01[kPairSlots], h10[kPairSlots], h11[kPairSlots];
-  float sa[kPairSlots], sb[kPairSlots], sc[kPairSlots];
-  float ia[kPairSlots], ib[kPairSlots], ic[kPairSlots];
+  // atan2 (the fix-up pass sets it, then 1). d2: Mahalanobis distance; det: det S; (dmx, dmy):
+  // the EKF's mean correction; (qa, qb, qc): the posterior covariance.
+  int32_t state[kPairRows];
+  float d2[kPairRows], det[kPairRows];
+  float dmx[kPairRows], dmy[kPairRows], qa[kPairRows], qb[kPairRows], qc[kPairRows];
 };
 
-PS_HD_INLINE Mat2 pair_h(const PairTable& t, int32_t i) {
-  return Mat2{t.h00[i], t.h01[i], t.h10[i], t.h11[i]};
-}
-
 /// Predicted range and bearing, Jacobian (world frame), innovation covariance S = H P H^T + R,
-/// its inverse and determinant, innovation and Mahalanobis distance of the waiting entries.
-PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2) {
-  for (int32_t i = t->gated; i < t->count; ++i) {
-    const float lrx = t->rx[i];
-    const float lry = t->ry[i];
-    const float q = lrx * lrx + lry * lry;
-    const float r = sqrtf(q);
-    const float inv_r = 1.0f / r;
-    const float inv_q = inv_r * inv_r;
-    const Mat2 h{t->wx[i] * inv_r, t->wy[i] * inv_r, -t->wy[i] * inv_q, t->wx[i] * inv_q};
-    Sym2 sm = congruence(h, Sym2{t->pa[i], t->pb[i], t->pc[i]});
-    sm.a += sr2;
-    sm.c += sb2;
-    const float d = det(sm);
-    const float inv = 1.0f / d;  // as inverse(); used only where d > 0
-    const Sym2 si{sm.c * inv, -sm.b * inv, sm.a * inv};
-    // Bearing innovation = signed angle from the predicted to the observed direction; for the
-    // small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
-    const float cross = lrx * t->uy[i] - lry * t->ux[i];
-    const float dot = lrx * t->ux[i] + lry * t->uy[i];
+/// its inverse and determinant, innovation, Mahalanobis distance and EKF step of entry i. kExact:
+/// the bearing from atan2; otherwise from a series where that is exact (state 1) or not at all
+/// (state 2: evaluate again with kExact).
+template <bool kExact>
+PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2) {
+  const float lrx = t->rx[i];
+  const float lry = t->ry[i];
+  const float q = lrx * lrx + lry * lry;
+  const float r = sqrtf(q);
+  const float inv_r = 1.0f / r;
+  const float inv_q = inv_r * inv_r;
+  const Mat2 h{t->wx[i] * inv_r, t->wy[i] * inv_r, -t->wy[i] * inv_q, t->wx[i] * inv_q};
+  const Sym2 pk{t->pa[i], t->pb[i], t->pc[i]};
+  Sym2 sm = congruence(h, pk);
+  sm.a += sr2;
+  sm.c += sb2;
+  const float d = det(sm);
+  const float inv = 1.0f / d;  // as inverse(); used only where d > 0
+  const Sym2 si{sm.c * inv, -sm.b * inv, sm.a * inv};
+  // Bearing innovation = signed angle from the predicted to the observed direction; for the
+  // small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
+  const float cross = lrx * t->uy[i] - lry * t->ux[i];
+  const float dot = lrx * t->ux[i] + lry * t->uy[i];
+  float nb;
+  int32_t small;
+  if (kExact) {
+    nb = atan2f(cross, dot);
+    small = 1;
+  } else {
     const float tn = cross / dot;
     const float t2 = tn * tn;
     const float series = tn * (1.0f - t2 * (1.0f / 3.0f - t2 * (0.2f - t2 * (1.0f / 7.0f))));
-    const int32_t small = (dot > 0.0f) & (fabsf(cross) < 0.1f * dot);
+    small = (dot > 0.0f) & (fabsf(cross) < 0.1f * dot);
     // series * 1 is exact; where the series does not apply (possibly inf or NaN here) the
-    // fix-up pass below replaces the bearing and the distance.
-    const float nb = series * static_cast<float>(small);
-    const float nr = t->zr[i] - r;
-    const int32_t usable = (q > 1e-12f) & (d > 0.0f);
-    t->state[i] = usable * (2 - small);
-    t->d2[i] = quad(si, nr, nb);
-    t->nr[i] = nr;
-    t->nb[i] = nb;
-    t->det[i] = d;
-    t->h00[i] = h.m00;
-    t->h01[i] = h.m01;
-    t->h10[i] = h.m10;
-    t->h11[i] = h.m11;
-    t->sa[i] = sm.a;
-    t->sb[i] = sm.b;
-    t->sc[i] = sm.c;
-    t->ia[i] = si.a;
-    t->ib[i] = si.b;
-    t->ic[i] = si.c;
+    // entry is evaluated again with kExact.
+    nb = series * static_cast<float>(small);
   }
+  const float nr = t->zr[i] - r;
+  const int32_t usable = (q > 1e-12f) & (d > 0.0f);
+  t->state[i] = usable * (2 - small);
+  t->d2[i] = quad(si, nr, nb);
+  t->det[i] = d;
+  float dmx;
+  float dmy;
+  const Sym2 post = ekf_posterior(pk, h, sm, si, nr, nb, &dmx, &dmy);
+  t->dmx[i] = dmx;
+  t->dmy[i] = dmy;
+  t->qa[i] = post.a;
+  t->qb[i] = post.b;
+  t->qc[i] = post.c;
+}
+
+/// Evaluates the waiting entries [gated, count).
+PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2) {
+  // Whole groups of four, so the host compiler's vector loop leaves no scalar remainder. The
+  // padding rows get a harmless landmark 1 m ahead (no inf, NaN or subnormal to slow the lanes).
+  const int32_t end = t->gated + ((t->count - t->gated + 3) & ~3);
+  for (int32_t i = t->count; i < end; ++i) {
+    t->rx[i] = 1.0f;
+    t->ry[i] = 0.0f;
+    t->wx[i] = 1.0f;
+    t->wy[i] = 0.0f;
+    t->pa[i] = 1.0f;
+    t->pb[i] = 0.0f;
+    t->pc[i] = 1.0f;
+    t->zr[i] = 1.0f;
+    t->ux[i] = 1.0f;
+    t->uy[i] = 0.0f;
+  }
+  for (int32_t i = t->gated; i < end; ++i) pair_table_predict<false>(t, i, sr2, sb2);
   // The rare entries outside the series' range: exact bearing, then their distance.
   for (int32_t i = t->gated; i < t->count; ++i) {
-    if (t->state[i] != 2) continue;
-    const float cross = t->rx[i] * t->uy[i] - t->ry[i] * t->ux[i];
-    const float dot = t->rx[i] * t->ux[i] + t->ry[i] * t->uy[i];
-    t->nb[i] = atan2f(cross, dot);
-    t->d2[i] = quad(Sym2{t->ia[i], t->ib[i], t->ic[i]}, t->nr[i], t->nb[i]);
-    t->state[i] = 1;
+    if (t->state[i] == 2) pair_table_predict<true>(t, i, sr2, sb2);
   }
 }
 
@@ -201,19 +220,12 @@ PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
   t->j[to] = t->j[from];
   t->k[to] = t->k[from];
   t->d2[to] = t->d2[from];
-  t->nr[to] = t->nr[from];
-  t->nb[to] = t->nb[from];
   t->det[to] = t->det[from];
-  t->h00[to] = t->h00[from];
-  t->h01[to] = t->h01[from];
-  t->h10[to] = t->h10[from];
-  t->h11[to] = t->h11[from];
-  t->sa[to] = t->sa[from];
-  t->sb[to] = t->sb[from];
-  t->sc[to] = t->sc[from];
-  t->ia[to] = t->ia[from];
-  t->ib[to] = t->ib[from];
-  t->ic[to] = t->ic[from];
+  t->dmx[to] = t->dmx[from];
+  t->dmy[to] = t->dmy[from];
+  t->qa[to] = t->qa[from];
+  t->qb[to] = t->qb[from];
+  t->qc[to] = t->qc[from];
 }
 
 /// Gating of the evaluated waiting entries, in their order: the least distance per
@@ -292,7 +304,7 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     ry[k] = -s * dx + c * dy;
     tr_p[k] = u.new_d2 * (p->pxx[k] + p->pyy[k]);
   }
-  for (int32_t k = n0; k < ((n0 + 3) & ~3); ++k) {
+  for (int32_t k = n0; k < mask_padded(n0); ++k) {
     rx[k] = kFarPaddingM;
     ry[k] = kFarPaddingM;
     tr_p[k] = 0.0f;
@@ -399,16 +411,11 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     d2_sum += pt.d2[e];
     det_prod *= static_cast<double>(pt.det[e]);
     ++matches;
-    Sym2 pk{p->pxx[k], p->pxy[k], p->pyy[k]};
-    float mx = p->lx[k];
-    float my = p->ly[k];
-    ekf_update_with_inverse(&mx, &my, &pk, pair_h(pt, e), Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
-                            Sym2{pt.ia[e], pt.ib[e], pt.ic[e]}, pt.nr[e], pt.nb[e]);
-    p->lx[k] = mx;
-    p->ly[k] = my;
-    p->pxx[k] = pk.a;
-    p->pxy[k] = pk.b;
-    p->pyy[k] = pk.c;
+    p->lx[k] += pt.dmx[e];
+    p->ly[k] += pt.dmy[e];
+    p->pxx[k] = pt.qa[e];
+    p->pxy[k] = pt.qb[e];
+    p->pyy[k] = pt.qc[e];
     p->seen[k] += 1;
     p->misses[k] = 0;
     p->last_seen[k] = sc.scan_index;
@@ -434,10 +441,10 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
     const bool front = rx[k] >= 0.0f;
     const bool cone = narrow ? rx[k] * rx[k] >= r2 * ch * ch : rx[k] * rx[k] <= r2 * ch * ch;
     const bool in_field = narrow ? (front & cone) : (front | cone);
-    in_view[k] = ((r2 >= min_r2) & (r2 <= max_r2) & in_field) ? 1 : 0;
+    in_view[k] = ((r2 >= min_r2) & (r2 <= max_r2) & in_field) ? -1 : 0;
   }
-  LandmarkMask expected = 0;
-  for (int32_t k = 0; k < n0; ++k) expected |= static_cast<LandmarkMask>(in_view[k]) << k;
+  for (int32_t k = n0; k < mask_padded(n0); ++k) in_view[k] = 0;
+  LandmarkMask expected = flags_mask(in_view, n0);
   expected &= ~claimed;  // matched this scan
   while (expected != 0) {
     const int32_t k = mask_highest(expected);
@@ -451,6 +458,7 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   }
 
   // Observations without a landmark: new landmark, or only a weight penalty.
+  bool map_locked = false;  // full, nothing evictable: so for the rest of this scan
   for (int32_t j = 0; j < sc.count; ++j) {
     if (assigned[j] >= 0) continue;
     bool create;
@@ -467,8 +475,17 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
       continue;
     }
     log_w += u.new_log_lik;
+    if (map_locked) {
+      // particle_new_slot would say -1 again: what is left are confirmed slots and this scan's
+      // (never evicted), and a drop changes neither.
+      st->map_full_drops++;
+      continue;
+    }
     const int32_t k = particle_new_slot(p, sc.scan_index, u, st);
-    if (k < 0) continue;
+    if (k < 0) {
+      map_locked = true;
+      continue;
+    }
     float lx;
     float ly;
     Mat2 g;

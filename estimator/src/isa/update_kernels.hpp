@@ -1,0 +1,30 @@
+// estimator/src/isa/update_kernels.hpp: the CPU backend's measurement-update loop, compiled
+// once per instruction set (update_baseline.cpp, update_avx2.cpp) from the same per-particle
+// functions. IEEE operations round the same in every vector width and nothing is
+// reassociated (-fno-fast-math, -ffp-contract=off), so each build gives the same bits; the
+// wider one only runs the vectorised loops in fewer, wider instructions.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/config.hpp"
+#include "estimator/particle.hpp"
+#include "estimator/scan_context.hpp"
+
+namespace poleslam::estimator::isa {
+
+/// Measurement update of particles [b, e): association, EKF, weight and bookkeeping.
+using UpdateRangeFn = void (*)(Mode mode, Particle* particles, int32_t b, int32_t e,
+                               const ScanContext& sc, const UpdateParams& u,
+                               ParticleUpdateStats* stats);
+
+void update_range_baseline(Mode mode, Particle* particles, int32_t b, int32_t e,
+                           const ScanContext& sc, const UpdateParams& u,
+                           ParticleUpdateStats* stats);
+
+#if defined(POLESLAM_HAVE_AVX2_KERNELS)
+void update_range_avx2(Mode mode, Particle* particles, int32_t b, int32_t e, const ScanContext& sc,
+                       const UpdateParams& u, ParticleUpdateStats* stats);
+#endif
+
+}  // namespace poleslam::estimator::isa
