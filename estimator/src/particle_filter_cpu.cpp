@@ -141,8 +141,12 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
     isa_ = cpu_isa_available(CpuIsa::kAvx2) ? CpuIsa::kAvx2 : CpuIsa::kBaseline;
   }
   update_range_ = isa::update_range_baseline;
+  motion_noise_ = isa::motion_noise_baseline;
 #if defined(POLESLAM_HAVE_AVX2_KERNELS)
-  if (isa_ == CpuIsa::kAvx2) update_range_ = isa::update_range_avx2;
+  if (isa_ == CpuIsa::kAvx2) {
+    update_range_ = isa::update_range_avx2;
+    motion_noise_ = isa::motion_noise_avx2;
+  }
 #endif
   config_ = config;
   params_ = make_update_params(config);
@@ -203,9 +207,15 @@ template <typename Motion>
 Status ParticleFilterCpu::run_motion(uint64_t stamp_us, Motion motion) {
   ++step_;
   auto body = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      motion(&particles_[i],
-             RngKey{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion});
+    // Noise for a chunk of particles in one vectorised loop, then the motion per particle: the
+    // same draws as particle_predict_* makes one particle at a time.
+    constexpr int32_t kChunk = 256;
+    float n0[kChunk];
+    float n1[kChunk];
+    for (int32_t cb = b; cb < e; cb += kChunk) {
+      const int32_t ce = e - cb < kChunk ? e : cb + kChunk;
+      motion_noise_(config_.seed, step_, cb, ce, n0, n1);
+      for (int32_t i = cb; i < ce; ++i) motion(&particles_[i], NormalPair{n0[i - cb], n1[i - cb]});
     }
   };
   pool_.for_ranges(config_.particles, body);
@@ -224,9 +234,9 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  return run_motion(in.stamp_us, [&](Particle* p, const RngKey& key) {
-    particle_predict_wheels(p, in.left_rad, in.right_rad, config_.geometry, config_.motion,
-                            config_.mode, key);
+  return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
+    particle_apply_wheels(p, in.left_rad, in.right_rad, config_.geometry, config_.motion,
+                          config_.mode, q);
   });
 }
 
@@ -237,8 +247,8 @@ Status ParticleFilterCpu::predict(const TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  return run_motion(in.stamp_us, [&](Particle* p, const RngKey& key) {
-    particle_predict_twist(p, in.v_mps, in.omega_radps, in.dt_s, config_.motion, config_.mode, key);
+  return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
+    particle_apply_twist(p, in.v_mps, in.omega_radps, in.dt_s, config_.motion, config_.mode, q);
   });
 }
 

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 #include "estimator/angle.hpp"
 #include "estimator/particle_filter_cpu.hpp"
+#include "estimator/particle_steps.hpp"
 #include "fakes/synthetic_world.hpp"
 
 using namespace poleslam::estimator;
@@ -135,6 +137,33 @@ TEST_CASE("the AVX2 update gives the baseline's bits" *
     CHECK(same_particles(a, b));
     CHECK(std::memcmp(&a.estimate(), &b.estimate(), sizeof(Estimate)) == 0);
     CHECK(a.stats().resamples > 0);
+  }
+}
+
+TEST_CASE("the backend's batched motion draws what particle_predict_* draws one at a time") {
+  // The CPU backend draws the noise of many particles in one vectorised loop; the CUDA backend
+  // calls particle_predict_* per thread. Both must give the same particles.
+  for (CpuIsa isa : {CpuIsa::kBaseline, CpuIsa::kAuto}) {
+    FilterConfig cfg = base_config(Mode::kFastSlam1, 700, 2, 21);  // 700: chunks and a remainder
+    ParticleFilterCpu f(isa);
+    REQUIRE(f.init(cfg) == Status::kOk);
+    std::vector<Particle> ref(f.particles(), f.particles() + f.particle_count());
+    const WheelInput wheels{100000, 0.31f, 0.37f};
+    REQUIRE(f.predict(wheels) == Status::kOk);  // the first step after init is step 1
+    for (int32_t i = 0; i < f.particle_count(); ++i) {
+      particle_predict_wheels(&ref[i], wheels.left_rad, wheels.right_rad, cfg.geometry, cfg.motion,
+                              cfg.mode,
+                              RngKey{cfg.seed, 1, static_cast<uint32_t>(i), RngStream::kMotion});
+    }
+    CHECK(std::memcmp(ref.data(), f.particles(), sizeof(Particle) * ref.size()) == 0);
+    const TwistInput twist{200000, 0.4f, -0.2f, 0.05f};
+    REQUIRE(f.predict(twist) == Status::kOk);  // step 2
+    for (int32_t i = 0; i < f.particle_count(); ++i) {
+      particle_predict_twist(&ref[i], twist.v_mps, twist.omega_radps, twist.dt_s, cfg.motion,
+                             cfg.mode,
+                             RngKey{cfg.seed, 2, static_cast<uint32_t>(i), RngStream::kMotion});
+    }
+    CHECK(std::memcmp(ref.data(), f.particles(), sizeof(Particle) * ref.size()) == 0);
   }
 }
 

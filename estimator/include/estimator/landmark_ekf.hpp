@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "estimator/angle.hpp"
+#include "estimator/fast_math.hpp"
 #include "estimator/hd.hpp"
 #include "estimator/types.hpp"
 
@@ -86,7 +87,10 @@ PS_HD_INLINE void invert_observation_dir(const Pose2& pose, float range_m, float
 PS_HD_INLINE void invert_observation(const Pose2& pose, float range_m, float bearing_rad, float* lx,
                                      float* ly, Mat2* g) {
   const float phi = pose.theta_rad + bearing_rad;
-  invert_observation_dir(pose, range_m, cosf(phi), sinf(phi), lx, ly, g);
+  float s;
+  float c;
+  ps_sincos(phi, &s, &c);
+  invert_observation_dir(pose, range_m, c, s, lx, ly, g);
 }
 
 /// Innovation of observation z against prediction zhat, bearing wrapped.

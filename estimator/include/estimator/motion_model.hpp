@@ -5,6 +5,7 @@
 
 #include "estimator/angle.hpp"
 #include "estimator/config.hpp"
+#include "estimator/fast_math.hpp"
 #include "estimator/hd.hpp"
 #include "estimator/types.hpp"
 
@@ -14,7 +15,7 @@ namespace poleslam::estimator {
 /// The chord has length 2 (ds/dtheta) sin(dtheta/2) = ds sin(h)/h (h = dtheta/2) and points
 /// along theta + h. For |h| < 0.05 rad (every step of a robot at wheel-encoder rates) the series
 /// 1 - h^2/6 + h^4/120 - h^6/5040 replaces sin(h)/h: its error, below h^8/9! < 1e-16, is far
-/// under float resolution, and it saves a sinf and a division per particle.
+/// under float resolution, and it saves a sine and a division per particle.
 PS_HD_INLINE Pose2 motion_arc(const Pose2& p, float ds_m, float dtheta_rad) {
   const float half = 0.5f * dtheta_rad;
   float chord;
@@ -22,12 +23,18 @@ PS_HD_INLINE Pose2 motion_arc(const Pose2& p, float ds_m, float dtheta_rad) {
     const float h2 = half * half;
     chord = ds_m * (1.0f - h2 * (1.0f / 6.0f - h2 * (1.0f / 120.0f - h2 * (1.0f / 5040.0f))));
   } else {
-    chord = ds_m * sinf(half) / half;
+    float sh;
+    float ch;
+    ps_sincos(half, &sh, &ch);
+    chord = ds_m * sh / half;
   }
   const float heading = p.theta_rad + half;
+  float s;
+  float c;
+  ps_sincos(heading, &s, &c);
   Pose2 out;
-  out.x_m = p.x_m + chord * cosf(heading);
-  out.y_m = p.y_m + chord * sinf(heading);
+  out.x_m = p.x_m + chord * c;
+  out.y_m = p.y_m + chord * s;
   out.theta_rad = wrap_angle(p.theta_rad + dtheta_rad);
   return out;
 }
@@ -44,9 +51,12 @@ PS_HD_INLINE void wheels_to_motion(float left_rad, float right_rad, const RobotG
 /// x += S cos(theta + phi/2), y += S sin(theta + phi/2), theta += phi.
 PS_HD_INLINE Pose2 motion_thesis(const Pose2& p, float ds_m, float dtheta_rad) {
   const float heading = p.theta_rad + 0.5f * dtheta_rad;
+  float s;
+  float c;
+  ps_sincos(heading, &s, &c);
   Pose2 out;
-  out.x_m = p.x_m + ds_m * cosf(heading);
-  out.y_m = p.y_m + ds_m * sinf(heading);
+  out.x_m = p.x_m + ds_m * c;
+  out.y_m = p.y_m + ds_m * s;
   out.theta_rad = wrap_angle(p.theta_rad + dtheta_rad);
   return out;
 }

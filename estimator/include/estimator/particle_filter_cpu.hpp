@@ -64,7 +64,8 @@ class ParticleFilterCpu final : public Filter {
 
  private:
   struct Block;  // per-block partial sums of the reductions
-  /// One motion step: motion(particle, key) for every particle, keyed by (seed, step, i).
+  /// One motion step: motion(particle, noise) for every particle, the noise keyed by
+  /// (seed, step, i).
   template <typename Motion>
   Status run_motion(uint64_t stamp_us, Motion motion);
   void compute_estimate();
@@ -73,9 +74,11 @@ class ParticleFilterCpu final : public Filter {
 
   CpuIsa requested_isa_ = CpuIsa::kAuto;
   CpuIsa isa_ = CpuIsa::kAuto;
-  /// The update loop of isa_ (estimator/src/isa/); an opaque pointer keeps that header private.
+  /// The loops of isa_ (estimator/src/isa/update_kernels.hpp); plain function pointers keep
+  /// that header private.
   void (*update_range_)(Mode, Particle*, int32_t, int32_t, const ScanContext&, const UpdateParams&,
                         ParticleUpdateStats*) = nullptr;
+  void (*motion_noise_)(uint64_t, uint64_t, int32_t, int32_t, float*, float*) = nullptr;
   FilterConfig config_;
   UpdateParams params_{};
   bool initialized_ = false;

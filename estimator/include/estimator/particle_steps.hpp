@@ -22,12 +22,18 @@ namespace poleslam::estimator {
 // Motion
 // ---------------------------------------------------------------------------------------------
 
-/// Samples the particle's new pose from wheel increments. Thesis mode integrates with the
-/// thesis's midpoint formula, fastslam1 with the exact arc; the noise model is the same.
-PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float right_rad,
-                                          const RobotGeometry& g, const MotionNoise& noise,
-                                          Mode mode, const RngKey& key) {
-  const NormalPair q = rng_normals2(key, 0);
+/// The random part of one particle's motion step: two standard normals keyed by `key`. Split
+/// from the deterministic part so the CPU backend can draw for many particles in one vectorised
+/// loop (estimator/src/isa/); particle_predict_* is the two in sequence.
+PS_HD_INLINE NormalPair particle_motion_noise(const RngKey& key) {
+  return rng_normals2(key, 0);
+}
+
+/// The particle's new pose from wheel increments and its noise draw `q`. Thesis mode integrates
+/// with the thesis's midpoint formula, fastslam1 with the exact arc; the noise model is the same.
+PS_HD_INLINE void particle_apply_wheels(Particle* p, float left_rad, float right_rad,
+                                        const RobotGeometry& g, const MotionNoise& noise, Mode mode,
+                                        const NormalPair& q) {
   float l;
   float r;
   perturb_wheels(left_rad, right_rad, noise, q.n0, q.n1, &l, &r);
@@ -38,15 +44,27 @@ PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float rig
       (mode == Mode::kThesis) ? motion_thesis(p->pose, ds, dth) : motion_arc(p->pose, ds, dth);
 }
 
-/// Samples the particle's new pose from a body twist held for dt.
-PS_HD_INLINE void particle_predict_twist(Particle* p, float v_mps, float w_radps, float dt_s,
-                                         const MotionNoise& noise, Mode mode, const RngKey& key) {
-  const NormalPair q = rng_normals2(key, 0);
+/// Samples the particle's new pose from wheel increments.
+PS_HD_INLINE void particle_predict_wheels(Particle* p, float left_rad, float right_rad,
+                                          const RobotGeometry& g, const MotionNoise& noise,
+                                          Mode mode, const RngKey& key) {
+  particle_apply_wheels(p, left_rad, right_rad, g, noise, mode, particle_motion_noise(key));
+}
+
+/// The particle's new pose from a body twist held for dt and its noise draw `q`.
+PS_HD_INLINE void particle_apply_twist(Particle* p, float v_mps, float w_radps, float dt_s,
+                                       const MotionNoise& noise, Mode mode, const NormalPair& q) {
   float v;
   float w;
   perturb_twist(v_mps, w_radps, noise, q.n0, q.n1, &v, &w);
   p->pose = (mode == Mode::kThesis) ? motion_thesis(p->pose, v * dt_s, w * dt_s)
                                     : motion_arc(p->pose, v * dt_s, w * dt_s);
+}
+
+/// Samples the particle's new pose from a body twist held for dt.
+PS_HD_INLINE void particle_predict_twist(Particle* p, float v_mps, float w_radps, float dt_s,
+                                         const MotionNoise& noise, Mode mode, const RngKey& key) {
+  particle_apply_twist(p, v_mps, w_radps, dt_s, noise, mode, particle_motion_noise(key));
 }
 
 /// Initial particle: `pose` spread by the configured sigmas.
@@ -283,11 +301,12 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
 /// landmark starts a new one (weight factor exp(new_log_lik)); one in the band between the gate
 /// and `new_d2`, or one that lost its landmark to a closer observation, changes nothing but
 /// the weight (exp(unmatched_log_lik)). Landmarks expected in view but not seen count a miss.
-PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
+///
+/// c, s: cos and sin of the particle's heading (the CPU backend computes them for many
+/// particles in one vectorised loop; fastslam1_update_particle below computes its own).
+PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
   const Pose2 pose = p->pose;
-  const float c = cosf(pose.theta_rad);
-  const float s = sinf(pose.theta_rad);
   const float sr2 = u.sigma_range_m * u.sigma_range_m;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
@@ -499,6 +518,14 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
   p->log_w = log_w;
 }
 
+PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
+                                            const UpdateParams& u, ParticleUpdateStats* st) {
+  float s;
+  float c;
+  ps_sincos(p->pose.theta_rad, &s, &c);
+  fastslam1_update_oriented(p, c, s, sc, u, st);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Thesis measurement update (one particle), sections 3.3 and 3.4 of the thesis
 // ---------------------------------------------------------------------------------------------
@@ -512,11 +539,11 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
 /// by index), the prediction uses the landmark before this scan's update (so an observation
 /// cannot vouch for itself), a new landmark contributes no factor, and there is no 1e-8 floor
 /// (weights are kept as logarithms, which cannot underflow).
-PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, const UpdateParams& u,
-                                         ParticleUpdateStats* st) {
+///
+/// c, s: cos and sin of the particle's heading (as for fastslam1_update_oriented).
+PS_HD_INLINE void thesis_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
+                                         const UpdateParams& u, ParticleUpdateStats* st) {
   const Pose2 pose = p->pose;
-  const float c = cosf(pose.theta_rad);
-  const float s = sinf(pose.theta_rad);
   const float gate2 = u.thesis_gate_m * u.thesis_gate_m;
   const float sa = u.thesis_sigma_bearing_rad;
   const float sr = u.thesis_sigma_range_m;
@@ -574,6 +601,14 @@ PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, con
       particle_remove_landmark(p, k);
     }
   }
+}
+
+PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, const UpdateParams& u,
+                                         ParticleUpdateStats* st) {
+  float s;
+  float c;
+  ps_sincos(p->pose.theta_rad, &s, &c);
+  thesis_update_oriented(p, c, s, sc, u, st);
 }
 
 }  // namespace poleslam::estimator

@@ -10,6 +10,7 @@
 
 #include <Random123/philox.h>
 
+#include "estimator/fast_math.hpp"
 #include "estimator/hd.hpp"
 
 namespace poleslam::estimator {
@@ -52,16 +53,20 @@ PS_HD_INLINE double u64_to_unit(uint32_t hi, uint32_t lo) {
   return static_cast<double>(bits) * (1.0 / 9007199254740992.0);
 }
 
-/// Two standard normals (one Box-Muller pair on words 0 and 1 of the block).
+/// Two standard normals (one Box-Muller pair on words 0 and 1 of the block). The logarithm,
+/// sine and cosine are fast_math.hpp's, so the draws vectorise over particles and are the same
+/// bits on the CPU and the GPU.
 struct NormalPair {
   float n0, n1;
 };
 
 PS_HD_INLINE NormalPair rng_normals2(const RngKey& k, uint32_t block) {
   const r123::Philox4x32::ctr_type r = rng_block(k, block);
-  const float rad = sqrtf(-2.0f * logf(u32_to_open01(r.v[0])));
-  const float ang = 6.28318530717958647692f * u32_to_open01(r.v[1]);
-  return NormalPair{rad * cosf(ang), rad * sinf(ang)};
+  const float rad = sqrtf(-2.0f * ps_log(u32_to_open01(r.v[0])));
+  float s;
+  float c;
+  ps_sincos_turns(u32_to_open01(r.v[1]), &s, &c);
+  return NormalPair{rad * c, rad * s};
 }
 
 /// Four standard normals from one block (two Box-Muller pairs).
@@ -75,10 +80,12 @@ PS_HD_INLINE NormalQuad rng_normals4(const RngKey& k, uint32_t block) {
   for (int i = 0; i < 2; ++i) {
     const float u1 = u32_to_open01(r.v[2 * i]);
     const float u2 = u32_to_open01(r.v[2 * i + 1]);
-    const float rad = sqrtf(-2.0f * logf(u1));
-    const float ang = 6.28318530717958647692f * u2;
-    q.n[2 * i] = rad * cosf(ang);
-    q.n[2 * i + 1] = rad * sinf(ang);
+    const float rad = sqrtf(-2.0f * ps_log(u1));
+    float s;
+    float c;
+    ps_sincos_turns(u2, &s, &c);
+    q.n[2 * i] = rad * c;
+    q.n[2 * i + 1] = rad * s;
   }
   return q;
 }

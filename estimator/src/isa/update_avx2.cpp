@@ -16,6 +16,10 @@
 
 namespace poleslam::estimator::isa {
 
+void motion_noise_avx2(uint64_t seed, uint64_t step, int32_t b, int32_t e, float* n0, float* n1) {
+  motion_noise_body(seed, step, b, e, n0, n1);
+}
+
 void update_range_avx2(Mode mode, Particle* particles, int32_t b, int32_t e, const ScanContext& sc,
                        const UpdateParams& u, ParticleUpdateStats* stats) {
   update_range_body(mode, particles, b, e, sc, u, stats);
