@@ -373,17 +373,19 @@ void ParticleFilterCpu::resample() {
       }
     };
     pool_.for_ranges(m, body);
-  } else {
-    const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
-    const r123::Philox4x32::ctr_type r = rng_block(key, 0);
-    resample_systematic(weights_.get(), m, u64_to_unit(r.v[0], r.v[1]), indices_.get());
   }
   // In place: a particle drawn at least once keeps its slot; its extra copies go to the slots of
   // particles drawn zero times. Sources are never destinations, so the copies run in parallel,
   // and only (M - distinct survivors) particles move instead of all M.
   int32_t* count = copy_count_.get();
-  for (int32_t i = 0; i < m; ++i) count[i] = 0;
-  for (int32_t i = 0; i < m; ++i) count[indices_[i]]++;
+  if (config_.mode == Mode::kThesis) {
+    for (int32_t i = 0; i < m; ++i) count[i] = 0;
+    for (int32_t i = 0; i < m; ++i) count[indices_[i]]++;
+  } else {
+    const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
+    const r123::Philox4x32::ctr_type r = rng_block(key, 0);
+    resample_systematic_counts(weights_.get(), m, u64_to_unit(r.v[0], r.v[1]), count);
+  }
   int32_t copies = 0;
   int32_t hole = 0;
   for (int32_t src = 0; src < m; ++src) {

@@ -44,6 +44,28 @@ void resample_systematic(const double* w, int32_t n, double u0, int32_t* idx_out
   }
 }
 
+void resample_systematic_counts(const double* w, int32_t n, double u0, int32_t* count_out) {
+  const double step = 1.0 / static_cast<double>(n);
+  auto pos = [&](int32_t i) { return (static_cast<double>(i) + u0) * step; };
+  // resample_systematic gives position i to the first s with pos(i) < cdf(s) (the last particle
+  // takes the rest), so the positions of s are [k(s-1), k(s)) with k(s) = the first i with
+  // pos(i) >= cdf(s). cdf is summed in the same order as there, so it has the same bits.
+  double cdf = 0.0;
+  int32_t prev = 0;
+  for (int32_t s = 0; s + 1 < n; ++s) {
+    cdf += w[s];
+    const double guess = std::ceil(cdf * static_cast<double>(n) - u0);
+    int32_t k =
+        guess <= 0.0 ? 0 : (guess >= static_cast<double>(n) ? n : static_cast<int32_t>(guess));
+    // The guess rounds differently from pos(): step to the exact boundary (rarely more than one).
+    while (k > prev && pos(k - 1) >= cdf) --k;
+    while (k < n && pos(k) < cdf) ++k;
+    count_out[s] = k - prev;
+    prev = k;
+  }
+  count_out[n - 1] = n - prev;
+}
+
 void build_sum_tree(const double* w, int32_t n, int32_t n2, double* tree) {
   for (int32_t i = 0; i < n2; ++i) tree[n2 - 1 + i] = (i < n) ? w[i] : 0.0;
   for (int32_t node = n2 - 2; node >= 0; --node) {

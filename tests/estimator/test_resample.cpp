@@ -45,6 +45,38 @@ TEST_CASE("systematic resampling copies each particle floor or ceil of M w times
   }
 }
 
+TEST_CASE("systematic counts are exactly the histogram of the systematic indices") {
+  // Weights with zeros, a dominant particle, ties and round-off in the running sum; positions
+  // from many u0 including the ends of [0, 1).
+  uint64_t z = 12345;
+  auto next = [&z]() {
+    z = z * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(z >> 11) * (1.0 / 9007199254740992.0);
+  };
+  for (int32_t m : {1, 2, 3, 7, 64, 1000, 1024}) {
+    std::vector<double> w(m);
+    std::vector<int32_t> idx(m);
+    std::vector<int32_t> count(m);
+    for (int trial = 0; trial < 300; ++trial) {
+      double sum = 0.0;
+      for (int32_t i = 0; i < m; ++i) {
+        const double u = next();
+        w[i] = trial % 5 == 0 ? 1.0 : (u < 0.3 ? 0.0 : (u < 0.31 ? 1e3 : u));
+        sum += w[i];
+      }
+      if (sum == 0.0) w[0] = sum = 1.0;
+      for (double& x : w) x /= sum;
+      const double u0 = trial == 0 ? 0.0 : (trial == 1 ? 1.0 - 1e-16 : next());
+      resample_systematic(w.data(), m, u0, idx.data());
+      resample_systematic_counts(w.data(), m, u0, count.data());
+      std::vector<int32_t> hist(m, 0);
+      for (int32_t i = 0; i < m; ++i) hist[idx[i]]++;
+      INFO("m " << m << " trial " << trial);
+      REQUIRE(hist == count);
+    }
+  }
+}
+
 TEST_CASE("systematic resampling is unbiased: mean copies = M w (fixed seed)") {
   const int32_t m = 64;
   std::vector<double> w(m);

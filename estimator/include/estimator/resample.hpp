@@ -18,6 +18,13 @@ double normalize_log_weights(const float* log_w, int32_t n, double* w_out);
 /// classic schemes and O(n). idx_out is non-decreasing.
 void resample_systematic(const double* w, int32_t n, double u0, int32_t* idx_out);
 
+/// The same draw as copies per particle: count_out[s] = how many idx_out entries are s (the
+/// CPU backend needs only these). Each count comes from where the running weight sum falls
+/// among the positions, found by arithmetic and confirmed with resample_systematic's own
+/// comparisons, so the counts are exactly its histogram (tested) without its per-position
+/// merge, whose loop-carried branch mispredicted at every particle.
+void resample_systematic_counts(const double* w, int32_t n, double u0, int32_t* count_out);
+
 /// Thesis section 3.5: a binary tree of partial weight sums (leaves = weights, padded to the
 /// next power of two n2; node i has children 2i+1, 2i+2; tree[0] = total).
 /// `tree` holds 2*n2 - 1 doubles.
