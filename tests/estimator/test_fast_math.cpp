@@ -10,34 +10,38 @@
 
 using namespace poleslam::estimator;
 
+namespace {
+
+/// |ps_sincos - (sin, cos)| in double, the larger of the two.
+double sincos_error(float x) {
+  float s;
+  float c;
+  ps_sincos(x, &s, &c);
+  return std::fmax(std::fabs(s - std::sin(static_cast<double>(x))),
+                   std::fabs(c - std::cos(static_cast<double>(x))));
+}
+
+/// ps_log's error over its tolerance (3e-7 relative, 1e-7 absolute near 1).
+double log_error_ratio(float x) {
+  const double ref = std::log(static_cast<double>(x));
+  return std::fabs(ps_log(x) - ref) / std::fmax(std::fabs(ref) * 3e-7, 1e-7);
+}
+
+}  // namespace
+
 TEST_CASE("ps_sincos is within 2.5e-7 of sin and cos for |x| <= 1000") {
   double worst = 0.0;
   double worst_x = 0.0;
+  auto check = [&](float x) {
+    const double e = sincos_error(x);
+    if (e > worst) {
+      worst = e;
+      worst_x = x;
+    }
+  };
   // Every 1e-4 rad over two turns either side of 0, then a coarse sweep to 1000 rad.
-  for (int32_t i = -125664; i <= 125664; ++i) {
-    const float x = static_cast<float>(i) * 1e-4f;
-    float s;
-    float c;
-    ps_sincos(x, &s, &c);
-    const double e = std::fmax(std::fabs(s - std::sin(static_cast<double>(x))),
-                               std::fabs(c - std::cos(static_cast<double>(x))));
-    if (e > worst) {
-      worst = e;
-      worst_x = x;
-    }
-  }
-  for (int32_t i = -100000; i <= 100000; ++i) {
-    const float x = static_cast<float>(i) * 0.01f + 0.00371f;
-    float s;
-    float c;
-    ps_sincos(x, &s, &c);
-    const double e = std::fmax(std::fabs(s - std::sin(static_cast<double>(x))),
-                               std::fabs(c - std::cos(static_cast<double>(x))));
-    if (e > worst) {
-      worst = e;
-      worst_x = x;
-    }
-  }
+  for (int32_t i = -125664; i <= 125664; ++i) check(static_cast<float>(i) * 1e-4f);
+  for (int32_t i = -100000; i <= 100000; ++i) check(static_cast<float>(i) * 0.01f + 0.00371f);
   INFO("worst " << worst << " at x = " << worst_x);
   CHECK(worst < 2.5e-7);
   // Exact where it must be: quadrant boundaries give the right signs.
@@ -68,27 +72,17 @@ TEST_CASE("ps_sincos_turns is within 2.5e-7 of sin and cos of 2 pi u on [0, 1]")
 TEST_CASE("ps_log is within 3e-7 relative of log over the normal floats") {
   double worst = 0.0;
   float worst_x = 0.0f;
-  // Every 64th float from the smallest normal to the largest finite, plus all of (0.5, 2).
-  for (uint32_t bits = 0x00800000u; bits < 0x7f800000u; bits += 64u) {
+  auto check = [&](uint32_t bits) {
     const float x = bits_to_float(static_cast<int32_t>(bits));
-    const double ref = std::log(static_cast<double>(x));
-    const double err = std::fabs(ps_log(x) - ref);
-    const double tol = std::fmax(std::fabs(ref) * 3e-7, 1e-7);
-    if (err / tol > worst) {
-      worst = err / tol;
+    const double r = log_error_ratio(x);
+    if (r > worst) {
+      worst = r;
       worst_x = x;
     }
-  }
-  for (uint32_t bits = 0x3f000000u; bits < 0x40000000u; ++bits) {
-    const float x = bits_to_float(static_cast<int32_t>(bits));
-    const double ref = std::log(static_cast<double>(x));
-    const double err = std::fabs(ps_log(x) - ref);
-    const double tol = std::fmax(std::fabs(ref) * 3e-7, 1e-7);
-    if (err / tol > worst) {
-      worst = err / tol;
-      worst_x = x;
-    }
-  }
+  };
+  // Every 64th float from the smallest normal to the largest finite, plus all of [0.5, 2).
+  for (uint32_t bits = 0x00800000u; bits < 0x7f800000u; bits += 64u) check(bits);
+  for (uint32_t bits = 0x3f000000u; bits < 0x40000000u; ++bits) check(bits);
   INFO("worst error / tolerance " << worst << " at x = " << worst_x);
   CHECK(worst < 1.0);
   CHECK(ps_log(1.0f) == 0.0f);
