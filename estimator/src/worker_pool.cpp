@@ -1,6 +1,24 @@
 #include "estimator/worker_pool.hpp"
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace poleslam::estimator {
+namespace {
+
+// Pause instructions a thread spins before it sleeps (see worker_pool.hpp).
+constexpr int32_t kSpinRounds = 4096;
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#elif defined(__aarch64__)
+  __asm__ __volatile__("yield");
+#endif
+}
+
+}  // namespace
 
 WorkerPool::~WorkerPool() {
   stop();
@@ -10,14 +28,17 @@ void WorkerPool::stop() {
   if (!workers_) return;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    quit_ = true;
+    quit_.store(true, std::memory_order_release);
   }
   start_cv_.notify_all();
   for (int32_t i = 0; i < threads_ - 1; ++i) {
     if (workers_[i].joinable()) workers_[i].join();
   }
   workers_.reset();
-  quit_ = false;
+  quit_.store(false, std::memory_order_relaxed);
+  // New workers start from generation 0 (worker_main's `seen`): without this reset a second
+  // init() would start them on the previous job's stale function and context.
+  generation_.store(0, std::memory_order_relaxed);
 }
 
 bool WorkerPool::init(int32_t threads) {
@@ -44,24 +65,32 @@ bool WorkerPool::init(int32_t threads) {
 void WorkerPool::worker_main(int32_t index) {
   uint64_t seen = 0;
   for (;;) {
-    RangeFn fn;
-    void* ctx;
-    int32_t n;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      start_cv_.wait(lock, [&] { return quit_ || generation_ != seen; });
-      if (quit_) return;
-      seen = generation_;
-      fn = fn_;
-      ctx = ctx_;
-      n = n_;
+    uint64_t g = generation_.load(std::memory_order_acquire);
+    for (int32_t i = 0; i < kSpinRounds && g == seen; ++i) {
+      if (quit_.load(std::memory_order_acquire)) return;
+      cpu_relax();
+      g = generation_.load(std::memory_order_acquire);
     }
+    if (g == seen) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      start_cv_.wait(lock, [&] {
+        return quit_.load(std::memory_order_acquire) ||
+               generation_.load(std::memory_order_acquire) != seen;
+      });
+      g = generation_.load(std::memory_order_acquire);
+    }
+    if (quit_.load(std::memory_order_acquire)) return;
+    seen = g;
+    const RangeFn fn = fn_;
+    void* const ctx = ctx_;
+    const int32_t n = n_;
     const int64_t begin = static_cast<int64_t>(n) * index / threads_;
     const int64_t end = static_cast<int64_t>(n) * (index + 1) / threads_;
     if (end > begin) fn(ctx, static_cast<int32_t>(begin), static_cast<int32_t>(end));
-    {
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      // The caller may be asleep: wake it under the mutex it checks the count under.
       std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_cv_.notify_one();
+      done_cv_.notify_one();
     }
   }
 }
@@ -76,14 +105,19 @@ void WorkerPool::run(int32_t n, RangeFn fn, void* ctx) {
     fn_ = fn;
     ctx_ = ctx;
     n_ = n;
-    pending_ = threads_ - 1;
-    ++generation_;
+    pending_.store(threads_ - 1, std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);
   }
   start_cv_.notify_all();
   const int32_t end0 = static_cast<int32_t>(static_cast<int64_t>(n) / threads_);
   if (end0 > 0) fn(ctx, 0, end0);
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_cv_.wait(lock, [&] { return pending_ == 0; });
+  for (int32_t i = 0; i < kSpinRounds && pending_.load(std::memory_order_acquire) != 0; ++i) {
+    cpu_relax();
+  }
+  if (pending_.load(std::memory_order_acquire) != 0) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_cv_.wait(lock, [&] { return pending_.load(std::memory_order_acquire) == 0; });
+  }
 }
 
 }  // namespace poleslam::estimator

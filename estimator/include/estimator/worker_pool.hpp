@@ -3,8 +3,16 @@
 // Threads are started in init() (the only allocation); run() hands out [begin, end) ranges of
 // an index space and returns when all are done. Results never depend on how ranges are split:
 // callers only give it work whose items are independent.
+//
+// Hand-offs: a filter step runs several short phases back to back, and waking a thread through
+// a condition variable costs tens of microseconds on a VM, as much as a phase of 1,024
+// particles. So a worker that has finished spins for a bounded time (kSpinRounds pause
+// instructions, about 20-50 us) on the job counter before it sleeps, and run() spins likewise
+// for the workers to finish. Sleeping and waking go through the mutex and condition variables
+// as before, so a worker that has gone to sleep is never missed.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -45,9 +53,12 @@ class WorkerPool {
   std::mutex mutex_;
   std::condition_variable start_cv_;
   std::condition_variable done_cv_;
-  uint64_t generation_ = 0;
-  int32_t pending_ = 0;
-  bool quit_ = false;
+  // generation_ is bumped (release, under mutex_) after fn_, ctx_ and n_ are written; a worker
+  // reads those after seeing the new generation (acquire). They are rewritten only after
+  // pending_ has reached 0, i.e. after every worker has read them.
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int32_t> pending_{0};
+  std::atomic<bool> quit_{false};
   RangeFn fn_ = nullptr;
   void* ctx_ = nullptr;
   int32_t n_ = 0;
