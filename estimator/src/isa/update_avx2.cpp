@@ -1,6 +1,6 @@
-// The update loop built with -mavx2 (estimator/CMakeLists.txt), chosen at init() when the CPU
-// has AVX2. Measured on the benchmark host: about 7 % less time per fastslam1 step for the same
-// bits. No FMA: -mavx2 does not enable it, and -ffp-contract=off would forbid contraction.
+// The motion-noise and update loops built with -mavx2 (estimator/CMakeLists.txt), chosen at init()
+// when the CPU has AVX2. Measured on the benchmark host: about 7 % less time per fastslam1 step for
+// the same bits. No FMA: -mavx2 does not enable it, and -ffp-contract=off would forbid contraction.
 //
 // Every function this file pulls in must have internal linkage (POLESLAM_HD_LOCAL): an inline
 // function with external linkage compiled here could replace the baseline copy at link time and
