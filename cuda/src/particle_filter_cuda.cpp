@@ -12,9 +12,9 @@
 #include <utility>
 
 #include "estimator/angle.hpp"
-#include "estimator/particle_filter_cpu.hpp"
 #include "estimator/resample.hpp"
 #include "estimator/rng.hpp"
+#include "estimator/step_setup.hpp"
 #include "filter_kernels.hpp"
 
 // Every CUDA call goes through this: on failure the filter records the call, the CUDA error,

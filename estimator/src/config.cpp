@@ -42,6 +42,11 @@ Status validate(const FilterConfig& c, const char** why) {
                finite_non_negative(n.twist_w_abs_radps),
            "motion: noise parameters must be finite and >= 0");
   const SensorModel& s = c.sensor;
+  PS_CHECK(std::isfinite(s.mount_x_m) && std::isfinite(s.mount_y_m) &&
+               std::fabs(s.mount_x_m) <= 100.0f && std::fabs(s.mount_y_m) <= 100.0f,
+           "sensor.mount_x_m / mount_y_m: must be finite, |value| <= 100 m");
+  PS_CHECK(std::isfinite(s.mount_yaw_rad) && std::fabs(s.mount_yaw_rad) <= 6.2832f,
+           "sensor.mount_yaw_rad: must be in [-2pi, 2pi]");
   PS_CHECK(finite_positive(s.sigma_range_m), "sensor.sigma_range_m: must be > 0");
   PS_CHECK(finite_positive(s.sigma_bearing_rad), "sensor.sigma_bearing_rad: must be > 0");
   PS_CHECK(finite_non_negative(s.min_range_m), "sensor.min_range_m: must be >= 0");
@@ -73,9 +78,10 @@ Status validate(const FilterConfig& c, const char** why) {
   PS_CHECK(std::isfinite(f.resample_neff_ratio) && f.resample_neff_ratio >= 0.0f &&
                f.resample_neff_ratio <= 1.0f,
            "fastslam.resample_neff_ratio: must be in [0, 1]");
-  PS_CHECK(
-      c.map_full == MapFullPolicy::kDropObservation || c.map_full == MapFullPolicy::kReplaceWeakest,
-      "map_full: unknown policy");
+  PS_CHECK(c.map_full == MapFullPolicy::kDropObservation ||
+               c.map_full == MapFullPolicy::kReplaceTentative ||
+               c.map_full == MapFullPolicy::kReplaceStale,
+           "map_full: unknown policy");
 #undef PS_CHECK
   *w = nullptr;
   return Status::kOk;

@@ -1,8 +1,10 @@
-// Reflector extraction: clusters of reflective beams -> pole centres in the robot frame.
+// Reflector extraction: clusters of reflective beams -> pole centres in the scanner frame.
 // Allocation-free and exception-free (estimator rules); the geometry is in the header.
 #include "estimator/reflector_extraction.hpp"
 
 #include <cmath>
+
+#include "estimator/angle.hpp"
 
 namespace poleslam::estimator {
 namespace {
@@ -12,8 +14,7 @@ bool finite(float v) {
 }
 
 bool config_ok(const ReflectorConfig& c) {
-  return finite(c.pole_radius_m) && c.pole_radius_m > 0.0f && finite(c.mount_x_m) &&
-         finite(c.mount_y_m) && finite(c.mount_yaw_rad) && finite(c.max_range_gap_m) &&
+  return finite(c.pole_radius_m) && c.pole_radius_m > 0.0f && finite(c.max_range_gap_m) &&
          c.max_range_gap_m >= 0.0f && c.max_gap_beams >= 0 && finite(c.width_tolerance_m) &&
          finite(c.narrow_tolerance_m) && c.min_beams >= 1 && finite(c.min_range_m) &&
          finite(c.max_range_m) && c.max_range_m > c.min_range_m;
@@ -24,7 +25,6 @@ struct Extractor {
   const ReflectorConfig& cfg;
   Scan* out;
   ReflectorStats* st;
-  float cos_mount, sin_mount;
 
   float angle(int32_t i) const {
     return scan.start_angle_rad + static_cast<float>(i) * scan.step_rad;
@@ -81,23 +81,15 @@ struct Extractor {
       ++st->rejected_narrow;
       return;
     }
-    // Scanner frame -> robot frame.
-    const float sx = D * std::cos(phi), sy = D * std::sin(phi);
-    const float rx = cfg.mount_x_m + cos_mount * sx - sin_mount * sy;
-    const float ry = cfg.mount_y_m + sin_mount * sx + cos_mount * sy;
-    const float range = std::sqrt(rx * rx + ry * ry);
-    if (!(range > 0.0f) || !finite(range)) {
-      ++st->rejected_range;
-      return;
-    }
     ++st->accepted;
     if (out->count >= kMaxObservations) {
       ++st->dropped_capacity;
       return;
     }
     Observation& o = out->obs[out->count++];
-    o.range_m = range;
-    o.bearing_rad = std::atan2(ry, rx);
+    // The scanner frame, as the filter takes it (it applies the mount itself).
+    o.range_m = D;
+    o.bearing_rad = wrap_angle(phi);
     o.known_id = -1;
   }
 
@@ -146,8 +138,7 @@ Status extract_reflectors(const RawScanView& scan, const ReflectorConfig& config
     return Status::kInvalidArgument;
   if (scan.beam_count == 0) return Status::kOk;
   if (scan.range_m == nullptr || scan.reflective == nullptr) return Status::kInvalidArgument;
-  Extractor x{
-      scan, config, out, st, std::cos(config.mount_yaw_rad), std::sin(config.mount_yaw_rad)};
+  Extractor x{scan, config, out, st};
   x.run();
   return st->dropped_capacity > 0 ? Status::kCapacity : Status::kOk;
 }

@@ -91,6 +91,10 @@ int run(int argc, char** argv) {
     log->param("track_width_m", std::to_string(world.robot.track_width_m));
     log->param("max_range_m", std::to_string(world.lidar.max_range_m));
     log->param("fov_rad", std::to_string(world.lidar.fov_rad));
+    // obs lines are in the scanner frame: the mount tells replay where the scanner sits.
+    log->param("mount_x_m", std::to_string(world.lidar.mount_x_m));
+    log->param("mount_y_m", std::to_string(world.lidar.mount_y_m));
+    log->param("mount_yaw_rad", std::to_string(world.lidar.mount_yaw_rad));
     for (const sim::Pole& p : world.poles) log->landmark(p.id, p.centre.x_m, p.centre.y_m);
   }
 

@@ -5,6 +5,7 @@
 
 #include "estimator/particle_filter_cpu.hpp"
 #include "estimator/particle_steps.hpp"
+#include "estimator/step_setup.hpp"
 
 using namespace poleslam::estimator;
 
@@ -147,7 +148,7 @@ TEST_CASE("map-full policies") {
   }
   SUBCASE("replace weakest: a tentative landmark is evicted, confirmed ones never") {
     Fixture f;
-    f.cfg.map_full = MapFullPolicy::kReplaceWeakest;
+    f.cfg.map_full = MapFullPolicy::kReplaceTentative;
     f.u = make_update_params(f.cfg);
     for (int k = 0; k < kMaxLandmarks; ++k) f.add_landmark(-1.0f * k - 1.0f, 5.0f, 0.01f, 10);
     f.p.seen[7] = 1;  // the only tentative landmark
@@ -167,7 +168,7 @@ TEST_CASE("map-full policies") {
 
 TEST_CASE("map full, replace weakest: fewest sightings, then most misses, then lowest slot") {
   Fixture f;
-  f.cfg.map_full = MapFullPolicy::kReplaceWeakest;
+  f.cfg.map_full = MapFullPolicy::kReplaceTentative;
   f.u = make_update_params(f.cfg);
   // Behind the robot (never "expected in view", so misses stay as set here).
   for (int k = 0; k < kMaxLandmarks; ++k) f.add_landmark(-1.0f * k - 1.0f, 5.0f, 0.01f, 10);

@@ -1,5 +1,5 @@
 // libFuzzer: reflector extraction on arbitrary beams (ranges incl. NaN/Inf/negative, flags,
-// angles, step, mount, tolerances) must never read out of bounds, hang or produce non-finite
+// angles, step, tolerances) must never read out of bounds, hang or produce non-finite
 // observations.
 #include <cmath>
 #include <cstddef>
@@ -28,8 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   RawScanView v;
   v.start_angle_rad = take_float(p, n);
   v.step_rad = take_float(p, n);
-  cfg.mount_x_m = take_float(p, n);
-  cfg.mount_yaw_rad = take_float(p, n);
+  cfg.width_tolerance_m = take_float(p, n);
+  cfg.max_range_gap_m = take_float(p, n);
   const uint8_t knobs = n > 0 ? *p : 0;
   if (n > 0) ++p, --n;
   cfg.max_gap_beams = knobs & 3;

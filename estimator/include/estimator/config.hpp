@@ -16,10 +16,15 @@ enum class Mode : uint8_t {
   kFastSlam1 = 1,  ///< FastSLAM 1.0 with per-landmark EKFs (docs/fastslam1.md)
 };
 
-/// What a particle does with a new landmark when all kMaxLandmarks slots are taken.
+/// What a particle does with a new landmark when all kMaxLandmarks slots are taken. Slots
+/// touched this scan (matched or new) are never freed.
 enum class MapFullPolicy : uint8_t {
-  kDropObservation = 0,  ///< ignore the observation (counted in FilterStats::map_full_drops)
-  kReplaceWeakest = 1,   ///< evict the least-confirmed landmark if it is still tentative
+  kDropObservation = 0,   ///< ignore the observation (counted in FilterStats::map_full_drops)
+  kReplaceTentative = 1,  ///< evict the weakest tentative landmark; confirmed ones stay
+  /// Evict the weakest tentative landmark, else the confirmed landmark seen longest ago among
+  /// those out of the scanner's view: the particle keeps a local map of the poles around it, so a
+  /// site with more poles than slots keeps working (a pole re-mapped on return starts afresh).
+  kReplaceStale = 2,
 };
 
 struct RobotGeometry {
@@ -42,14 +47,23 @@ struct MotionNoise {
   float twist_w_abs_radps = 0.005f;
 };
 
+/// The scanner: where it sits on the robot and what it sees. Observations (types.hpp) are measured
+/// from the scanner origin S, bearing from S's x axis; range limits and the field of view are the
+/// scanner's own, so visibility ("expected in view", "out of range") is judged from S, not from
+/// the robot centre.
 struct SensorModel {
+  /// Scanner origin in the robot frame R and its x axis relative to R's x axis. Zero: the
+  /// observations are already relative to the robot centre (what logs without a mount mean).
+  float mount_x_m = 0.0f;
+  float mount_y_m = 0.0f;
+  float mount_yaw_rad = 0.0f;
   /// Errors of extracted pole centres (not raw beams): measured on simulated LMS2xx scans
   /// (0.5 deg steps, 1 cm resolution) as 1.0 cm and 0.0019 rad r.m.s., inflated ~1.5x.
   float sigma_range_m = 0.015f;
   float sigma_bearing_rad = 0.003f;
-  float max_range_m = 8.0f;  ///< landmarks beyond are not expected to be seen
+  float max_range_m = 8.0f;  ///< from the scanner: landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
-  float fov_rad = 3.14159265f;  ///< full field of view, centred on R's x axis
+  float fov_rad = 3.14159265f;  ///< full field of view, centred on the scanner's x axis
   /// Landmarks within this margin of the range limit or field edge are not "expected": a
   /// sighting there is not reliable enough to count a miss against the landmark.
   float view_margin_m = 0.5f;
@@ -91,7 +105,7 @@ struct FilterConfig {
   SensorModel sensor;
   ThesisParams thesis;
   FastSlamParams fastslam;
-  MapFullPolicy map_full = MapFullPolicy::kReplaceWeakest;
+  MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
 };
 
 /// Checks every field (finite, in range). @return kOk or kInvalidArgument with *why naming

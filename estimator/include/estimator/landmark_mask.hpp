@@ -44,6 +44,14 @@ PS_HD_INLINE LandmarkMask mask_bit(int32_t k) {
 }
 
 /// Index of the lowest set bit; `m` must not be 0.
+/// The mask after slot k is removed and the slots above it move down by one (what
+/// particle_remove_landmark does to the arrays).
+PS_HD_INLINE LandmarkMask mask_remove_slot(LandmarkMask m, int32_t k) {
+  const LandmarkMask below = m & (mask_bit(k) - 1u);
+  const LandmarkMask above = k + 1 < 64 ? (m >> (k + 1)) << k : 0u;
+  return below | above;
+}
+
 PS_HD_INLINE int32_t mask_lowest(LandmarkMask m) {
 #if defined(__CUDA_ARCH__)
   return __ffsll(static_cast<long long>(m)) - 1;

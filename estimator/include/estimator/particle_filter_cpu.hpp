@@ -17,14 +17,6 @@
 
 namespace poleslam::estimator {
 
-/// Flattens the measurement-step parameters (shared with the CUDA backend).
-UpdateParams make_update_params(const FilterConfig& c);
-
-/// Builds the per-scan context; invalid observations (NaN, range outside the sensor limits)
-/// are skipped. @return the number skipped.
-int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t scan_index,
-                          ScanContext* out);
-
 /// Instruction set of the CPU backend's measurement update. Every choice gives the same bits
 /// (tests/estimator checks it); a wider one only takes less time.
 enum class CpuIsa : uint8_t {

@@ -79,35 +79,68 @@ PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, 
 }
 
 // ---------------------------------------------------------------------------------------------
+// Scanner pose
+// ---------------------------------------------------------------------------------------------
+
+/// Where the scanner is in the world: its origin and the cosine and sine of its heading.
+struct SensorPose {
+  float x_m;
+  float y_m;
+  float c;
+  float s;
+};
+
+/// The scanner's pose for a robot at `pose` whose heading has cosine c and sine s. With a zero
+/// mount (make_update_params gives cos 1, sin 0) this is the robot's pose, bit for bit.
+PS_HD_INLINE SensorPose sensor_pose(const Pose2& pose, float c, float s, const UpdateParams& u) {
+  SensorPose o;
+  o.x_m = pose.x_m + (c * u.mount_x_m - s * u.mount_y_m);
+  o.y_m = pose.y_m + (s * u.mount_x_m + c * u.mount_y_m);
+  o.c = c * u.mount_cos - s * u.mount_sin;
+  o.s = s * u.mount_cos + c * u.mount_sin;
+  return o;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Map-full policy
 // ---------------------------------------------------------------------------------------------
 
 /// Slot for a new landmark, or -1 when the policy drops it. Slots touched this scan (their
-/// `last_seen` is `scan_index`: matched and new landmarks alike) are never evicted. Eviction
-/// picks the tentative landmark with the fewest sightings, then the most misses, then the
-/// lowest index: a deterministic choice.
-PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, const UpdateParams& u,
-                                       ParticleUpdateStats* st) {
+/// `last_seen` is `scan_index`: matched and new landmarks alike) are never evicted. The victim is
+/// the tentative landmark with the fewest sightings, then the most misses, then the lowest slot;
+/// under kReplaceStale, when no tentative landmark is free, the confirmed landmark outside
+/// `visible` (the slots the scanner can see now) with the oldest sighting, then the lowest slot.
+/// A deterministic choice.
+PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, LandmarkMask visible,
+                                       const UpdateParams& u, ParticleUpdateStats* st) {
   if (p->n < kMaxLandmarks) return p->n++;
-  if (u.map_full == MapFullPolicy::kReplaceWeakest) {
-    // One integer per slot orders (fewest sightings, most misses, lowest slot) and the victim
-    // is its minimum: one vectorised, branch-free loop (a compare-and-branch per slot
-    // mispredicted; a running argmin was a serial chain). Eligible slots are tentative
-    // (seen < confirm_seen <= 128) with misses < tentative_max_misses <= 65535 (FilterConfig
-    // validation), so the fields fit.
+  if (u.map_full != MapFullPolicy::kDropObservation) {
+    // One integer per slot orders the candidates and the victim is its minimum: one vectorised,
+    // branch-free loop (a compare-and-branch per slot mispredicted; a running argmin was a
+    // serial chain). Tentative keys (top bit clear) come before stale confirmed ones (top bit
+    // set). Tentative: seen < confirm_seen <= 128 (8 bits), misses < tentative_max_misses <=
+    // 65535 (16 bits), slot (8 bits); confirmed: the scan index of the last sighting (32 bits),
+    // slot (8 bits). FilterConfig validation keeps the fields in range.
     // (Two loops: the compiler vectorises each, not the two fused.)
-    uint32_t key[kMaxLandmarks];
+    uint64_t key[kMaxLandmarks];
     const int32_t n = p->n;
+    const bool stale_ok = u.map_full == MapFullPolicy::kReplaceStale;
     for (int32_t k = 0; k < n; ++k) {
-      const uint32_t packed = (static_cast<uint32_t>(p->seen[k]) << 24) |
-                              (((0xffffu - static_cast<uint32_t>(p->misses[k])) & 0xffffu) << 8) |
-                              static_cast<uint32_t>(k);
-      const bool eligible = (p->seen[k] < u.confirm_seen) & (p->last_seen[k] != scan_index);
-      key[k] = eligible ? packed : 0xffffffffu;
+      const bool tentative = p->seen[k] < u.confirm_seen;
+      const uint64_t tent_key =
+          (static_cast<uint64_t>(p->seen[k]) << 24) |
+          (static_cast<uint64_t>((0xffffu - static_cast<uint32_t>(p->misses[k])) & 0xffffu) << 8) |
+          static_cast<uint64_t>(k);
+      const uint64_t stale_key =
+          (1ull << 63) | (static_cast<uint64_t>(p->last_seen[k]) << 8) | static_cast<uint64_t>(k);
+      const bool out_of_view = ((visible >> k) & 1u) == 0;
+      const bool fresh = p->last_seen[k] == scan_index;
+      const bool eligible = (!fresh) & (tentative | (stale_ok & out_of_view));
+      key[k] = eligible ? (tentative ? tent_key : stale_key) : ~0ull;
     }
-    uint32_t best = 0xffffffffu;
+    uint64_t best = ~0ull;
     for (int32_t k = 0; k < n; ++k) best = key[k] < best ? key[k] : best;
-    const int32_t victim = best == 0xffffffffu ? -1 : static_cast<int32_t>(best & 0xffu);
+    const int32_t victim = best == ~0ull ? -1 : static_cast<int32_t>(best & 0xffu);
     if (victim >= 0) {
       st->map_full_evictions++;
       return victim;
@@ -304,9 +337,14 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
 ///
 /// c, s: cos and sin of the particle's heading (the CPU backend computes them for many
 /// particles in one vectorised loop; fastslam1_update_particle below computes its own).
-PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
-                                            const UpdateParams& u, ParticleUpdateStats* st) {
-  const Pose2 pose = p->pose;
+PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_robot,
+                                            const ScanContext& sc, const UpdateParams& u,
+                                            ParticleUpdateStats* st) {
+  // Everything below is relative to the scanner, where the observations were taken.
+  const SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
+  const Pose2 pose{sp.x_m, sp.y_m, 0.0f};  // heading only through (c, s)
+  const float c = sp.c;
+  const float s = sp.s;
   const float sr2 = u.sigma_range_m * u.sigma_range_m;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
@@ -463,8 +501,8 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const
     in_view[k] = ((r2 >= min_r2) & (r2 <= max_r2) & in_field) ? -1 : 0;
   }
   for (int32_t k = n0; k < mask_padded(n0); ++k) in_view[k] = 0;
-  LandmarkMask expected = flags_mask(in_view, n0);
-  expected &= ~claimed;  // matched this scan
+  LandmarkMask visible = flags_mask(in_view, n0);  // kept in step with removals below
+  LandmarkMask expected = visible & ~claimed;      // in view, not matched this scan
   while (expected != 0) {
     const int32_t k = mask_highest(expected);
     expected &= ~mask_bit(k);
@@ -473,6 +511,7 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const
     if ((tentative && p->misses[k] >= u.tentative_max_misses) ||
         p->misses[k] >= u.confirmed_max_misses) {
       particle_remove_landmark(p, k);
+      visible = mask_remove_slot(visible, k);
     }
   }
 
@@ -500,7 +539,7 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const
       st->map_full_drops++;
       continue;
     }
-    const int32_t k = particle_new_slot(p, sc.scan_index, u, st);
+    const int32_t k = particle_new_slot(p, sc.scan_index, visible, u, st);
     if (k < 0) {
       map_locked = true;
       continue;
@@ -541,9 +580,13 @@ PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
 /// (weights are kept as logarithms, which cannot underflow).
 ///
 /// c, s: cos and sin of the particle's heading (as for fastslam1_update_oriented).
-PS_HD_INLINE void thesis_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
-                                         const UpdateParams& u, ParticleUpdateStats* st) {
-  const Pose2 pose = p->pose;
+PS_HD_INLINE void thesis_update_oriented(Particle* p, float c_robot, float s_robot,
+                                         const ScanContext& sc, const UpdateParams& u,
+                                         ParticleUpdateStats* st) {
+  const SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
+  const Pose2 pose{sp.x_m, sp.y_m, 0.0f};  // heading only through (c, s)
+  const float c = sp.c;
+  const float s = sp.s;
   const float gate2 = u.thesis_gate_m * u.thesis_gate_m;
   const float sa = u.thesis_sigma_bearing_rad;
   const float sr = u.thesis_sigma_range_m;
@@ -564,7 +607,9 @@ PS_HD_INLINE void thesis_update_oriented(Particle* p, float c, float s, const Sc
       }
     }
     if (match < 0) {
-      const int32_t k = particle_new_slot(p, sc.scan_index, u, st);
+      // The thesis judges no visibility: every slot counts as in view, so only tentative
+      // landmarks can be replaced.
+      const int32_t k = particle_new_slot(p, sc.scan_index, ~LandmarkMask{0}, u, st);
       if (k >= 0) {
         particle_set_landmark(p, k, wx, wy, 0.0f, 0.0f, 0.0f, sc.scan_index, sc.known_id[j]);
       }

@@ -1,9 +1,10 @@
-// estimator/reflector_extraction.hpp: raw scan beams -> pole observations in the robot frame.
+// estimator/reflector_extraction.hpp: raw scan beams -> pole observations in the scanner frame.
 //
 // The step the thesis ran before its filter: consecutive reflective beams form a cluster; a
 // cluster whose chord width fits a pole becomes one observation of the pole's centre (the surface
-// hit is moved back by the pole radius along the line of sight); the result is expressed in the
-// robot frame using the scanner's mounting pose.
+// hit is moved back by the pole radius along the line of sight). Observations stay in the scanner
+// frame (range from the scanner origin, bearing from its x axis): the filter applies the mount
+// (SensorModel::mount_*), so that it can judge visibility where the scanner is.
 //
 // Per cluster (beams first..last, n reflective beams, D = estimated centre distance):
 //  - bearing (scanner frame) = midpoint of the first and last beam angles: the pole's edges lie
@@ -41,10 +42,7 @@ struct RawScanView {
 };
 
 struct ReflectorConfig {
-  float pole_radius_m = 0.025f;  ///< 5 cm diameter poles
-  float mount_x_m = 0.0f;        ///< scanner origin in the robot frame
-  float mount_y_m = 0.0f;
-  float mount_yaw_rad = 0.0f;        ///< scanner x axis relative to robot x axis
+  float pole_radius_m = 0.025f;      ///< 5 cm diameter poles
   float max_range_gap_m = 0.15f;     ///< neighbouring beams farther apart split a cluster
   int32_t max_gap_beams = 1;         ///< non-reflective beams tolerated inside a cluster
   float width_tolerance_m = 0.06f;   ///< clusters wider than 2R by more than this are rejected

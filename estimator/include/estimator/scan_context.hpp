@@ -13,15 +13,20 @@ struct ScanContext {
   uint32_t scan_index = 0;  ///< 1-based count of updates since init/reset
   float range_m[kMaxObservations];
   float bearing_rad[kMaxObservations];
-  float cx_m[kMaxObservations];  ///< observation in the robot frame, Cartesian
+  float cx_m[kMaxObservations];  ///< observation in the scanner frame, Cartesian
   float cy_m[kMaxObservations];
-  float ux[kMaxObservations];  ///< unit vector of the observation (cos, sin of the bearing)
+  float ux[kMaxObservations];  ///< unit vector of the observation in S (cos, sin of the bearing)
   float uy[kMaxObservations];
   int32_t known_id[kMaxObservations];
 };
 
 /// Constants of the measurement step, flattened from FilterConfig (passed by value to kernels).
 struct UpdateParams {
+  // Scanner mount: origin in R and the cosine and sine of its yaw.
+  float mount_x_m;
+  float mount_y_m;
+  float mount_cos;
+  float mount_sin;
   float sigma_range_m;
   float sigma_bearing_rad;
   float min_range_m;

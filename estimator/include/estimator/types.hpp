@@ -2,8 +2,9 @@
 //
 // Units: metres, radians, seconds; timestamps in microseconds of the caller's monotonic clock.
 // Frames: world (map) frame W; robot frame R with x forward, y left, origin at the centre of the
-// drive axle, theta counter-clockwise from W's x axis. Observations are in R: the scanner's
-// mounting offset is removed by reflector extraction (reflector_extraction.hpp) before the filter.
+// drive axle, theta counter-clockwise from W's x axis; scanner frame S, mounted at
+// SensorModel::mount_* in R. Observations are in S (range from the scanner origin, bearing from
+// its x axis): the filter applies the mount, so visibility is judged where the scanner is.
 #pragma once
 
 #include <cstdint>
@@ -34,10 +35,10 @@ struct TwistInput {
   float dt_s = 0.0f;  ///< > 0
 };
 
-/// One pole seen from the robot centre.
+/// One pole seen by the scanner.
 struct Observation {
-  float range_m = 0.0f;      ///< > 0, from the origin of R
-  float bearing_rad = 0.0f;  ///< from R's x axis, CCW positive
+  float range_m = 0.0f;      ///< > 0, from the scanner origin (S)
+  float bearing_rad = 0.0f;  ///< from S's x axis, CCW positive
   int32_t known_id = -1;     ///< landmark id when the data set provides one, else -1
 };
 

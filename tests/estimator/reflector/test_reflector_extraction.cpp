@@ -244,22 +244,31 @@ TEST_CASE("narrow: an isolated false reflective beam on a near wall is rejected,
   CHECK(out.count == 1);  // indistinguishable from a pole at 5 m: the filter must cope
 }
 
-TEST_CASE("the mount offset and yaw are applied: observations are in the robot frame") {
+TEST_CASE("observations are in the scanner frame, bearings wrapped to (-pi, pi]") {
+  // The filter applies the scanner mount (SensorModel::mount_*), so extraction must not: the pole
+  // at (qx, qy) of the scanner frame comes out at that range and bearing.
   ReflectorConfig cfg;
-  cfg.mount_x_m = 0.20f;
-  cfg.mount_y_m = -0.05f;
-  cfg.mount_yaw_rad = 0.3f;
-  // Pole at (2.5, 1.0) in the robot frame -> scanner frame: R(-yaw) (p - m).
-  const double px = 2.5, py = 1.0;
-  const double c = std::cos(-0.3), s = std::sin(-0.3);
-  const double qx = c * (px - 0.20) - s * (py + 0.05), qy = s * (px - 0.20) + c * (py + 0.05);
+  const double qx = 2.2, qy = 1.1;
   TestScan scan({Circle{qx, qy, 0.025}}, {});
   Scan out;
   REQUIRE(extract_reflectors(scan.view(), cfg, &out, nullptr) == Status::kOk);
   REQUIRE(out.count == 1);
-  CHECK(obs_error(out.obs[0], px, py) < 0.01);
-  CHECK(out.obs[0].range_m == doctest::Approx(std::hypot(px, py)).epsilon(0.005));
-  CHECK(out.obs[0].bearing_rad == doctest::Approx(std::atan2(py, px)).epsilon(0.005));
+  CHECK(obs_error(out.obs[0], qx, qy) < 0.01);
+  CHECK(out.obs[0].range_m == doctest::Approx(std::hypot(qx, qy)).epsilon(0.005));
+  CHECK(out.obs[0].bearing_rad == doctest::Approx(std::atan2(qy, qx)).epsilon(0.005));
+  // A scanner whose beams start at +45 deg and run past +180 deg (an LMS1xx's -45..225 deg seen
+  // with its x axis turned): the pole behind-left at 200 deg must come out near -160 deg.
+  RawScanView v = scan.view();
+  const float shift = static_cast<float>(kPi * 0.75);  // start at +45 deg
+  v.start_angle_rad = kStart + shift;
+  Scan turned;
+  REQUIRE(extract_reflectors(v, cfg, &turned, nullptr) == Status::kOk);
+  REQUIRE(turned.count == 1);
+  const double expect = std::remainder(std::atan2(qy, qx) + shift, 2.0 * kPi);
+  CHECK(turned.obs[0].bearing_rad > -kPi);
+  CHECK(turned.obs[0].bearing_rad <= kPi);
+  CHECK(turned.obs[0].bearing_rad == doctest::Approx(expect).epsilon(0.005));
+  CHECK(turned.obs[0].range_m == out.obs[0].range_m);
 }
 
 TEST_CASE("a pole cut by the edge of the field is rejected") {
@@ -329,7 +338,7 @@ TEST_CASE("malformed input is rejected without reading out of bounds") {
   bad.pole_radius_m = 0.0f;
   CHECK(extract_reflectors(s.view(), bad, &out, nullptr) == Status::kInvalidArgument);
   bad = cfg;
-  bad.mount_x_m = std::numeric_limits<float>::quiet_NaN();
+  bad.max_range_gap_m = std::numeric_limits<float>::quiet_NaN();
   CHECK(extract_reflectors(s.view(), bad, &out, nullptr) == Status::kInvalidArgument);
   // An empty scan is fine.
   v = s.view();

@@ -19,13 +19,10 @@ struct Result {
 };
 
 /// Runs the world, extracts every scan, matches each observation to the nearest true pole in
-/// the robot frame (computed from the truth pose here).
+/// the scanner frame (computed from the truth pose and the mount here).
 Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near_m) {
   sim::Simulator s(w, seed);
   estimator::ReflectorConfig cfg;
-  cfg.mount_x_m = static_cast<float>(w.lidar.mount_x_m);
-  cfg.mount_y_m = static_cast<float>(w.lidar.mount_y_m);
-  cfg.mount_yaw_rad = static_cast<float>(w.lidar.mount_yaw_rad);
   cfg.max_range_m = static_cast<float>(w.lidar.max_range_m);
   test::SimScanView masks;
   sim::SimTick t;
@@ -37,18 +34,25 @@ Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near
     REQUIRE(estimator::extract_reflectors(masks.view_of(s.scan()), cfg, &out, nullptr) !=
             estimator::Status::kInvalidArgument);
     r.visible += sim::count_visible_poles(w, t.truth_x_m, t.truth_y_m, t.truth_theta_rad);
-    const double c = std::cos(t.truth_theta_rad), sn = std::sin(t.truth_theta_rad);
+    // The scanner's pose in the world.
+    const double th = t.truth_theta_rad;
+    const double sx =
+        t.truth_x_m + std::cos(th) * w.lidar.mount_x_m - std::sin(th) * w.lidar.mount_y_m;
+    const double sy =
+        t.truth_y_m + std::sin(th) * w.lidar.mount_x_m + std::cos(th) * w.lidar.mount_y_m;
+    const double c = std::cos(th + w.lidar.mount_yaw_rad),
+                 sn = std::sin(th + w.lidar.mount_yaw_rad);
     for (int j = 0; j < out.count; ++j) {
       const double ox = out.obs[j].range_m * std::cos(out.obs[j].bearing_rad);
       const double oy = out.obs[j].range_m * std::sin(out.obs[j].bearing_rad);
       double best = 1e9, best_range = 0.0;
       for (const sim::Pole& p : w.poles) {
-        const double dx = p.centre.x_m - t.truth_x_m, dy = p.centre.y_m - t.truth_y_m;
-        const double px = c * dx + sn * dy, py = -sn * dx + c * dy;  // robot frame
+        const double dx = p.centre.x_m - sx, dy = p.centre.y_m - sy;
+        const double px = c * dx + sn * dy, py = -sn * dx + c * dy;  // scanner frame
         const double e = std::hypot(ox - px, oy - py);
         if (e < best) {
           best = e;
-          best_range = std::hypot(px - w.lidar.mount_x_m, py - w.lidar.mount_y_m);
+          best_range = std::hypot(px, py);
         }
       }
       if (best > 0.3) {

@@ -19,7 +19,6 @@ TEST_CASE("a simulated run round-trips through the log") {
   lw.param("world", w.name);
   for (const sim::Pole& p : w.poles) lw.landmark(p.id, p.centre.x_m, p.centre.y_m);
   estimator::ReflectorConfig rc;
-  rc.mount_x_m = static_cast<float>(w.lidar.mount_x_m);
   test::SimScanView masks;
   std::vector<sim::SimTick> ticks;
   std::vector<estimator::Scan> scans;

@@ -8,9 +8,9 @@
 
 namespace poleslam::pipeline {
 
-/// Filter defaults with the world's wheel radius, track width, scanner range and field.
+/// Filter defaults with the world's wheel radius, track width, scanner mount, range and field.
 estimator::FilterConfig filter_config_for_world(const sim::WorldConfig& world);
-/// Extraction with the world's scanner mounting pose, range and pole radius.
+/// Extraction with the world's scanner range and pole radius (observations in the scanner frame).
 estimator::ReflectorConfig reflector_config_for_world(const sim::WorldConfig& world);
 
 }  // namespace poleslam::pipeline
