@@ -297,13 +297,14 @@ __global__ void __launch_bounds__(kThreads)
   }
   MaxItem it{0.0f, INT_MAX, 0, 0, 0u, 0u};
   if (i < b.m) {
-    estimator::ParticleUpdateStats ps{0, 0};
+    estimator::ParticleUpdateStats ps{};
     if (kMode == Mode::kThesis) {
       estimator::thesis_update_particle(p, sc, u, &ps);
     } else {
       estimator::fastslam1_update_particle(p, sc, u, &ps);
     }
     const float lw = p->log_w;
+    b.pstats[i] = ps;
     it = MaxItem{lw, i, isfinite(lw) ? 0 : 1, 1, ps.map_full_drops, ps.map_full_evictions};
   }
   if (kStaged) {
@@ -368,6 +369,8 @@ __global__ void __launch_bounds__(kThreads)
   out->resampled = rs;
   // The best particle's confirmed landmarks are the published map.
   out->landmark_count = estimator::particle_confirmed_map(b.cur[best], confirm_seen, out->map);
+  out->best_pose = ref;
+  out->best_stats = b.pstats[best];
   b.state->scale = s;
   b.state->best_pose = ref;
   b.state->resample = rs;

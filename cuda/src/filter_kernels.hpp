@@ -72,6 +72,8 @@ struct StepOut {
   uint32_t evictions;
   int32_t landmark_count;
   estimator::MapLandmark map[estimator::kMaxLandmarks];
+  estimator::Pose2 best_pose;  ///< pose of `best` (the site map's merge reads it, bit for bit)
+  estimator::ParticleUpdateStats best_stats;  ///< `best`'s update statistics (noise adaptation)
 };
 
 /// Device pointers of one filter (all allocated by init()).
@@ -85,6 +87,7 @@ struct DeviceBuffers {
   double* tree;       ///< thesis: 2 n2 - 1 nodes (null in fastslam1)
   Moments* moments;   ///< ceil(m / kThreads)
   MaxPartial* maxp;   ///< ceil(m / kStagedThreads) (the update kernel's blocks)
+  estimator::ParticleUpdateStats* pstats;  ///< per particle, of the latest update
   DevState* state;
   StepOut* out;
   int32_t m;

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "estimator/angle.hpp"
+#include "estimator/fast_math.hpp"
 #include "estimator/resample.hpp"
 #include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
@@ -88,7 +89,7 @@ void ParticleFilterCuda::release() {
   DeviceBuffers& b = dev_->b;
   if (dev_->stream) cudaStreamSynchronize(dev_->stream);
   void* ptrs[] = {b.cur,  b.spare,   b.e,    b.idx,   b.cdf, b.block_off,
-                  b.tree, b.moments, b.maxp, b.state, b.out};
+                  b.tree, b.moments, b.maxp, b.state, b.out, b.pstats};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
@@ -107,6 +108,11 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   last_error_[0] = '\0';
   config_ = config;
   params_ = estimator::make_update_params(config);
+  noise_.configure(config.fastslam, config.mode);
+  if (site_.init(config.mode == estimator::Mode::kThesis ? 0 : config.site.capacity) !=
+      Status::kOk) {
+    return Status::kOutOfMemory;
+  }
   dev_ = new (std::nothrow) Device();
   if (dev_ == nullptr) return Status::kOutOfMemory;
   std::string reason;
@@ -144,6 +150,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
       {reinterpret_cast<void**>(&b.tree), thesis ? sizeof(double) * (2 * size_t(b.n2) - 1) : 0},
       {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks},
       {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks},
+      {reinterpret_cast<void**>(&b.pstats), sizeof(estimator::ParticleUpdateStats) * m},
       {reinterpret_cast<void**>(&b.state), sizeof(DevState)},
       {reinterpret_cast<void**>(&b.out), sizeof(StepOut)},
   };
@@ -229,6 +236,12 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   estimate_.best_particle = 0;
   estimate_.resampled = false;
   estimate_.landmark_count = 0;
+  site_.clear();
+  noise_.reset();
+  float sn;
+  float cs;
+  estimator::ps_sincos(start.theta_rad, &sn, &cs);
+  recall_sensor_ = estimator::sensor_pose(start, cs, sn, params_);
   return Status::kOk;
 }
 
@@ -287,6 +300,9 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   if (scan.count > estimator::kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - estimator::kMaxObservations);
   }
+  // Archived poles near the scanner, less those the best particle carries (as the CPU backend).
+  site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,
+               estimate_.map, estimate_.landmark_count, &sc.recall);
   // Systematic u0 from the CPU backend's key (block 0, words 0 and 1).
   const estimator::RngKey key{config_.seed, step_, 0u, estimator::RngStream::kResample};
   const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
@@ -294,14 +310,28 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   const double ratio = config_.mode == estimator::Mode::kThesis
                            ? 0.5
                            : static_cast<double>(config_.fastslam.resample_neff_ratio);
-  PS_CUDA_CHECK(launch_update(dev_->b, sc, params_, config_.mode, ratio, config_.seed, step_, u0,
-                              config_.fastslam.confirm_seen, dev_->host_out, dev_->stream));
+  PS_CUDA_CHECK(launch_update(dev_->b, sc, noise_.scaled(params_), config_.mode, ratio,
+                              config_.seed, step_, u0, config_.fastslam.confirm_seen,
+                              dev_->host_out, dev_->stream));
   const Status s = collect(true);
   if (s != Status::kOk) return s;
   const StepOut& o = *dev_->host_out;
   estimate_.stamp_us = scan.stamp_us;
   stats_.map_full_drops += o.drops;
   stats_.map_full_evictions += o.evictions;
+  // The site map merges the best particle's map from its own pose (as the CPU backend). Not yet
+  // summed on the device: stats_.site_recalls.
+  {
+    float sn;
+    float cs;
+    estimator::ps_sincos(o.best_pose.theta_rad, &sn, &cs);
+    recall_sensor_ = estimator::sensor_pose(o.best_pose, cs, sn, params_);
+    site_.merge(estimate_.map, estimate_.landmark_count, recall_sensor_, params_,
+                config_.fastslam.same_pole_m, scan_index_);
+  }
+  noise_.observe(o.best_stats);
+  estimate_.noise_scale_range = noise_.range_scale();
+  estimate_.noise_scale_bearing = noise_.bearing_scale();
   if (o.resampled) {
     std::swap(dev_->b.cur, dev_->b.spare);
     stats_.resamples++;

@@ -51,7 +51,7 @@ int main() {
   ScanContext sc{};
   make_scan_context(scan, cfg.sensor, 4, &sc);
   Particle cpu = p;
-  ParticleUpdateStats cst{0, 0};
+  ParticleUpdateStats cst{};
   fastslam1_update_particle(&cpu, sc, u, &cst);
   Particle* dp;
   ParticleUpdateStats* dst;

@@ -78,6 +78,17 @@ Status validate(const FilterConfig& c, const char** why) {
   PS_CHECK(std::isfinite(f.resample_neff_ratio) && f.resample_neff_ratio >= 0.0f &&
                f.resample_neff_ratio <= 1.0f,
            "fastslam.resample_neff_ratio: must be in [0, 1]");
+  PS_CHECK(finite_non_negative(f.noise_adapt_scans) && f.noise_adapt_scans <= 1.0e6f,
+           "fastslam.noise_adapt_scans: must be in [0, 1e6]");
+  PS_CHECK(std::isfinite(f.noise_adapt_max_scale) && f.noise_adapt_max_scale >= 1.0f &&
+               f.noise_adapt_max_scale <= 100.0f,
+           "fastslam.noise_adapt_max_scale: must be in [1, 100]");
+  PS_CHECK(c.site.capacity >= 0 && c.site.capacity <= (1 << 20),
+           "site.capacity: must be 0..1048576");
+  PS_CHECK(finite_non_negative(c.site.recall_margin_m) && c.site.recall_margin_m <= 100.0f,
+           "site.recall_margin_m: must be in [0, 100]");
+  PS_CHECK(finite_non_negative(f.same_pole_m) && f.same_pole_m <= 10.0f,
+           "fastslam.same_pole_m: must be in [0, 10]");
   PS_CHECK(c.map_full == MapFullPolicy::kDropObservation ||
                c.map_full == MapFullPolicy::kReplaceTentative ||
                c.map_full == MapFullPolicy::kReplaceStale,

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <new>
 
+#include "estimator/fast_math.hpp"
 #include "estimator/particle_steps.hpp"
 #include "estimator/resample.hpp"
 #include "estimator/step_setup.hpp"
@@ -93,6 +94,7 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
 #endif
   config_ = config;
   params_ = make_update_params(config);
+  noise_.configure(config.fastslam, config.mode);
   const int32_t m = config.particles;
   block_count_ = (m + kBlock - 1) / kBlock;
   tree_n2_ = next_pow2(m);
@@ -108,6 +110,9 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   tree_.reset(config.mode == Mode::kThesis ? new (std::nothrow) double[2 * tree_n2_ - 1] : nullptr);
   if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !weights_ || !indices_ || !pstats_ ||
       !blocks_ || (config.mode == Mode::kThesis && !tree_)) {
+    return Status::kOutOfMemory;
+  }
+  if (site_.init(config.mode == Mode::kThesis ? 0 : config.site.capacity) != Status::kOk) {
     return Status::kOutOfMemory;
   }
   if (!pool_.init(config.threads)) return Status::kBackendError;
@@ -143,6 +148,12 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
   compute_estimate();
   estimate_dirty_ = false;
   publish_map();
+  site_.clear();
+  noise_.reset();
+  float sn;
+  float cs;
+  ps_sincos(start.theta_rad, &sn, &cs);
+  recall_sensor_ = sensor_pose(start, cs, sn, params_);
   return Status::kOk;
 }
 
@@ -208,11 +219,15 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   if (scan.count > kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - kMaxObservations);
   }
+  // Archived poles near the scanner, less those the best particle already carries.
+  site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,
+               estimate_.map, estimate_.landmark_count, &scan_.recall);
   const int32_t m = config_.particles;
 
-  // 1. Per-particle association, landmark update and weight.
+  // 1. Per-particle association, landmark update and weight, with the adapted noise.
+  const UpdateParams u = noise_.scaled(params_);
   auto per_particle = [&](int32_t b, int32_t e) {
-    update_range_(config_.mode, particles_, b, e, scan_, params_, pstats_.get());
+    update_range_(config_.mode, particles_, b, e, scan_, u, pstats_.get());
   };
   pool_.for_ranges(m, per_particle);
 
@@ -285,6 +300,7 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   for (int32_t i = 0; i < m; ++i) {
     stats_.map_full_drops += pstats_[i].map_full_drops;
     stats_.map_full_evictions += pstats_[i].map_full_evictions;
+    stats_.site_recalls += pstats_[i].recalled;
   }
   estimate_.stamp_us = scan.stamp_us;
   estimate_.neff = 1.0 / sum_w2;
@@ -292,6 +308,10 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   compute_estimate();
   estimate_dirty_ = false;
   publish_map();
+  update_site_map();
+  noise_.observe(pstats_[best]);
+  estimate_.noise_scale_range = noise_.range_scale();
+  estimate_.noise_scale_bearing = noise_.bearing_scale();
 
   const double ratio = config_.mode == Mode::kThesis
                            ? 0.5
@@ -427,6 +447,17 @@ void ParticleFilterCpu::compute_estimate() {
   estimate_.cov[1][1] = c[3];
   estimate_.cov[1][2] = estimate_.cov[2][1] = c[4];
   estimate_.cov[2][2] = c[5];
+}
+
+void ParticleFilterCpu::update_site_map() {
+  // From the best particle's own pose (not the weighted mean): both backends hold it bit for bit.
+  const Pose2 bp = particles_[estimate_.best_particle].pose;
+  float sn;
+  float cs;
+  ps_sincos(bp.theta_rad, &sn, &cs);
+  recall_sensor_ = sensor_pose(bp, cs, sn, params_);
+  site_.merge(estimate_.map, estimate_.landmark_count, recall_sensor_, params_,
+              config_.fastslam.same_pole_m, scan_index_);
 }
 
 void ParticleFilterCpu::publish_map() {

@@ -25,6 +25,7 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.view_margin_m = c.sensor.view_margin_m;
   u.gate_d2 = c.fastslam.gate_mahalanobis2;
   u.new_d2 = c.fastslam.new_landmark_mahalanobis2;
+  u.same_pole2 = c.fastslam.same_pole_m * c.fastslam.same_pole_m;
   u.new_log_lik = c.fastslam.new_landmark_log_likelihood;
   u.unmatched_log_lik = c.fastslam.unmatched_log_likelihood;
   u.confirm_seen = c.fastslam.confirm_seen;
@@ -45,6 +46,7 @@ int32_t make_scan_context(const Scan& scan, const SensorModel& sensor, uint32_t 
                           ScanContext* out) {
   out->scan_index = scan_index;
   out->count = 0;
+  out->recall.count = 0;  // the backend fills it from the site map
   int32_t skipped = 0;
   const int32_t n = scan.count < kMaxObservations ? scan.count : kMaxObservations;
   for (int32_t j = 0; j < n; ++j) {

@@ -9,6 +9,16 @@ namespace poleslam::cli {
 
 std::vector<eval::EstLandmark> estimated_map(const estimator::Filter& filter) {
   std::vector<eval::EstLandmark> out;
+  // The site map holds every confirmed pole (the best particle's slots hold only those around
+  // it when the site has more poles than slots); without one, the best particle's map.
+  const estimator::SiteMap& site = filter.site_map();
+  if (site.capacity() > 0) {
+    for (int32_t i = 0; i < site.count(); ++i) {
+      const estimator::SiteLandmark& l = site.at(i);
+      out.push_back(eval::EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
+    }
+    return out;
+  }
   const estimator::Estimate& e = filter.estimate();
   for (int32_t k = 0; k < e.landmark_count; ++k) {
     const estimator::MapLandmark& l = e.map[k];
@@ -58,6 +68,15 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
   j["neff_final"] = filter.estimate().neff;
   j["map_full_drops"] = filter.stats().map_full_drops;
   j["map_full_evictions"] = filter.stats().map_full_evictions;
+  j["site_recalls"] = filter.stats().site_recalls;
+  j["noise_scale_range"] = filter.estimate().noise_scale_range;
+  j["noise_scale_bearing"] = filter.estimate().noise_scale_bearing;
+  const estimator::SiteMapStats& ss = filter.site_map().stats();
+  j["site_map_poles"] = filter.site_map().count();
+  j["site_map_inserted"] = ss.inserted;
+  j["site_map_takeovers"] = ss.takeovers;
+  j["site_map_removed_missed"] = ss.removed_missed;
+  j["site_map_dropped_full"] = ss.dropped_full;
   r.json = j;
   return r;
 }

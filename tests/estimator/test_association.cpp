@@ -15,7 +15,7 @@ struct Fixture {
   FilterConfig cfg;
   UpdateParams u;
   Particle p{};
-  ParticleUpdateStats st{0, 0};
+  ParticleUpdateStats st{};
   uint32_t scan_index = 0;
   Fixture() {
     cfg.sensor.sigma_range_m = 0.05f;
@@ -25,7 +25,7 @@ struct Fixture {
   }
   void add_landmark(float x, float y, float var, int32_t seen) {
     const int32_t k = p.n++;
-    particle_set_landmark(&p, k, x, y, var, 0.0f, var, 0, -1);
+    particle_set_landmark(&p, k, x, y, var, 0.0f, var, 0, -1, static_cast<uint32_t>(k));
     p.seen[k] = seen;
   }
   // Observation of world point (x, y) from the particle pose, exact.

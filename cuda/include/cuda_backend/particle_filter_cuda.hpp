@@ -25,8 +25,11 @@
 #include <string>
 
 #include "estimator/filter.hpp"
+#include "estimator/noise_adapt.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
+#include "estimator/sensor_pose.hpp"
+#include "estimator/site_map.hpp"
 
 namespace poleslam::cuda_backend {
 
@@ -49,6 +52,7 @@ class ParticleFilterCuda final : public estimator::Filter {
   /// Waits for a pending predict() estimate first (see above).
   const estimator::Estimate& estimate() const override;
   const estimator::FilterStats& stats() const override { return stats_; }
+  const estimator::SiteMap& site_map() const override { return site_; }
   const estimator::FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "cuda"; }
 
@@ -79,6 +83,9 @@ class ParticleFilterCuda final : public estimator::Filter {
   Device* dev_ = nullptr;
   mutable estimator::Estimate estimate_{};
   estimator::FilterStats stats_{};
+  estimator::SiteMap site_;
+  estimator::NoiseAdapter noise_;
+  estimator::SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   mutable char last_error_[256] = {};
 };
 

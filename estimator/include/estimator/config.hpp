@@ -90,6 +90,21 @@ struct FastSlamParams {
   int32_t confirmed_max_misses =
       50;  ///< confirmed landmark missed this many scans in a row: removed
   float resample_neff_ratio = 0.5f;  ///< resample when Neff < ratio * M
+  /// Poles of the site are at least this far apart: an observation this close to a landmark is
+  /// that landmark whatever the configured noise says (it may be matched, never mapped again),
+  /// and the site map takes estimates this close for one pole. 0: the Mahalanobis gates alone.
+  float same_pole_m = 0.4f;
+  /// Measurement-noise adaptation (noise_adapt.hpp): time constant in scans (0: off) and the
+  /// largest factor the configured sigma_range_m / sigma_bearing_rad may be raised by.
+  float noise_adapt_scans = 50.0f;
+  float noise_adapt_max_scale = 4.0f;
+};
+
+/// The site map (site_map.hpp): every confirmed pole, beyond the slots of one particle.
+struct SiteMapParams {
+  int32_t capacity = 1024;  ///< poles it can hold (0: off, no recall)
+  /// Archived poles within max_range_m + this of the scanner are offered to the particles.
+  float recall_margin_m = 1.0f;
 };
 
 struct FilterConfig {
@@ -105,6 +120,7 @@ struct FilterConfig {
   SensorModel sensor;
   ThesisParams thesis;
   FastSlamParams fastslam;
+  SiteMapParams site;
   MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
 };
 

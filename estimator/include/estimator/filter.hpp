@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "estimator/config.hpp"
+#include "estimator/site_map.hpp"
 #include "estimator/status.hpp"
 #include "estimator/types.hpp"
 
@@ -23,7 +24,8 @@ struct FilterStats {
   uint64_t rejected_inputs = 0;        ///< predict/update calls refused for bad values
   uint64_t rejected_observations = 0;  ///< single observations refused (NaN, out of range)
   uint64_t map_full_drops = 0;         ///< new landmarks dropped by MapFullPolicy (all particles)
-  uint64_t map_full_evictions = 0;     ///< tentative landmarks evicted for a new one
+  uint64_t map_full_evictions = 0;     ///< landmarks evicted for a new one (all particles)
+  uint64_t site_recalls = 0;           ///< site-map poles restored into particles (all particles)
 };
 
 class Filter {
@@ -49,6 +51,9 @@ class Filter {
   /// Latest estimate (valid after init). The reference stays valid until the next call.
   virtual const Estimate& estimate() const = 0;
   virtual const FilterStats& stats() const = 0;
+  /// Every pole the filter has confirmed (see site_map.hpp), merged from the most likely
+  /// particle after each update. The reference stays valid until the next call.
+  virtual const SiteMap& site_map() const = 0;
   virtual const FilterConfig& config() const = 0;
   /// "cpu" or "cuda".
   virtual const char* backend_name() const = 0;

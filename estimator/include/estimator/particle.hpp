@@ -28,6 +28,10 @@ struct Particle {
   int32_t misses[kMaxLandmarks];      ///< consecutive scans expected in view but not seen
   uint32_t last_seen[kMaxLandmarks];  ///< scan index of the latest sighting
   int32_t id[kMaxLandmarks];          ///< known id (data sets with ids) or -1
+  /// Which landmark this is across particles and time: set when a landmark is first made, from
+  /// the scan and the observation (landmark_uid), so the copies of one hypothesis in many
+  /// particles share it; carried through resampling and into the site map (site_map.hpp).
+  uint32_t uid[kMaxLandmarks];
 };
 
 static_assert(std::is_trivially_copyable<Particle>::value, "particles are copied as bytes");
@@ -45,12 +49,21 @@ PS_HD_INLINE void particle_remove_landmark(Particle* p, int32_t k) {
     p->misses[i] = p->misses[i + 1];
     p->last_seen[i] = p->last_seen[i + 1];
     p->id[i] = p->id[i + 1];
+    p->uid[i] = p->uid[i + 1];
   }
   p->n -= 1;
 }
 
+/// The uid of a landmark first made from observation j of scan `scan_index`. Unique until the
+/// scan index has advanced by 2^26 (77 days at 10 scans per second); after that a uid can repeat
+/// and the site map treats the newer landmark as the owner of the entry.
+PS_HD_INLINE uint32_t landmark_uid(uint32_t scan_index, int32_t j) {
+  return (scan_index << 6) | static_cast<uint32_t>(j & 63);
+}
+
 PS_HD_INLINE void particle_set_landmark(Particle* p, int32_t k, float x, float y, float cxx,
-                                        float cxy, float cyy, uint32_t scan_index, int32_t id) {
+                                        float cxy, float cyy, uint32_t scan_index, int32_t id,
+                                        uint32_t uid) {
   p->lx[k] = x;
   p->ly[k] = y;
   p->pxx[k] = cxx;
@@ -60,6 +73,7 @@ PS_HD_INLINE void particle_set_landmark(Particle* p, int32_t k, float x, float y
   p->misses[k] = 0;
   p->last_seen[k] = scan_index;
   p->id[k] = id;
+  p->uid[k] = uid;
 }
 
 /// Writes the particle's confirmed landmarks (seen at least `confirm_seen` times; tentative
@@ -77,6 +91,7 @@ PS_HD_INLINE int32_t particle_confirmed_map(const Particle& p, int32_t confirm_s
     l.cov_yy = p.pyy[k];
     l.seen_count = p.seen[k];
     l.id = p.id[k];
+    l.uid = p.uid[k];
   }
   return n;
 }

@@ -11,8 +11,11 @@
 #include <memory>
 
 #include "estimator/filter.hpp"
+#include "estimator/noise_adapt.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
+#include "estimator/sensor_pose.hpp"
+#include "estimator/site_map.hpp"
 #include "estimator/worker_pool.hpp"
 
 namespace poleslam::estimator {
@@ -43,6 +46,7 @@ class ParticleFilterCpu final : public Filter {
   Status update(const Scan& scan) override;
   const Estimate& estimate() const override;
   const FilterStats& stats() const override { return stats_; }
+  const SiteMap& site_map() const override { return site_; }
   const FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "cpu"; }
 
@@ -63,6 +67,9 @@ class ParticleFilterCpu final : public Filter {
   void compute_estimate();
   void resample();
   void publish_map();
+  /// Merges the best particle's map into the site map and notes its scanner pose (where the
+  /// next update's recall list is taken).
+  void update_site_map();
 
   CpuIsa requested_isa_ = CpuIsa::kAuto;
   CpuIsa isa_ = CpuIsa::kAuto;
@@ -90,6 +97,9 @@ class ParticleFilterCpu final : public Filter {
   int32_t block_count_ = 0;
   int32_t tree_n2_ = 0;
   ScanContext scan_{};
+  SiteMap site_;
+  NoiseAdapter noise_;
+  SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   WorkerPool pool_;
   Estimate estimate_{};
   FilterStats stats_{};

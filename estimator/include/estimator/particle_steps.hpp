@@ -15,6 +15,7 @@
 #include "estimator/particle.hpp"
 #include "estimator/rng.hpp"
 #include "estimator/scan_context.hpp"
+#include "estimator/sensor_pose.hpp"
 
 namespace poleslam::estimator {
 
@@ -76,29 +77,6 @@ PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, 
   s.y_m = pose.y_m + sigma_xy * q.n[1];
   s.theta_rad = wrap_angle(pose.theta_rad + sigma_th * q.n[2]);
   particle_reset(p, s);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Scanner pose
-// ---------------------------------------------------------------------------------------------
-
-/// Where the scanner is in the world: its origin and the cosine and sine of its heading.
-struct SensorPose {
-  float x_m;
-  float y_m;
-  float c;
-  float s;
-};
-
-/// The scanner's pose for a robot at `pose` whose heading has cosine c and sine s. With a zero
-/// mount (make_update_params gives cos 1, sin 0) this is the robot's pose, bit for bit.
-PS_HD_INLINE SensorPose sensor_pose(const Pose2& pose, float c, float s, const UpdateParams& u) {
-  SensorPose o;
-  o.x_m = pose.x_m + (c * u.mount_x_m - s * u.mount_y_m);
-  o.y_m = pose.y_m + (s * u.mount_x_m + c * u.mount_y_m);
-  o.c = c * u.mount_cos - s * u.mount_sin;
-  o.s = s * u.mount_cos + c * u.mount_sin;
-  return o;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -181,28 +159,46 @@ struct PairTable {
   float rx[kPairRows], ry[kPairRows], wx[kPairRows], wy[kPairRows];
   float pa[kPairRows], pb[kPairRows], pc[kPairRows];
   float zr[kPairRows], ux[kPairRows], uy[kPairRows];
+  float e2[kPairRows];  ///< squared distance of landmark and observation (scanner frame)
   // Outputs. state: 0 unusable (landmark on the robot, singular S), 1 ready, 2 bearing needs
   // atan2 (the fix-up pass sets it, then 1). d2: Mahalanobis distance; det: det S; (dmx, dmy):
   // the EKF's mean correction; (qa, qb, qc): the posterior covariance.
   int32_t state[kPairRows];
   float d2[kPairRows], det[kPairRows];
   float dmx[kPairRows], dmy[kPairRows], qa[kPairRows], qb[kPairRows], qc[kPairRows];
+  // For the pose terms of the matches (PairEval).
+  float nr[kPairRows], nb[kPairRows], sa[kPairRows], sb[kPairRows], sc[kPairRows];
+  float h00[kPairRows], h01[kPairRows], h10[kPairRows], h11[kPairRows];
+};
+
+/// One (observation, landmark) pair evaluated: see pair_evaluate.
+struct PairEval {
+  int32_t state;   ///< 0 unusable, 1 ready, 2 bearing needs atan2 (only when !kExact)
+  float d2;        ///< Mahalanobis distance of the innovation
+  float det;       ///< det S
+  float dmx, dmy;  ///< the EKF's mean correction (world frame)
+  Sym2 post;       ///< the landmark's posterior covariance
+  /// What the pose terms of the match need (PoseInfo): the innovation, S, and the Jacobian of
+  /// (range, bearing) with respect to the landmark (world frame).
+  float nr, nb;
+  Sym2 s;
+  Mat2 h;
 };
 
 /// Predicted range and bearing, Jacobian (world frame), innovation covariance S = H P H^T + R,
-/// its inverse and determinant, innovation, Mahalanobis distance and EKF step of entry i. kExact:
-/// the bearing from atan2; otherwise from a series where that is exact (state 1) or not at all
-/// (state 2: evaluate again with kExact).
+/// its inverse and determinant, innovation, Mahalanobis distance and EKF step of one pair: the
+/// landmark at (lrx, lry) in the scanner frame and (wx, wy) from the scanner in the world frame
+/// with covariance pk, the observation at range zr along the unit vector (ux, uy) of the scanner
+/// frame. kExact: the bearing from atan2; otherwise from a series where that is exact (state 1)
+/// or not at all (state 2: evaluate again with kExact).
 template <bool kExact>
-PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2) {
-  const float lrx = t->rx[i];
-  const float lry = t->ry[i];
+PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, const Sym2& pk,
+                                    float zr, float ux, float uy, float sr2, float sb2) {
   const float q = lrx * lrx + lry * lry;
   const float r = sqrtf(q);
   const float inv_r = 1.0f / r;
   const float inv_q = inv_r * inv_r;
-  const Mat2 h{t->wx[i] * inv_r, t->wy[i] * inv_r, -t->wy[i] * inv_q, t->wx[i] * inv_q};
-  const Sym2 pk{t->pa[i], t->pb[i], t->pc[i]};
+  const Mat2 h{wx * inv_r, wy * inv_r, -wy * inv_q, wx * inv_q};
   Sym2 sm = congruence(h, pk);
   sm.a += sr2;
   sm.c += sb2;
@@ -211,8 +207,8 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float s
   const Sym2 si{sm.c * inv, -sm.b * inv, sm.a * inv};
   // Bearing innovation = signed angle from the predicted to the observed direction; for the
   // small angles that matter a series replaces atan2 (error < 1e-9 rad below 0.1 rad).
-  const float cross = lrx * t->uy[i] - lry * t->ux[i];
-  const float dot = lrx * t->ux[i] + lry * t->uy[i];
+  const float cross = lrx * uy - lry * ux;
+  const float dot = lrx * ux + lry * uy;
   float nb;
   int32_t small;
   if (kExact) {
@@ -227,19 +223,43 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float s
     // entry is evaluated again with kExact.
     nb = series * static_cast<float>(small);
   }
-  const float nr = t->zr[i] - r;
+  const float nr = zr - r;
   const int32_t usable = (q > 1e-12f) & (d > 0.0f);
-  t->state[i] = usable * (2 - small);
-  t->d2[i] = quad(si, nr, nb);
-  t->det[i] = d;
-  float dmx;
-  float dmy;
-  const Sym2 post = ekf_posterior(pk, h, sm, si, nr, nb, &dmx, &dmy);
-  t->dmx[i] = dmx;
-  t->dmy[i] = dmy;
-  t->qa[i] = post.a;
-  t->qb[i] = post.b;
-  t->qc[i] = post.c;
+  PairEval e;
+  e.state = usable * (2 - small);
+  e.d2 = quad(si, nr, nb);
+  e.det = d;
+  e.nr = nr;
+  e.nb = nb;
+  e.s = sm;
+  e.h = h;
+  e.post = ekf_posterior(pk, h, sm, si, nr, nb, &e.dmx, &e.dmy);
+  return e;
+}
+
+/// pair_evaluate of table entry i.
+template <bool kExact>
+PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2) {
+  const PairEval e = pair_evaluate<kExact>(t->rx[i], t->ry[i], t->wx[i], t->wy[i],
+                                           Sym2{t->pa[i], t->pb[i], t->pc[i]}, t->zr[i], t->ux[i],
+                                           t->uy[i], sr2, sb2);
+  t->state[i] = e.state;
+  t->d2[i] = e.d2;
+  t->det[i] = e.det;
+  t->dmx[i] = e.dmx;
+  t->dmy[i] = e.dmy;
+  t->qa[i] = e.post.a;
+  t->qb[i] = e.post.b;
+  t->qc[i] = e.post.c;
+  t->nr[i] = e.nr;
+  t->nb[i] = e.nb;
+  t->sa[i] = e.s.a;
+  t->sb[i] = e.s.b;
+  t->sc[i] = e.s.c;
+  t->h00[i] = e.h.m00;
+  t->h01[i] = e.h.m01;
+  t->h10[i] = e.h.m10;
+  t->h11[i] = e.h.m11;
 }
 
 /// Evaluates the waiting entries [gated, count).
@@ -277,11 +297,21 @@ PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
   t->qa[to] = t->qa[from];
   t->qb[to] = t->qb[from];
   t->qc[to] = t->qc[from];
+  t->nr[to] = t->nr[from];
+  t->nb[to] = t->nb[from];
+  t->sa[to] = t->sa[from];
+  t->sb[to] = t->sb[from];
+  t->sc[to] = t->sc[from];
+  t->h00[to] = t->h00[from];
+  t->h01[to] = t->h01[from];
+  t->h10[to] = t->h10[from];
+  t->h11[to] = t->h11[from];
 }
 
-/// Gating of the evaluated waiting entries, in their order: the least distance per
-/// observation (for the new-landmark decision) and the entries inside the gate (any distance
-/// for a known id), moved down to [0, gated). Then nothing waits.
+/// Gating of the evaluated waiting entries, in their order: the least Mahalanobis and Euclidean
+/// distances per observation (for the new-landmark decision) and the entries inside the gate or
+/// within same_pole_m (any distance for a known id), moved down to [0, gated). Then nothing
+/// waits.
 ///
 /// An observation keeps at most kPairsPerObservation gated landmarks, its nearest (a farther
 /// one replaces its farthest). With the table's room of kPairsPerObservation per observation a
@@ -289,15 +319,19 @@ PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
 /// the greedy pass loses nothing it would use unless that many closer observations took the
 /// nearer landmarks first.
 PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const UpdateParams& u,
-                                  float* best_d2, int32_t* best_pair) {
+                                  float* best_d2, float* best_e2, int32_t* best_pair) {
   int32_t g = t->gated;
   for (int32_t i = t->gated; i < t->count; ++i) {
     // Selects, not branches, in the common path: which candidates pass is data.
     const bool usable = t->state[i] != 0;
     const int32_t j = t->j[i];
     const float d2 = t->d2[i];
+    const float e2 = t->e2[i];
     best_d2[j] = (usable & (d2 < best_d2[j])) ? d2 : best_d2[j];
-    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2));
+    best_e2[j] = e2 < best_e2[j] ? e2 : best_e2[j];
+    // Inside the gate, or closer than poles can stand to each other (the same pole, whatever the
+    // configured noise: a noise set too low must not map a pole twice).
+    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2) | (e2 < u.same_pole2));
     if (j != t->run_j) {  // the gated entries of one observation are contiguous
       t->run_j = j;
       t->run_first = g;
@@ -324,6 +358,180 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
   }
   t->gated = g;
   t->count = g;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pose terms of a scan's matches
+// ---------------------------------------------------------------------------------------------
+
+/// What one particle's matched observations say about its pose (x, y, theta), to first order:
+/// with J the Jacobian of a match's (range, bearing) with respect to the robot pose and nu its
+/// innovation, A = sum J^T S^-1 J (the information) and b = sum J^T S^-1 nu (the pull). Besides,
+/// per component (range r, bearing b), the terms that give the normalised squared residuals after
+/// the least-squares pose correction delta = A^-1 b: c = sum nu^2 / S_cc, g = sum J_c^T nu / S_cc,
+/// G = sum J_c^T J_c / S_cc, so that sum (nu - J_c delta)^2 / S_cc = c - 2 g.delta + delta^T G
+/// delta. Symmetric 3x3 matrices are stored as (00, 01, 02, 11, 12, 22).
+struct PoseInfo {
+  float a[6], b[3];
+  float cr, gr[3], g2r[6];
+  float cb, gb[3], g2b[6];
+};
+
+PS_HD_INLINE void pose_info_clear(PoseInfo* pi) {
+  for (int32_t i = 0; i < 6; ++i) pi->a[i] = pi->g2r[i] = pi->g2b[i] = 0.0f;
+  for (int32_t i = 0; i < 3; ++i) pi->b[i] = pi->gr[i] = pi->gb[i] = 0.0f;
+  pi->cr = pi->cb = 0.0f;
+}
+
+/// Adds u u^T * w to the packed symmetric m.
+PS_HD_INLINE void sym3_add_outer(float* m, const float* u, float w) {
+  m[0] += w * u[0] * u[0];
+  m[1] += w * u[0] * u[1];
+  m[2] += w * u[0] * u[2];
+  m[3] += w * u[1] * u[1];
+  m[4] += w * u[1] * u[2];
+  m[5] += w * u[2] * u[2];
+}
+
+/// One match: innovation (nr, nb), its S, the landmark Jacobian h, and d(scanner)/d(heading)
+/// (dsx, dsy). The pose Jacobian is -h for the position (the observation depends on landmark
+/// minus scanner) and -h (dsx, dsy) - (0, 1) for the heading.
+PS_HD_INLINE void pose_info_add(PoseInfo* pi, float nr, float nb, const Sym2& s, const Mat2& h,
+                                float dsx, float dsy) {
+  const float jr[3] = {-h.m00, -h.m01, -(h.m00 * dsx + h.m01 * dsy)};
+  const float jb[3] = {-h.m10, -h.m11, -(h.m10 * dsx + h.m11 * dsy) - 1.0f};
+  const float d = det(s);
+  const float inv = d > 0.0f ? 1.0f / d : 0.0f;
+  const Sym2 si{s.c * inv, -s.b * inv, s.a * inv};
+  // A += J^T S^-1 J = si.a jr jr^T + si.b (jr jb^T + jb jr^T) + si.c jb jb^T
+  sym3_add_outer(pi->a, jr, si.a);
+  sym3_add_outer(pi->a, jb, si.c);
+  pi->a[0] += 2.0f * si.b * jr[0] * jb[0];
+  pi->a[1] += si.b * (jr[0] * jb[1] + jb[0] * jr[1]);
+  pi->a[2] += si.b * (jr[0] * jb[2] + jb[0] * jr[2]);
+  pi->a[3] += 2.0f * si.b * jr[1] * jb[1];
+  pi->a[4] += si.b * (jr[1] * jb[2] + jb[1] * jr[2]);
+  pi->a[5] += 2.0f * si.b * jr[2] * jb[2];
+  // b += J^T S^-1 nu
+  const float wr = si.a * nr + si.b * nb;
+  const float wb = si.b * nr + si.c * nb;
+  for (int32_t i = 0; i < 3; ++i) pi->b[i] += jr[i] * wr + jb[i] * wb;
+  const float ir = s.a > 0.0f ? 1.0f / s.a : 0.0f;
+  const float ib = s.c > 0.0f ? 1.0f / s.c : 0.0f;
+  pi->cr += nr * nr * ir;
+  pi->cb += nb * nb * ib;
+  for (int32_t i = 0; i < 3; ++i) {
+    pi->gr[i] += jr[i] * nr * ir;
+    pi->gb[i] += jb[i] * nb * ib;
+  }
+  sym3_add_outer(pi->g2r, jr, ir);
+  sym3_add_outer(pi->g2b, jb, ib);
+}
+
+/// Solves the packed symmetric positive-definite m x = v by Cholesky. @return false when m is
+/// not positive definite (fewer than three independent pose directions observed).
+PS_HD_INLINE bool sym3_solve(const float* m, const float* v, float* x) {
+  const float l00 = m[0];
+  if (!(l00 > 0.0f)) return false;
+  const float r00 = sqrtf(l00);
+  const float l10 = m[1] / r00;
+  const float l20 = m[2] / r00;
+  const float d1 = m[3] - l10 * l10;
+  if (!(d1 > 0.0f)) return false;
+  const float r11 = sqrtf(d1);
+  const float l21 = (m[4] - l20 * l10) / r11;
+  const float d2 = m[5] - l20 * l20 - l21 * l21;
+  if (!(d2 > 0.0f)) return false;
+  const float r22 = sqrtf(d2);
+  const float y0 = v[0] / r00;
+  const float y1 = (v[1] - l10 * y0) / r11;
+  const float y2 = (v[2] - l20 * y0 - l21 * y1) / r22;
+  x[2] = y2 / r22;
+  x[1] = (y1 - l21 * x[2]) / r11;
+  x[0] = (y0 - l10 * x[1] - l20 * x[2]) / r00;
+  return true;
+}
+
+/// d^T m d for packed symmetric m.
+PS_HD_INLINE float sym3_quad(const float* m, const float* d) {
+  return m[0] * d[0] * d[0] + m[3] * d[1] * d[1] + m[5] * d[2] * d[2] +
+         2.0f * (m[1] * d[0] * d[1] + m[2] * d[0] * d[2] + m[4] * d[1] * d[2]);
+}
+
+/// The normalised squared range and bearing residuals after the least-squares pose correction,
+/// into st (matches, innov_range2, innov_bearing2): free of the particle's own pose error, so the
+/// noise adaptation sees the measurement noise and not the spread of the particle cloud. With
+/// fewer than 3 matches (or a degenerate geometry) nothing can be separated: matches = 0.
+PS_HD_INLINE void pose_info_residuals(const PoseInfo& pi, int32_t matches,
+                                      ParticleUpdateStats* st) {
+  float delta[3];
+  if (matches < 3 || !sym3_solve(pi.a, pi.b, delta)) {
+    st->matches = 0;
+    st->innov_range2 = 0.0f;
+    st->innov_bearing2 = 0.0f;
+    return;
+  }
+  const float rr = pi.cr -
+                   2.0f * (pi.gr[0] * delta[0] + pi.gr[1] * delta[1] + pi.gr[2] * delta[2]) +
+                   sym3_quad(pi.g2r, delta);
+  const float rb = pi.cb -
+                   2.0f * (pi.gb[0] * delta[0] + pi.gb[1] * delta[1] + pi.gb[2] * delta[2]) +
+                   sym3_quad(pi.g2b, delta);
+  st->matches = static_cast<uint16_t>(matches);
+  st->innov_range2 = rr > 0.0f ? rr : 0.0f;
+  st->innov_bearing2 = rb > 0.0f ? rb : 0.0f;
+}
+
+/// Bit r: recall entry r is in the particle's map.
+using RecallMask = uint64_t;
+static_assert(kMaxRecall <= 64, "recall entries are a 64-bit mask");
+
+/// Which entries of the recall list the particle already carries (same uid).
+PS_HD_INLINE RecallMask recall_present(const Particle& p, const RecallList& rl) {
+  RecallMask m = 0;
+  for (int32_t r = 0; r < rl.count; ++r) {
+    bool found = false;
+    for (int32_t k = 0; k < p.n; ++k) found = found | (p.uid[k] == rl.uid[r]);
+    m |= static_cast<RecallMask>(found) << r;
+  }
+  return m;
+}
+
+/// The recall entry, not in `present`, that explains observation j best: inside the association
+/// gate (any distance for a known id equal to the entry's), least Mahalanobis distance, lowest
+/// index among equals. @return its index with its evaluation in *ev, or -1.
+PS_HD_INLINE int32_t recall_best(const SensorPose& sp, const ScanContext& sc, int32_t j,
+                                 const UpdateParams& u, RecallMask present, PairEval* ev) {
+  const RecallList& rl = sc.recall;
+  const float sr2 = u.sigma_range_m * u.sigma_range_m;
+  const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
+  const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
+  int32_t best = -1;
+  float best_d2 = 3.0e38f;
+  for (int32_t r = 0; r < rl.count; ++r) {
+    if ((present >> r) & 1u) continue;
+    const bool by_id = sc.known_id[j] >= 0;
+    if (by_id && rl.id[r] != sc.known_id[j]) continue;
+    const float wx = rl.x_m[r] - sp.x_m;
+    const float wy = rl.y_m[r] - sp.y_m;
+    const float lrx = sp.c * wx + sp.s * wy;
+    const float lry = -sp.s * wx + sp.c * wy;
+    // The Euclidean pre-test of the association (near_mask): cannot be within new_d2 otherwise.
+    const float ox = lrx - sc.cx_m[j];
+    const float oy = lry - sc.cy_m[j];
+    const float e2 = ox * ox + oy * oy;
+    const float reach = bound + u.new_d2 * (rl.pxx[r] + rl.pyy[r]);
+    if (!by_id && e2 > (reach > u.same_pole2 ? reach : u.same_pole2)) continue;
+    const PairEval e = pair_evaluate<true>(lrx, lry, wx, wy, Sym2{rl.pxx[r], rl.pxy[r], rl.pyy[r]},
+                                           sc.range_m[j], sc.ux[j], sc.uy[j], sr2, sb2);
+    if (e.state == 0 || (!by_id && !(e.d2 < u.gate_d2) && !(e2 < u.same_pole2))) continue;
+    if (e.d2 < best_d2) {
+      best_d2 = e.d2;
+      best = r;
+      *ev = e;
+    }
+  }
+  return best;
 }
 
 /// Association, EKF updates, weight and landmark bookkeeping for one particle.
@@ -379,9 +587,11 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   pt.run_j = -1;
   pt.run_first = 0;
   float best_d2[kMaxObservations];      // over all evaluated landmarks: decides "new landmark"
+  float best_e2[kMaxObservations];      // the same in squared metres
   int32_t best_pair[kMaxObservations];  // the gated pair of least d2 (first of equals), or -1
   for (int32_t j = 0; j < sc.count; ++j) {
     best_d2[j] = 3.0e38f;
+    best_e2[j] = 3.0e38f;
     best_pair[j] = -1;
     LandmarkMask cand = 0;
     if (sc.known_id[j] >= 0) {
@@ -389,8 +599,10 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
         cand |= static_cast<LandmarkMask>(p->id[k] == sc.known_id[j]) << k;
       }
     } else {
+      // Within reach of new_d2, or of same_pole_m.
       const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
-      cand = near_mask(rx, ry, tr_p, n0, sc.cx_m[j], sc.cy_m[j], bound);
+      cand = near_mask(rx, ry, tr_p, n0, sc.cx_m[j], sc.cy_m[j],
+                       bound > u.same_pole2 ? bound : u.same_pole2);
     }
     if (cand == 0) continue;
     const float ux = sc.ux[j];
@@ -411,14 +623,17 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
       pt.zr[i] = sc.range_m[j];
       pt.ux[i] = ux;
       pt.uy[i] = uy;
+      const float ox = rx[k] - sc.cx_m[j];
+      const float oy = ry[k] - sc.cy_m[j];
+      pt.e2[i] = ox * ox + oy * oy;
       if (pt.count == kPairSlots) {
         pair_table_evaluate(&pt, sr2, sb2);
-        pair_table_take(&pt, sc, u, best_d2, best_pair);
+        pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
       }
     }
   }
   pair_table_evaluate(&pt, sr2, sb2);
-  pair_table_take(&pt, sc, u, best_d2, best_pair);
+  pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
   const int32_t pairs = pt.gated;
 
   // Greedy one-to-one assignment over all pairs in increasing distance (ties: discovery
@@ -461,12 +676,19 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   float d2_sum = 0.0f;
   double det_prod = 1.0;
   int32_t matches = 0;
+  PoseInfo info;
+  pose_info_clear(&info);
+  // d(scanner position)/d(robot heading): R'(theta) m.
+  const float dsx = -s_robot * u.mount_x_m - c_robot * u.mount_y_m;
+  const float dsy = c_robot * u.mount_x_m - s_robot * u.mount_y_m;
   for (int32_t j = 0; j < sc.count; ++j) {
     if (assigned[j] < 0) continue;
     const int32_t e = assigned[j];
     const int32_t k = pt.k[e];
     d2_sum += pt.d2[e];
     det_prod *= static_cast<double>(pt.det[e]);
+    pose_info_add(&info, pt.nr[e], pt.nb[e], Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
+                  Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]}, dsx, dsy);
     ++matches;
     p->lx[k] += pt.dmx[e];
     p->ly[k] += pt.dmy[e];
@@ -477,6 +699,7 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
     p->misses[k] = 0;
     p->last_seen[k] = sc.scan_index;
   }
+  pose_info_residuals(info, matches, st);
   if (matches > 0) {
     // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
     log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -
@@ -486,20 +709,8 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
   // (Before new landmarks are added: new ones and evicted slots are never "missed".) Highest
   // slot first, so a removal only moves slots already visited.
-  const float max_r = u.max_range_m - u.view_margin_m;
-  const float max_r2 = max_r > 0.0f ? max_r * max_r : 0.0f;
-  const float min_r2 = u.min_range_m * u.min_range_m;
-  const float ch = u.cos_half_fov;
-  const bool narrow = ch >= 0.0f;  // field of view up to 180 degrees
   int32_t in_view[kLandmarkLanes];
-  for (int32_t k = 0; k < n0; ++k) {
-    const float r2 = rx[k] * rx[k] + ry[k] * ry[k];
-    // rx >= |r| cos(half field), written without a square root.
-    const bool front = rx[k] >= 0.0f;
-    const bool cone = narrow ? rx[k] * rx[k] >= r2 * ch * ch : rx[k] * rx[k] <= r2 * ch * ch;
-    const bool in_field = narrow ? (front & cone) : (front | cone);
-    in_view[k] = ((r2 >= min_r2) & (r2 <= max_r2) & in_field) ? -1 : 0;
-  }
+  for (int32_t k = 0; k < n0; ++k) in_view[k] = sensor_expects(rx[k], ry[k], u) ? -1 : 0;
   for (int32_t k = n0; k < mask_padded(n0); ++k) in_view[k] = 0;
   LandmarkMask visible = flags_mask(in_view, n0);  // kept in step with removals below
   LandmarkMask expected = visible & ~claimed;      // in view, not matched this scan
@@ -515,8 +726,11 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
     }
   }
 
-  // Observations without a landmark: new landmark, or only a weight penalty.
+  // Observations without a landmark: a site landmark restored, a new landmark, or only a weight
+  // penalty.
   bool map_locked = false;  // full, nothing evictable: so for the rest of this scan
+  RecallMask present = 0;   // recall entries this particle carries (by uid)
+  bool present_known = false;
   for (int32_t j = 0; j < sc.count; ++j) {
     if (assigned[j] >= 0) continue;
     bool create;
@@ -526,13 +740,27 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
         if (p->id[k] == sc.known_id[j]) create = false;
       }
     } else {
-      create = best_d2[j] >= u.new_d2;
+      // Far from every landmark in both senses: a pole within same_pole_m is this one.
+      create = (best_d2[j] >= u.new_d2) & (best_e2[j] >= u.same_pole2);
     }
     if (!create) {
       log_w += u.unmatched_log_lik;
       continue;
     }
-    log_w += u.new_log_lik;
+    // A pole of the site map that this particle does not carry (it was evicted, or this
+    // particle's line never had it): when the observation falls inside its gate it is the same
+    // pole seen again, so the particle is weighed against it (the loop closes) and takes it back.
+    int32_t r = -1;
+    PairEval ev{};
+    if (sc.recall.count > 0) {
+      if (!present_known) {
+        present = recall_present(*p, sc.recall);
+        present_known = true;
+      }
+      r = recall_best(sp, sc, j, u, present, &ev);
+    }
+    // log N(nu; 0, S) with the shared logarithm (the same bits on both backends).
+    log_w += r >= 0 ? -0.5f * ev.d2 - 1.8378770664093453f - 0.5f * ps_log(ev.det) : u.new_log_lik;
     if (map_locked) {
       // particle_new_slot would say -1 again: what is left are confirmed slots and this scan's
       // (never evicted), and a drop changes neither.
@@ -544,6 +772,15 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
       map_locked = true;
       continue;
     }
+    if (r >= 0) {
+      const RecallList& rl = sc.recall;
+      particle_set_landmark(p, k, rl.x_m[r] + ev.dmx, rl.y_m[r] + ev.dmy, ev.post.a, ev.post.b,
+                            ev.post.c, sc.scan_index, rl.id[r], rl.uid[r]);
+      p->seen[k] = rl.seen[r] + 1;
+      present |= RecallMask{1} << r;
+      st->recalled++;
+      continue;
+    }
     float lx;
     float ly;
     Mat2 g;
@@ -552,7 +789,8 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
     invert_observation_dir(pose, sc.range_m[j], c * sc.ux[j] - s * sc.uy[j],
                            s * sc.ux[j] + c * sc.uy[j], &lx, &ly, &g);
     const Sym2 pk = congruence(g, Sym2{sr2, 0.0f, sb2});
-    particle_set_landmark(p, k, lx, ly, pk.a, pk.b, pk.c, sc.scan_index, sc.known_id[j]);
+    particle_set_landmark(p, k, lx, ly, pk.a, pk.b, pk.c, sc.scan_index, sc.known_id[j],
+                          landmark_uid(sc.scan_index, j));
   }
   p->log_w = log_w;
 }
@@ -611,7 +849,8 @@ PS_HD_INLINE void thesis_update_oriented(Particle* p, float c_robot, float s_rob
       // landmarks can be replaced.
       const int32_t k = particle_new_slot(p, sc.scan_index, ~LandmarkMask{0}, u, st);
       if (k >= 0) {
-        particle_set_landmark(p, k, wx, wy, 0.0f, 0.0f, 0.0f, sc.scan_index, sc.known_id[j]);
+        particle_set_landmark(p, k, wx, wy, 0.0f, 0.0f, 0.0f, sc.scan_index, sc.known_id[j],
+                              landmark_uid(sc.scan_index, j));
       }
       continue;
     }

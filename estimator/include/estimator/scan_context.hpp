@@ -8,6 +8,22 @@
 
 namespace poleslam::estimator {
 
+/// Archived site landmarks near the scanner for this scan (SiteMap::recall): a particle whose
+/// map lacks one of them (by uid) restores it, instead of starting a new landmark, when an
+/// unmatched observation falls inside its gate. Fixed capacity, nearest first.
+constexpr int32_t kMaxRecall = 32;
+struct RecallList {
+  int32_t count = 0;
+  float x_m[kMaxRecall];
+  float y_m[kMaxRecall];
+  float pxx[kMaxRecall];
+  float pxy[kMaxRecall];
+  float pyy[kMaxRecall];
+  int32_t seen[kMaxRecall];
+  int32_t id[kMaxRecall];
+  uint32_t uid[kMaxRecall];
+};
+
 struct ScanContext {
   int32_t count = 0;
   uint32_t scan_index = 0;  ///< 1-based count of updates since init/reset
@@ -18,6 +34,7 @@ struct ScanContext {
   float ux[kMaxObservations];  ///< unit vector of the observation in S (cos, sin of the bearing)
   float uy[kMaxObservations];
   int32_t known_id[kMaxObservations];
+  RecallList recall;
 };
 
 /// Constants of the measurement step, flattened from FilterConfig (passed by value to kernels).
@@ -38,6 +55,7 @@ struct UpdateParams {
   // fastslam1
   float gate_d2;
   float new_d2;
+  float same_pole2;  ///< same_pole_m squared
   float new_log_lik;
   float unmatched_log_lik;
   int32_t confirm_seen;
@@ -57,6 +75,14 @@ struct UpdateParams {
 struct ParticleUpdateStats {
   uint16_t map_full_drops;
   uint16_t map_full_evictions;
+  uint16_t recalled;  ///< site landmarks restored into the particle's map
+  /// Observations matched to the particle's landmarks when there were at least 3 (fastslam
+  /// modes), else 0; then the sums over them of (range, bearing) residual^2 / S after the
+  /// least-squares correction of the particle's pose (pose_info_residuals): 2 * matches - 3
+  /// degrees of freedom between the two.
+  uint16_t matches;
+  float innov_range2;
+  float innov_bearing2;
 };
 
 }  // namespace poleslam::estimator

@@ -55,7 +55,8 @@ struct MapLandmark {
   float y_m = 0.0f;
   float cov_xx = 0.0f, cov_xy = 0.0f, cov_yy = 0.0f;  ///< m^2 (fastslam1); 0 in thesis mode
   int32_t seen_count = 0;
-  int32_t id = -1;  ///< known id if the data set gave one, else -1
+  int32_t id = -1;   ///< known id if the data set gave one, else -1
+  uint32_t uid = 0;  ///< the landmark's identity inside the filter (Particle::uid)
 };
 
 /// The filter's answer after a step.
@@ -66,6 +67,10 @@ struct Estimate {
   double neff = 0.0;       ///< effective sample size before any resampling of this step
   bool resampled = false;  ///< this step resampled
   int32_t best_particle = 0;
+  /// Factors by which the filter currently raises the configured range and bearing sigmas
+  /// (noise_adapt.hpp; 1 = as configured). Well above 1: the configuration understates the noise.
+  float noise_scale_range = 1.0f;
+  float noise_scale_bearing = 1.0f;
   int32_t landmark_count = 0;      ///< landmarks in the best particle's map
   MapLandmark map[kMaxLandmarks];  ///< first landmark_count entries valid
 };

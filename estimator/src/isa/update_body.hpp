@@ -34,7 +34,7 @@ static inline void update_range_body(Mode mode, Particle* particles, int32_t b, 
     for (int32_t i = 0; i < n; ++i) ps_sincos(theta[i], &sn[i], &cs[i]);
     for (int32_t i = 0; i < n; ++i) {
       Particle* p = &particles[cb + i];
-      stats[cb + i] = ParticleUpdateStats{0, 0};
+      stats[cb + i] = ParticleUpdateStats{};
       if (mode == Mode::kThesis) {
         thesis_update_oriented(p, cs[i], sn[i], sc, u, &stats[cb + i]);
       } else {
