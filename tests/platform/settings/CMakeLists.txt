@@ -1,0 +1,1 @@
+poleslam_add_test(NAME test_settings SOURCES test_filter_settings.cpp LIBS poleslam_settings)
