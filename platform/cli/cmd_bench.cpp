@@ -18,36 +18,40 @@ constexpr const char* kCmd = "bench";
 
 int run(int argc, char** argv) {
   CLI::App app{"Time filter steps on the synthetic benchmark world", "poleslam bench"};
-  std::string mode_text = "fastslam1", backend = "cpu", isa_text = "auto";
-  int particles = 1024, threads = 1, steps = 300;
-  uint64_t seed = 1;
+  std::string backend = "cpu", isa_text = "auto";
+  int steps = 300;
   bool json = false;
-  app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")
-      ->check(CLI::IsMember({"thesis", "fastslam1"}));
-  app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
+  FilterOptions opts;
+  opts.add_to(&app);
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--cpu-isa", isa_text, "CPU backend instruction set: auto | baseline | avx2")
       ->check(CLI::IsMember({"auto", "baseline", "avx2"}));
   app.add_option("--steps", steps, "timed steps after the warm-up lap")
       ->check(CLI::Range(1, 1000000));
-  app.add_option("--seed", seed, "filter seed");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // The benchmark's own default is 1,024 particles (a multiple of the reduction block).
+  estimator::FilterConfig cfg;
+  cfg.particles = 1024;
+  std::string err_text;
+  if (!opts.apply(&cfg, &err_text)) return fail(kCmd, err_text, kExitUsage);
+  estimator::SettingError bad;
+  if (estimator::validate_settings(cfg, &bad) != estimator::Status::kOk) {
+    return fail(kCmd, bad.text, kExitUsage);
+  }
+  const std::string mode_text = pipeline::mode_name(cfg.mode);
+  const int particles = cfg.particles;
+  const int threads = cfg.threads;
   std::string why;
   estimator::CpuIsa isa = estimator::CpuIsa::kAuto;
   bench::parse_cpu_isa(isa_text, &isa);  // checked by CLI11 above
   auto filter = bench::make_filter(backend, &why, isa);
   if (!filter) return fail(kCmd, why, 1);
-  estimator::FilterConfig cfg;
-  pipeline::parse_mode(mode_text, &cfg.mode);
-  cfg.particles = particles;
-  cfg.threads = threads;
-  cfg.seed = seed;
   std::fprintf(stderr, "bench: %s, %d particles, %d threads, %s backend, %d steps...\n",
                mode_text.c_str(), particles, threads, backend.c_str(), steps);
   bench::BenchResult r;

@@ -11,6 +11,7 @@
 #include "logio/log.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
+#include "settings/filter_settings.hpp"
 
 namespace poleslam::cli {
 namespace {
@@ -19,30 +20,23 @@ constexpr const char* kCmd = "replay";
 
 int run(int argc, char** argv) {
   CLI::App app{"Replay a text log through the filter", "poleslam replay"};
-  std::string log_file, plot_file, mode_text = "fastslam1", backend = "cpu";
-  int particles = 1000, threads = 1;
-  uint64_t seed = 1;
+  std::string log_file, plot_file, backend = "cpu";
   bool json = false;
-  std::vector<std::string> params;
+  FilterOptions opts;
   app.add_option("LOG", log_file, "log file")->required();
-  app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")
-      ->check(CLI::IsMember({"thesis", "fastslam1"}));
-  app.add_option("--seed", seed, "filter seed");
-  app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
+  opts.add_to(&app);
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  app.add_option(
-      "--param", params,
-      "override a filter parameter NAME=VALUE (repeatable; wins over the log's param lines)");
   app.add_option("--plot", plot_file, "write truth, estimate and map as SVG");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
-  // Read and validate the whole log first: a malformed line fails before any filtering.
+  // Read and validate the whole log first: a malformed line (a misspelled param included) fails
+  // before any filtering.
   logio::LogReader reader;
   std::string err;
   if (!reader.open(log_file, &err)) return fail(kCmd, err, 1);
@@ -55,31 +49,33 @@ int run(int argc, char** argv) {
     records.push_back(std::move(r));
   }
 
+  // Lowest first: defaults, the start at the first truth pose, the log's param lines, --config,
+  // --param and the shorthands.
   estimator::FilterConfig cfg;
-  pipeline::parse_mode(mode_text, &cfg.mode);
-  cfg.particles = particles;
-  cfg.threads = threads;
-  cfg.seed = seed;
   std::vector<eval::TrueLandmark> truth_lm;
-  bool have_truth = false;
   for (const logio::Record& r : records) {
-    if (r.type == logio::RecordType::kParam) {
-      bool known = false;
-      if (!pipeline::apply_param(r.param.name, r.param.value, &cfg, &known, &err)) {
-        return fail(kCmd, log_file + ":" + std::to_string(r.line) + ": " + err, 1);
-      }
-    } else if (r.type == logio::RecordType::kLandmark) {
-      truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
-    } else if (r.type == logio::RecordType::kTruth && !have_truth) {
-      have_truth = true;
+    if (r.type == logio::RecordType::kTruth) {
       cfg.initial_pose =
           estimator::Pose2{static_cast<float>(r.truth.x_m), static_cast<float>(r.truth.y_m),
                            static_cast<float>(r.truth.theta_rad)};
+      break;
     }
   }
-  if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
-  const char* bad = nullptr;
-  if (estimator::validate(cfg, &bad) != estimator::Status::kOk) return fail(kCmd, bad, 2);
+  for (const logio::Record& r : records) {
+    if (r.type == logio::RecordType::kParam) {
+      if (!settings::apply(r.param.name, r.param.value, log_file + ":" + std::to_string(r.line),
+                           &cfg, &err)) {
+        return fail(kCmd, err, 1);
+      }
+    } else if (r.type == logio::RecordType::kLandmark) {
+      truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
+    }
+  }
+  if (!opts.apply(&cfg, &err)) return fail(kCmd, err, kExitUsage);
+  estimator::SettingError bad;
+  if (estimator::validate_settings(cfg, &bad) != estimator::Status::kOk) {
+    return fail(kCmd, bad.text, kExitUsage);
+  }
   std::string why;
   std::unique_ptr<estimator::Filter> filter = bench::make_filter(backend, &why);
   if (!filter) return fail(kCmd, why, 1);
@@ -98,7 +94,7 @@ int run(int argc, char** argv) {
         runner.on_twist(logio::seconds_to_us(r.twist.t_s), r.twist.v_mps, r.twist.omega_radps);
         break;
       case logio::RecordType::kScan:
-        runner.on_scan(r.scan);
+        runner.on_scan(r.scan, r.scan_dropped);
         break;
       case logio::RecordType::kTruth:
         runner.on_truth(logio::seconds_to_us(r.truth.t_s), r.truth.x_m, r.truth.y_m,
@@ -106,6 +102,7 @@ int run(int argc, char** argv) {
         break;
       case logio::RecordType::kLandmark:
       case logio::RecordType::kParam:
+      case logio::RecordType::kMeta:
         break;
     }
     if (n > 100000 && i >= next_report) {
@@ -114,19 +111,16 @@ int run(int argc, char** argv) {
     }
   }
   runner.finish();
-  if (runner.counters().rejected_inputs > 0) {
-    std::fprintf(stderr, "replay: %lld inputs were rejected by the filter (see rejected_inputs)\n",
-                 static_cast<long long>(runner.counters().rejected_inputs));
-  }
-  RunReport report = make_report(runner, *filter, truth_lm);
+  RunReport report = make_report(runner, *filter, truth_lm, &reader.stats());
   report.json["log"] = log_file;
-  print_summary(report, have_truth);
+  print_summary(report);
+  print_warnings(report, kCmd);
   if (!plot_file.empty() &&
       !write_plot(plot_file, "poleslam replay: " + log_file, {}, runner, *filter, truth_lm, &err)) {
     return fail(kCmd, err, 1);
   }
   if (json) std::printf("%s\n", report.json.dump().c_str());
-  return 0;
+  return exit_code(report);
 }
 
 CommandRegistrar reg(kCmd, "replay a text log through the filter and score it", &run);

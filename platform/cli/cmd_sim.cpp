@@ -14,6 +14,7 @@
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
+#include "settings/filter_settings.hpp"
 #include "sim/simulator.hpp"
 
 namespace poleslam::cli {
@@ -21,25 +22,25 @@ namespace {
 
 constexpr const char* kCmd = "sim";
 
+// Settings a world determines (pipeline::filter_config_for_world), written to --write-log. obs
+// lines are in the scanner frame: the mount tells replay where the scanner sits.
+constexpr const char* kWorldSettings[] = {"wheel_radius_m", "track_width_m", "max_range_m",
+                                          "fov_rad",        "mount_x_m",     "mount_y_m",
+                                          "mount_yaw_rad"};
+
 int run(int argc, char** argv) {
   CLI::App app{"Drive the simulated robot through a world and score the estimate against truth",
                "poleslam sim"};
-  std::string world_file, log_file, plot_file, mode_text = "fastslam1", backend = "cpu";
-  int particles = 1000, threads = 1;
-  uint64_t seed = 1;
+  std::string world_file, log_file, plot_file, backend = "cpu";
   bool json = false;
+  FilterOptions opts;
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
-  app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")
-      ->check(CLI::IsMember({"thesis", "fastslam1"}));
-  app.add_option("--seed", seed, "seed of the simulator and the filter");
-  app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
+  opts.add_to(&app, "seed of the simulator and the filter (default 1)");
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--write-log", log_file, "write the run as a text log (docs/log_format.md)");
   app.add_option("--plot", plot_file, "write truth, estimate and map as SVG");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
-  std::vector<std::string> params;
-  app.add_option("--param", params, "override a filter parameter NAME=VALUE (repeatable)");
+  app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -51,31 +52,38 @@ int run(int argc, char** argv) {
     world = sim::default_world();
   } else {
     std::string err;
-    if (!sim::load_world(world_file, &world, &err)) return fail(kCmd, err, 2);
+    if (!sim::load_world(world_file, &world, &err)) return fail(kCmd, err, kExitUsage);
   }
   std::string err;
-  if (!sim::validate_world(world, &err)) return fail(kCmd, "world: " + err, 2);
+  if (!sim::validate_world(world, &err)) return fail(kCmd, "world: " + err, kExitUsage);
 
-  estimator::FilterConfig cfg = pipeline::filter_config_for_world(world);
-  pipeline::parse_mode(mode_text, &cfg.mode);
-  cfg.particles = particles;
-  cfg.threads = threads;
-  cfg.seed = seed;
-  if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
-  const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
-
+  // --seed seeds the simulator too; it is parsed as the filter's seed setting is.
+  estimator::FilterConfig seed_only;
+  if (!opts.seed.empty() && !settings::apply("seed", opts.seed, "--seed", &seed_only, &err)) {
+    return fail(kCmd, err, kExitUsage);
+  }
+  const uint64_t seed = seed_only.seed;
   sim::Simulator simulator(world, seed);
   sim::SimTick tick;
   if (!simulator.next(&tick)) return fail(kCmd, "the world's path produced no motion", 1);
-  // The filter starts at the first truth pose (so the map frame is the world frame).
+
+  // Lowest first: defaults, what the world says (robot, scanner, the start at the first truth
+  // pose so the map frame is the world frame, the seed), --config, --param and the shorthands.
+  const estimator::FilterConfig world_cfg = pipeline::filter_config_for_world(world);
+  estimator::FilterConfig cfg = world_cfg;
   cfg.initial_pose =
       estimator::Pose2{static_cast<float>(tick.truth_x_m), static_cast<float>(tick.truth_y_m),
                        static_cast<float>(tick.truth_theta_rad)};
+  cfg.seed = seed;
+  if (!opts.apply(&cfg, &err)) return fail(kCmd, err, kExitUsage);
+  estimator::SettingError bad;
+  if (estimator::validate_settings(cfg, &bad) != estimator::Status::kOk) {
+    return fail(kCmd, bad.text, kExitUsage);
+  }
+  const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
   std::string why;
   std::unique_ptr<estimator::Filter> filter = bench::make_filter(backend, &why);
   if (!filter) return fail(kCmd, why, 1);
-  const char* bad = nullptr;
-  if (estimator::validate(cfg, &bad) != estimator::Status::kOk) return fail(kCmd, bad, 2);
   if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
 
   std::ofstream log_stream;
@@ -85,16 +93,12 @@ int run(int argc, char** argv) {
     if (!log_stream) return fail(kCmd, "cannot write " + log_file, 1);
     log = std::make_unique<logio::LogWriter>(&log_stream);
     log->comment("PoleSLAM simulated run: world " + world.name + ", seed " + std::to_string(seed));
-    log->param("world", world.name);
-    log->param("seed", std::to_string(seed));
-    log->param("wheel_radius_m", std::to_string(world.robot.wheel_radius_m));
-    log->param("track_width_m", std::to_string(world.robot.track_width_m));
-    log->param("max_range_m", std::to_string(world.lidar.max_range_m));
-    log->param("fov_rad", std::to_string(world.lidar.fov_rad));
-    // obs lines are in the scanner frame: the mount tells replay where the scanner sits.
-    log->param("mount_x_m", std::to_string(world.lidar.mount_x_m));
-    log->param("mount_y_m", std::to_string(world.lidar.mount_y_m));
-    log->param("mount_yaw_rad", std::to_string(world.lidar.mount_yaw_rad));
+    log->meta("world", world.name);
+    log->meta("seed", std::to_string(seed));
+    // The settings the world implies (not this run's overrides): replay picks them up.
+    for (const char* name : kWorldSettings) {
+      log->param(name, settings::value_text(*estimator::find_setting(name), world_cfg));
+    }
     for (const sim::Pole& p : world.poles) log->landmark(p.id, p.centre.x_m, p.centre.y_m);
   }
 
@@ -133,7 +137,7 @@ int run(int argc, char** argv) {
                     1);
       }
       scan.stamp_us = tick.stamp_us;
-      runner.on_scan(scan);
+      runner.on_extracted_scan(scan, rstats);
       if (log) log->scan(t_s, scan);
     }
     if (progress && total_m > 0.0) {
@@ -151,7 +155,8 @@ int run(int argc, char** argv) {
   RunReport report = make_report(runner, *filter, truth_lm);
   report.json["world"] = world.name;
   report.json["ticks"] = ticks;
-  print_summary(report, true);
+  print_summary(report);
+  print_warnings(report, kCmd);
   if (!plot_file.empty()) {
     std::vector<eval::PlotSegment> walls;
     for (const sim::Wall& w : world.walls) {
@@ -163,7 +168,7 @@ int run(int argc, char** argv) {
     }
   }
   if (json) std::printf("%s\n", report.json.dump().c_str());
-  return 0;
+  return exit_code(report);
 }
 
 CommandRegistrar reg(kCmd, "run the simulated robot end to end and score it", &run);

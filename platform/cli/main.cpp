@@ -22,6 +22,12 @@ void usage(FILE* to) {
   for (int i = 0; i < g_count; ++i) {
     std::fprintf(to, "  %-14s %s\n", g_commands[i].name, g_commands[i].summary);
   }
+  std::fprintf(to,
+               "\nfilter settings: poleslam config (docs/config.md); --param NAME=VALUE and "
+               "--config FILE.yaml\n"
+               "\nexit codes: 0 ok; 1 runtime failure (unreadable or malformed input, backend "
+               "error);\n  2 bad option, setting or configuration file; 3 the run completed but no "
+               "pose was scored\n  (no truth to compare with: sim, replay)\n");
 }
 }  // namespace
 

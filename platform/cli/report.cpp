@@ -1,11 +1,26 @@
 #include "report.hpp"
 
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 
+#include "estimator/capacity.hpp"
+#include "estimator/config_table.hpp"
 #include "pipeline/slam_runner.hpp"
+#include "settings/filter_settings.hpp"
 
 namespace poleslam::cli {
+
+// Every counter must reach the JSON and the summary: a new member of one of these structs fails
+// here until make_report and print_summary name it.
+static_assert(sizeof(estimator::FilterStats) == 7 * sizeof(uint64_t),
+              "FilterStats changed: report the new counter in make_report/print_summary");
+static_assert(sizeof(pipeline::RunnerCounters) == 7 * 8,
+              "RunnerCounters changed: report the new counter in make_report/print_summary");
+static_assert(sizeof(pipeline::ExtractionCounters) == 9 * sizeof(int64_t),
+              "ExtractionCounters changed: report the new counter in make_report/print_summary");
+static_assert(sizeof(logio::ReaderStats) == 9 * sizeof(int64_t),
+              "ReaderStats changed: report the new counter in make_report/print_summary");
 
 std::vector<eval::EstLandmark> estimated_map(const estimator::Filter& filter) {
   std::vector<eval::EstLandmark> out;
@@ -18,67 +33,240 @@ std::vector<eval::EstLandmark> estimated_map(const estimator::Filter& filter) {
 }
 
 namespace {
+
 nlohmann::json number_or_null(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
+
+template <typename T>
+nlohmann::json if_scored(bool scored, T v) {
+  return scored ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+std::string policy_name(const estimator::FilterConfig& cfg) {
+  return settings::value_text(*estimator::find_setting("map_full_policy"), cfg);
+}
+
+nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator::Filter& filter,
+                             const logio::ReaderStats* log) {
+  const estimator::FilterStats& f = filter.stats();
+  const pipeline::RunnerCounters& c = runner.counters();
+  nlohmann::json j;
+  j["filter"] = {{"predictions", f.predictions},
+                 {"updates", f.updates},
+                 {"resamples", f.resamples},
+                 {"rejected_inputs", f.rejected_inputs},
+                 {"rejected_observations", f.rejected_observations},
+                 {"map_full_drops", f.map_full_drops},
+                 {"map_full_evictions", f.map_full_evictions}};
+  j["runner"] = {
+      {"scans", c.scans},
+      {"motion_steps", c.motion_steps},
+      {"rejected_inputs", c.rejected_inputs},
+      {"overfull_scans", c.overfull_scans},
+      {"dropped_observations", c.dropped_observations},
+      {"first_overfull_s", c.overfull_scans > 0
+                               ? nlohmann::json(static_cast<double>(c.first_overfull_us) * 1e-6)
+                               : nlohmann::json(nullptr)}};
+  const pipeline::ExtractionCounters& x = runner.extraction();
+  if (x.scans > 0) {
+    j["extraction"] = {{"scans", x.scans},
+                       {"clusters", x.clusters},
+                       {"accepted", x.accepted},
+                       {"rejected_width", x.rejected_width},
+                       {"rejected_narrow", x.rejected_narrow},
+                       {"rejected_edge", x.rejected_edge},
+                       {"rejected_range", x.rejected_range},
+                       {"dropped_capacity", x.dropped_capacity},
+                       {"invalid_beams", x.invalid_beams}};
+  }
+  if (log != nullptr) {
+    j["log"] = {{"lines", log->lines},
+                {"records", log->records},
+                {"scans", log->scans},
+                {"observations", log->observations},
+                {"dropped_observations", log->dropped_observations},
+                {"overfull_scans", log->overfull_scans},
+                {"params", log->params},
+                {"metas", log->metas},
+                {"comments", log->comments}};
+  }
+  return j;
+}
+
 }  // namespace
 
 RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filter& filter,
-                      const std::vector<eval::TrueLandmark>& truth_landmarks) {
+                      const std::vector<eval::TrueLandmark>& truth_landmarks,
+                      const logio::ReaderStats* log) {
   RunReport r;
   const auto pairs = eval::pair_by_time(runner.truths(), runner.estimates());
   r.trajectory = eval::score_trajectory(pairs);
+  r.pose_scored = r.trajectory.count > 0;
+  if (runner.truths().empty()) {
+    r.pose_unscored_why = "the input has no truth poses";
+  } else if (!r.pose_scored) {
+    r.pose_unscored_why = "no estimate lies within the truth's time span (" +
+                          std::to_string(runner.estimates().size()) + " estimates, " +
+                          std::to_string(runner.truths().size()) + " truth poses)";
+  }
   const auto est = estimated_map(filter);
   r.map = eval::score_map(truth_landmarks, est, nullptr);
   r.map_aligned = eval::score_map(truth_landmarks, est, &r.trajectory.alignment);
+  r.map_scored = !truth_landmarks.empty();
   const pipeline::RunnerCounters& c = runner.counters();
+  const estimator::FilterStats& fs = filter.stats();
   const estimator::FilterConfig& cfg = filter.config();
+  const bool ps = r.pose_scored;
+  const bool ms = r.map_scored;
   nlohmann::json j;
-  j["pose_rmse_m"] = number_or_null(r.trajectory.pose_rmse_m);
-  j["pose_rmse_aligned_m"] = number_or_null(r.trajectory.pose_rmse_aligned_m);
-  j["heading_rmse_rad"] = number_or_null(r.trajectory.heading_rmse_rad);
-  j["map_rmse_m"] = number_or_null(r.map.map_rmse_m);
-  j["map_rmse_aligned_m"] = number_or_null(r.map_aligned.map_rmse_m);
-  j["landmarks_found"] = r.map.landmarks_found;
-  j["landmarks_true"] = r.map.landmarks_true;
-  j["landmarks_spurious"] = r.map.landmarks_spurious;
-  j["landmarks_estimated"] = r.map.landmarks_estimated;
-  j["max_error_m"] = number_or_null(r.trajectory.max_error_m);
-  j["final_error_m"] = number_or_null(r.trajectory.final_error_m);
+  j["pose_scored"] = ps;
+  j["map_scored"] = ms;
+  j["pose_rmse_m"] = if_scored(ps, number_or_null(r.trajectory.pose_rmse_m));
+  j["pose_rmse_aligned_m"] = if_scored(ps, number_or_null(r.trajectory.pose_rmse_aligned_m));
+  j["heading_rmse_rad"] = if_scored(ps, number_or_null(r.trajectory.heading_rmse_rad));
+  j["max_error_m"] = if_scored(ps, number_or_null(r.trajectory.max_error_m));
+  j["final_error_m"] = if_scored(ps, number_or_null(r.trajectory.final_error_m));
   j["scored_poses"] = r.trajectory.count;
+  j["map_rmse_m"] = if_scored(ms, number_or_null(r.map.map_rmse_m));
+  // Aligned map scores use the trajectory's alignment: they need a pose score too.
+  j["map_rmse_aligned_m"] = if_scored(ms && ps, number_or_null(r.map_aligned.map_rmse_m));
+  j["landmarks_found"] = if_scored(ms, r.map.landmarks_found);
+  j["landmarks_spurious"] = if_scored(ms, r.map.landmarks_spurious);
+  j["landmarks_true"] = r.map.landmarks_true;
+  j["landmarks_estimated"] = r.map.landmarks_estimated;
   j["steps"] = c.scans;
-  j["mean_step_us"] = c.scans > 0 ? c.step_us_total / static_cast<double>(c.scans) : 0.0;
-  j["rejected_inputs"] = c.rejected_inputs;
+  j["mean_step_us"] = c.scans > 0 ? nlohmann::json(c.step_us_total / static_cast<double>(c.scans))
+                                  : nlohmann::json(nullptr);
   j["particles"] = cfg.particles;
   j["mode"] = pipeline::mode_name(cfg.mode);
   j["seed"] = cfg.seed;
   j["threads"] = cfg.threads;
   j["backend"] = filter.backend_name();
-  j["resamples"] = filter.stats().resamples;
   j["neff_final"] = filter.estimate().neff;
-  j["map_full_drops"] = filter.stats().map_full_drops;
-  j["map_full_evictions"] = filter.stats().map_full_evictions;
+  // The most asked-for counters also flat (as before), all of them under "counters".
+  j["rejected_inputs"] = c.rejected_inputs;
+  j["rejected_observations"] = fs.rejected_observations;
+  j["dropped_observations"] = c.dropped_observations;
+  j["resamples"] = fs.resamples;
+  j["map_full_drops"] = fs.map_full_drops;
+  j["map_full_evictions"] = fs.map_full_evictions;
+  j["counters"] = counters_json(runner, filter, log);
+  nlohmann::json settings_json;
+  for (const estimator::Setting* s = estimator::settings_begin(); s != estimator::settings_end();
+       ++s) {
+    settings_json[s->name] = settings::value_text(*s, cfg);
+  }
+  j["settings"] = settings_json;
   r.json = j;
+
+  if (fs.map_full_drops > 0) {
+    r.warnings.push_back("the map is full: " + std::to_string(fs.map_full_drops) +
+                         " new landmarks were dropped (summed over particles and scans) for lack "
+                         "of a free slot (" +
+                         std::to_string(estimator::kMaxLandmarks) +
+                         " per particle, map_full_policy=" + policy_name(cfg) +
+                         "); poles beyond the slots are not mapped");
+  }
+  if (c.overfull_scans > 0) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%.6f", static_cast<double>(c.first_overfull_us) * 1e-6);
+    r.warnings.push_back(std::to_string(c.overfull_scans) + " scans had more than " +
+                         std::to_string(estimator::kMaxObservations) +
+                         " observations (first at t=" + t + " s); " +
+                         std::to_string(c.dropped_observations) + " observations were dropped");
+  }
+  if (c.rejected_inputs > 0) {
+    r.warnings.push_back(std::to_string(c.rejected_inputs) +
+                         " inputs were rejected by the filter (see counters.filter)");
+  }
   return r;
 }
 
-void print_summary(const RunReport& r, bool have_truth) {
+void print_summary(const RunReport& r) {
   const nlohmann::json& j = r.json;
-  std::printf("mode %s, %d particles, seed %llu, backend %s, %lld steps, %.1f us/step mean\n",
+  const nlohmann::json& k = j["counters"];
+  std::printf("mode %s, %d particles, seed %llu, backend %s, %lld steps",
               j["mode"].get<std::string>().c_str(), j["particles"].get<int>(),
               static_cast<unsigned long long>(j["seed"].get<uint64_t>()),
               j["backend"].get<std::string>().c_str(),
-              static_cast<long long>(j["steps"].get<int64_t>()), j["mean_step_us"].get<double>());
-  if (!have_truth) {
-    std::printf("no ground truth in the input: accuracy not scored\n");
-    return;
+              static_cast<long long>(j["steps"].get<int64_t>()));
+  if (j["mean_step_us"].is_number())
+    std::printf(", %.1f us/step mean", j["mean_step_us"].get<double>());
+  std::printf("\n");
+  if (r.pose_scored) {
+    std::printf("pose RMSE %.4f m (aligned %.4f m), heading RMSE %.5f rad, max error %.4f m\n",
+                r.trajectory.pose_rmse_m, r.trajectory.pose_rmse_aligned_m,
+                r.trajectory.heading_rmse_rad, r.trajectory.max_error_m);
+  } else {
+    std::printf("pose NOT SCORED: %s\n", r.pose_unscored_why.c_str());
   }
-  std::printf("pose RMSE %.4f m (aligned %.4f m), heading RMSE %.5f rad, max error %.4f m\n",
-              r.trajectory.pose_rmse_m, r.trajectory.pose_rmse_aligned_m,
-              r.trajectory.heading_rmse_rad, r.trajectory.max_error_m);
-  std::printf("map RMSE %.4f m (aligned %.4f m), landmarks found %d of %d, spurious %d\n",
-              r.map.map_rmse_m, r.map_aligned.map_rmse_m, r.map.landmarks_found,
-              r.map.landmarks_true, r.map.landmarks_spurious);
+  if (r.map_scored) {
+    if (std::isfinite(r.map.map_rmse_m)) {
+      std::printf("map RMSE %.4f m", r.map.map_rmse_m);
+    } else {
+      std::printf("map RMSE n/a (no landmark estimated)");
+    }
+    if (r.pose_scored && std::isfinite(r.map_aligned.map_rmse_m)) {
+      std::printf(" (aligned %.4f m)", r.map_aligned.map_rmse_m);
+    }
+    std::printf(", landmarks found %d of %d, spurious %d\n", r.map.landmarks_found,
+                r.map.landmarks_true, r.map.landmarks_spurious);
+  } else {
+    std::printf("map NOT SCORED: the input has no true landmarks (%d estimated)\n",
+                r.map.landmarks_estimated);
+  }
+  const nlohmann::json& f = k["filter"];
+  const nlohmann::json& c = k["runner"];
+  std::printf(
+      "counters: filter %llu updates, %llu predictions, %llu resamples, %llu rejected inputs, "
+      "%llu rejected observations (invalid or outside min/max range), map full: %llu dropped, "
+      "%llu evicted\n",
+      f["updates"].get<unsigned long long>(), f["predictions"].get<unsigned long long>(),
+      f["resamples"].get<unsigned long long>(), f["rejected_inputs"].get<unsigned long long>(),
+      f["rejected_observations"].get<unsigned long long>(),
+      f["map_full_drops"].get<unsigned long long>(),
+      f["map_full_evictions"].get<unsigned long long>());
+  std::printf(
+      "counters: runner %lld scans, %lld motion steps, %lld rejected inputs, %lld overfull scans, "
+      "%lld observations dropped\n",
+      c["scans"].get<long long>(), c["motion_steps"].get<long long>(),
+      c["rejected_inputs"].get<long long>(), c["overfull_scans"].get<long long>(),
+      c["dropped_observations"].get<long long>());
+  if (k.contains("extraction")) {
+    const nlohmann::json& x = k["extraction"];
+    std::printf(
+        "counters: extraction %lld scans, %lld clusters, %lld accepted, rejected %lld too wide, "
+        "%lld too narrow, %lld at the field edge, %lld out of range, %lld over capacity, "
+        "%lld invalid beams\n",
+        x["scans"].get<long long>(), x["clusters"].get<long long>(), x["accepted"].get<long long>(),
+        x["rejected_width"].get<long long>(), x["rejected_narrow"].get<long long>(),
+        x["rejected_edge"].get<long long>(), x["rejected_range"].get<long long>(),
+        x["dropped_capacity"].get<long long>(), x["invalid_beams"].get<long long>());
+  }
+  if (k.contains("log")) {
+    const nlohmann::json& l = k["log"];
+    std::printf(
+        "counters: log %lld lines, %lld records, %lld scans, %lld observations, %lld dropped in "
+        "%lld overfull scans, %lld params, %lld meta, %lld comments\n",
+        l["lines"].get<long long>(), l["records"].get<long long>(), l["scans"].get<long long>(),
+        l["observations"].get<long long>(), l["dropped_observations"].get<long long>(),
+        l["overfull_scans"].get<long long>(), l["params"].get<long long>(),
+        l["metas"].get<long long>(), l["comments"].get<long long>());
+  }
+}
+
+void print_warnings(const RunReport& r, const char* cmd) {
+  for (const std::string& w : r.warnings)
+    std::fprintf(stderr, "poleslam %s: warning: %s\n", cmd, w.c_str());
+  if (!r.pose_scored) {
+    std::fprintf(stderr, "poleslam %s: pose not scored: %s (exit code %d)\n", cmd,
+                 r.pose_unscored_why.c_str(), kExitUnscored);
+  }
+}
+
+int exit_code(const RunReport& r) {
+  return r.pose_scored ? kExitOk : kExitUnscored;
 }
 
 bool write_plot(const std::string& path, const std::string& title,
@@ -95,20 +283,26 @@ bool write_plot(const std::string& path, const std::string& title,
   return eval::write_svg(path, d, error);
 }
 
-bool apply_param_overrides(const std::vector<std::string>& items, estimator::FilterConfig* cfg,
-                           std::string* error) {
-  for (const std::string& item : items) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      *error = "--param '" + item + "': expected NAME=VALUE";
-      return false;
-    }
-    bool known = false;
-    if (!pipeline::apply_param(item.substr(0, eq), item.substr(eq + 1), cfg, &known, error)) {
-      return false;
-    }
-    if (!known) {
-      *error = "--param '" + item.substr(0, eq) + "': unknown parameter";
+void FilterOptions::add_to(CLI::App* app, const std::string& seed_help) {
+  app->add_option("--config", config_file,
+                  "filter settings from a YAML file's 'filter:' mapping (docs/config.md)");
+  app->add_option("--param", params,
+                  "set a filter setting NAME=VALUE (repeatable; wins over --config; names: "
+                  "poleslam config)");
+  app->add_option("--mode", mode, "thesis | fastslam1 (setting mode)");
+  app->add_option("--particles", particles, "particle count (setting particles)");
+  app->add_option("--seed", seed, seed_help);
+  app->add_option("--threads", threads, "CPU worker threads (setting threads)");
+}
+
+bool FilterOptions::apply(estimator::FilterConfig* cfg, std::string* error) const {
+  if (!config_file.empty() && !settings::apply_yaml_file(config_file, cfg, error)) return false;
+  if (!settings::apply_param_items(params, cfg, error)) return false;
+  const std::pair<const char*, const std::string*> shorthands[] = {
+      {"mode", &mode}, {"particles", &particles}, {"seed", &seed}, {"threads", &threads}};
+  for (const auto& [name, value] : shorthands) {
+    if (!value->empty() &&
+        !settings::apply(name, *value, std::string("--") + name + " " + *value, cfg, error)) {
       return false;
     }
   }

@@ -3,6 +3,6 @@ poleslam_add_test(NAME test_accuracy SOURCES test_accuracy.cpp
   LIBS poleslam_sim poleslam_pipeline poleslam_estimator poleslam_eval LABELS accuracy)
 poleslam_add_test(NAME test_golden SOURCES test_golden.cpp
   LIBS poleslam_logio poleslam_pipeline poleslam_estimator)
-poleslam_add_test(NAME test_cli SOURCES test_cli.cpp LIBS poleslam_logio)
+poleslam_add_test(NAME test_cli SOURCES test_cli.cpp LIBS poleslam_logio poleslam_estimator)
 target_compile_definitions(test_cli PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>")
 add_dependencies(test_cli poleslam)

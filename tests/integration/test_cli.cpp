@@ -5,10 +5,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "estimator/capacity.hpp"
+#include "estimator/config_table.hpp"
+#include "setting_samples.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -94,9 +102,10 @@ TEST_CASE("replay --json ends with one JSON object carrying the contract keys") 
   const Outcome o = run("replay " + poleslam::test::data_path("golden/lab_short.log") +
                         " --particles 100 --json");
   REQUIRE(o.exit_code == 0);
-  const size_t last = o.output.rfind('{');
+  const size_t last = o.output.rfind("\n{");
   REQUIRE(last != std::string::npos);
-  const std::string j = o.output.substr(last);
+  const std::string j = o.output.substr(last + 1);
+  CHECK(j.find('\n') == j.size() - 1);  // one line
   for (const char* key :
        {"pose_rmse_m", "pose_rmse_aligned_m", "heading_rmse_rad", "map_rmse_m", "landmarks_found",
         "landmarks_true", "landmarks_spurious", "steps", "mean_step_us"}) {
@@ -121,4 +130,260 @@ TEST_CASE("bad --param values are refused") {
   CHECK(o.output.find("sigma_range_m") != std::string::npos);
   o = run("sim --param nonsense=1");
   CHECK(o.exit_code != 0);
+}
+
+namespace {
+
+/// A log of a robot standing still with `poles` poles in view (exact observations), `scans`
+/// scans, truth at every scan and the true map: the smallest input that fills a map.
+std::string standing_log(int poles, int scans, bool truth = true) {
+  std::string text = "meta,world,standing still\n";
+  std::vector<std::pair<double, double>> rb;  // range, bearing
+  for (int k = 0; k < poles; ++k) {
+    const bool inner = k % 2 == 0;
+    const int i = k / 2;
+    rb.push_back({inner ? 3.0 : 5.5, -1.2 + 0.2 * i + (inner ? 0.0 : 0.1)});
+  }
+  char line[160];
+  for (int k = 0; k < poles; ++k) {
+    std::snprintf(line, sizeof line, "landmark,%d,%.9f,%.9f\n", k,
+                  rb[k].first * std::cos(rb[k].second), rb[k].first * std::sin(rb[k].second));
+    text += line;
+  }
+  for (int s = 1; s <= scans; ++s) {
+    const double t = 0.1 * s;
+    std::snprintf(line, sizeof line, "odom,%.6f,0,0\n", t);
+    text += line;
+    if (truth) {
+      std::snprintf(line, sizeof line, "truth,%.6f,0,0,0\n", t);
+      text += line;
+    }
+    for (const auto& o : rb) {
+      std::snprintf(line, sizeof line, "obs,%.6f,%.9f,%.9f\n", t, o.first, o.second);
+      text += line;
+    }
+  }
+  return text;
+}
+
+std::string last_json(const Outcome& o) {
+  const size_t last = o.output.rfind("\n{");
+  return last == std::string::npos ? std::string() : o.output.substr(last + 1);
+}
+
+bool has(const std::string& text, const std::string& what) {
+  return text.find(what) != std::string::npos;
+}
+
+}  // namespace
+
+TEST_CASE("poleslam --help documents the exit codes") {
+  const Outcome o = run("--help");
+  CHECK(o.exit_code == 0);
+  CHECK(has(o.output, "exit codes: 0 ok"));
+  CHECK(has(o.output, "3 the run completed but no"));
+  CHECK(has(run("replay --help").output, "exit codes"));
+}
+
+TEST_CASE("--param: every setting reaches the filter configuration under its own name") {
+  std::string args = "config --yaml";
+  std::vector<std::string> expected;
+  for (const poleslam::estimator::Setting* s = poleslam::estimator::settings_begin();
+       s != poleslam::estimator::settings_end(); ++s) {
+    const std::string v = poleslam::test::setting_text(*s, poleslam::test::non_default_value(*s));
+    args += " --param " + std::string(s->name) + "=" + v;
+    expected.push_back("\n  " + std::string(s->name) + ": " + v + "\n");
+  }
+  const Outcome o = run(args);
+  REQUIRE_MESSAGE(o.exit_code == 0, o.output);
+  for (const std::string& e : expected) CHECK_MESSAGE(has(o.output, e), e);
+}
+
+TEST_CASE("config --yaml is a file that --config reads back to the same settings") {
+  const Outcome a = run("config --yaml --param sigma_range_m=0.02 --mode thesis --particles 77");
+  REQUIRE(a.exit_code == 0);
+  CHECK(has(a.output, "\n  particles: 77\n"));
+  const std::string path = temp_file("settings.yaml", a.output);
+  const Outcome b = run("config --yaml --config " + path);
+  REQUIRE_MESSAGE(b.exit_code == 0, b.output);
+  CHECK(b.output == a.output);
+  // --param wins over --config, shorthands over both.
+  const Outcome c = run("config --config " + path + " --param particles=5 --particles 6");
+  REQUIRE(c.exit_code == 0);
+  CHECK(has(c.output, "  particles                    6 "));
+  CHECK(has(c.output, "  sigma_range_m                0.02 m"));
+  std::remove(path.c_str());
+}
+
+TEST_CASE("a misspelled setting fails in --param, in a log's param line and in --config") {
+  Outcome o = run("sim --param track_m=0.5");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "--param 'track_m=0.5': unknown setting 'track_m'"));
+  CHECK(has(o.output, "did you mean 'track_width_m'"));
+
+  const std::string log = temp_file("misspelled.log", "odom,0.1,0,0\nparam,track_m,0.5\n");
+  o = run("replay " + log);
+  CHECK(o.exit_code == 1);
+  CHECK(has(o.output, log + ":2: param: unknown setting 'track_m'"));
+  CHECK(has(o.output, "did you mean 'track_width_m'"));
+
+  const std::string yaml =
+      temp_file("misspelled.yaml", "filter:\n  sigma_range_m: 0.02\n  trak_width_m: 0.5\n");
+  o = run("replay " + poleslam::test::data_path("golden/lab_short.log") + " --config " + yaml);
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, yaml + ":3:3: unknown setting 'trak_width_m'"));
+  CHECK(has(o.output, "did you mean 'track_width_m'"));
+  o = run("sim --config " + yaml);
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, yaml + ":3:3:"));
+  std::remove(log.c_str());
+  std::remove(yaml.c_str());
+}
+
+TEST_CASE("out-of-range values fail naming the range, in options and files alike") {
+  Outcome o = run("sim --param resample_neff_ratio=1.5");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "[0, 1]"));
+  o = run("sim --particles 0");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "--particles 0: particles: 0 is out of range, valid: [1, 4194304]"));
+  o = run("replay /dev/null --mode fastslam2");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "thesis | fastslam1"));
+  const std::string log = temp_file("range.log", "param,fov_rad,7\n");
+  o = run("replay " + log);
+  CHECK(o.exit_code == 1);
+  CHECK(has(o.output, log + ":1: param: fov_rad: 7 rad is out of range, valid: (0, 6.2832] rad"));
+  std::remove(log.c_str());
+  // Each in range, together not (validate()'s cross-field rule).
+  o = run("sim --param min_range_m=9");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "max_range_m: must be > min_range_m"));
+}
+
+TEST_CASE("a run that scores no pose says so, has null scores and exits 3") {
+  // Motion and truth but no scan: nothing to pair (the "pose RMSE 0.0000 m").
+  std::string text = "landmark,1,2,0\n";
+  for (int i = 1; i <= 20; ++i) {
+    text += "odom," + std::to_string(0.1 * i) + ",0.01,0.01\ntruth," + std::to_string(0.1 * i) +
+            ",0,0,0\n";
+  }
+  const std::string motion_only = temp_file("motion_only.log", text);
+  Outcome o = run("replay " + motion_only + " --particles 50 --json");
+  CHECK(o.exit_code == 3);
+  CHECK_FALSE(has(o.output, "pose RMSE 0.0000"));
+  CHECK(has(o.output, "pose NOT SCORED: no estimate lies within the truth's time span"));
+  std::string j = last_json(o);
+  CHECK(has(j, "\"pose_rmse_m\":null"));
+  CHECK(has(j, "\"pose_scored\":false"));
+  CHECK(has(j, "\"mean_step_us\":null"));
+  // Scans but no truth, no true map.
+  const std::string no_truth = temp_file("no_truth.log", standing_log(5, 10, false));
+  o = run("replay " + no_truth + " --particles 50 --json");
+  CHECK(o.exit_code == 3);
+  CHECK(has(o.output, "pose NOT SCORED: the input has no truth poses"));
+  j = last_json(o);
+  CHECK(has(j, "\"pose_rmse_m\":null"));
+  CHECK(has(j, "\"heading_rmse_rad\":null"));
+  // The map is scored against the landmark records; a map with no truth is null too.
+  CHECK(has(j, "\"map_scored\":true"));
+  CHECK(has(j, "\"map_rmse_aligned_m\":null"));
+  const std::string no_map = temp_file("no_map.log", "odom,0.1,0,0\ntruth,0.1,0,0,0\nscan,0.1,0\n");
+  o = run("replay " + no_map + " --particles 50 --json");
+  CHECK(o.exit_code == 0);
+  CHECK(has(o.output, "map NOT SCORED: the input has no true landmarks"));
+  j = last_json(o);
+  CHECK(has(j, "\"map_rmse_m\":null"));
+  CHECK(has(j, "\"landmarks_found\":null"));
+  std::remove(motion_only.c_str());
+  std::remove(no_truth.c_str());
+  std::remove(no_map.c_str());
+}
+
+TEST_CASE("a saturated map is reported: a warning with the count, and the JSON counters") {
+  // 25 distinct poles in view and 20 slots per particle.
+  REQUIRE(poleslam::estimator::kMaxLandmarks < 25);
+  const std::string log = temp_file("saturated.log", standing_log(25, 8));
+  Outcome o = run("replay " + log + " --particles 50 --param map_full_policy=drop --json");
+  REQUIRE_MESSAGE(o.exit_code == 0, o.output);
+  const size_t w = o.output.find("poleslam replay: warning: the map is full: ");
+  REQUIRE_MESSAGE(w != std::string::npos, o.output);
+  const long long drops = std::atoll(o.output.c_str() + w + 43);
+  CHECK(drops > 0);
+  const std::string j = last_json(o);
+  CHECK(has(j, "\"map_full_drops\":" + std::to_string(drops)));
+  CHECK(has(o.output, "map full: " + std::to_string(drops) + " dropped"));
+  // Room for every pole: no warning.
+  const std::string small = temp_file("small.log", standing_log(10, 8));
+  o = run("replay " + small + " --particles 50 --param map_full_policy=drop");
+  CHECK(o.exit_code == 0);
+  CHECK_FALSE(has(o.output, "the map is full"));
+  std::remove(log.c_str());
+  std::remove(small.c_str());
+}
+
+TEST_CASE("a scan with more observations than fit is counted and warned about") {
+  const int n = poleslam::estimator::kMaxObservations + 8;
+  const std::string log = temp_file("overfull.log", standing_log(n, 3));
+  const Outcome o = run("replay " + log + " --particles 50 --json");
+  REQUIRE_MESSAGE(o.exit_code == 0, o.output);
+  CHECK(has(o.output, "warning: 3 scans had more than " +
+                          std::to_string(poleslam::estimator::kMaxObservations) +
+                          " observations (first at t=0.100000 s); 24 observations were dropped"));
+  const std::string j = last_json(o);
+  CHECK(has(j, "\"dropped_observations\":24"));
+  CHECK(has(j, "\"overfull_scans\":3"));
+  std::remove(log.c_str());
+}
+
+TEST_CASE("every counter is in the JSON and in the text report") {
+  const Outcome o =
+      run("replay " + poleslam::test::data_path("golden/lab_short.log") + " --particles 50 --json");
+  REQUIRE(o.exit_code == 0);
+  const std::string j = last_json(o);
+  for (const char* key :
+       {"\"filter\":", "\"runner\":", "\"log\":", "\"predictions\"", "\"updates\"",
+        "\"rejected_observations\"", "\"map_full_evictions\"", "\"motion_steps\"",
+        "\"overfull_scans\"", "\"lines\"", "\"params\"", "\"metas\"", "\"settings\":"}) {
+    CHECK_MESSAGE(has(j, key), key);
+  }
+  for (const char* text :
+       {"counters: filter ", "rejected observations", "counters: runner ", "counters: log "}) {
+    CHECK_MESSAGE(has(o.output, text), text);
+  }
+  const Outcome s = run("sim --particles 30 --json");
+  REQUIRE(s.exit_code == 0);
+  CHECK(has(last_json(s), "\"extraction\":"));
+  CHECK(has(s.output, "counters: extraction "));
+}
+
+TEST_CASE("sim --write-log: settings as param lines, information as meta; replay agrees") {
+  const std::string path = "/tmp/poleslam_test_cli_" + std::to_string(::getpid()) + "_sim.log";
+  const Outcome a = run("sim --particles 40 --write-log " + path + " --json");
+  REQUIRE(a.exit_code == 0);
+  std::ifstream f(path);
+  std::stringstream text;
+  text << f.rdbuf();
+  CHECK(has(text.str(), "\nmeta,world,lab_hall\n"));
+  CHECK(has(text.str(), "\nmeta,seed,1\n"));
+  CHECK(has(text.str(), "\nparam,wheel_radius_m,0.1\n"));
+  CHECK_FALSE(has(text.str(), "param,world"));
+  const Outcome b = run("replay " + path + " --particles 40 --json");
+  REQUIRE(b.exit_code == 0);
+  // Same settings, same inputs: the same estimate.
+  const std::string ja = last_json(a), jb = last_json(b);
+  const auto field = [](const std::string& j, const std::string& key) {
+    const size_t at = j.find("\"" + key + "\":");
+    return at == std::string::npos ? std::string() : j.substr(at, j.find(',', at) - at);
+  };
+  const auto settings = [](const std::string& j) {
+    const size_t at = j.find("\"settings\":{");
+    return at == std::string::npos ? std::string() : j.substr(at, j.find('}', at) - at);
+  };
+  CHECK(!settings(ja).empty());
+  CHECK(settings(ja) == settings(jb));
+  CHECK(!field(ja, "neff_final").empty());
+  CHECK(field(ja, "neff_final") == field(jb, "neff_final"));
+  CHECK(field(ja, "map_rmse_m") == field(jb, "map_rmse_m"));
+  std::remove(path.c_str());
 }

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,7 @@ struct Line {
   double v[4] = {0, 0, 0, 0};
   int32_t id = -1;
   std::string name, value;
+  const estimator::Setting* setting = nullptr;  // param lines
 };
 
 }  // namespace
@@ -68,6 +70,7 @@ struct LogReader::Impl {
   uint64_t last_motion = kNoTime;  // odom / twist
   uint64_t last_truth = kNoTime;
   uint64_t last_scan = kNoTime;
+  std::map<std::string, int64_t> param_lines;  // setting name -> line that set it
 
   bool fail(int64_t line, const std::string& msg) {
     failed = true;
@@ -201,17 +204,39 @@ struct LogReader::Impl {
       return count(4, "landmark,id,x_m,y_m") && parse_int(f[1], "id", ln, &L.id) &&
              parse_number(f[2], "x_m", ln, &L.v[0]) && parse_number(f[3], "y_m", ln, &L.v[1]);
     }
-    if (kind == "param") {
-      L.type = RecordType::kParam;
-      if (f.size() < 3) return fail(ln, "param: expected param,name,value");
+    if (kind == "param" || kind == "meta") {
+      const bool is_param = kind == "param";
+      L.type = is_param ? RecordType::kParam : RecordType::kMeta;
+      if (f.size() < 3) return fail(ln, kind + ": expected " + kind + ",name,value");
       L.name = trim(f[1]);
-      if (L.name.empty()) return fail(ln, "param: empty name");
+      if (L.name.empty()) return fail(ln, kind + ": empty name");
       const size_t second = raw.find(',', raw.find(',') + 1);
       L.value = trim(raw.substr(second + 1));
-      return true;
+      return is_param ? check_param(L) : true;
     }
     return fail(ln, "unknown record type '" + kind +
-                        "' (expected odom, twist, obs, scan, truth, landmark, param)");
+                        "' (expected odom, twist, obs, scan, truth, landmark, param, meta)");
+  }
+
+  /// A param line must name a setting with a valid value, once: a log is no weaker than --param.
+  bool check_param(Line& L) {
+    L.setting = estimator::find_setting(L.name.c_str());
+    estimator::SettingError why;
+    if (L.setting == nullptr) {
+      estimator::describe_unknown_setting(L.name.c_str(), &why);
+      return fail(L.line, std::string("param: ") + why.text +
+                              "; information that is not a setting goes in 'meta," + L.name +
+                              ",VALUE'");
+    }
+    estimator::SettingValue v;
+    if (estimator::parse_setting(*L.setting, L.value.c_str(), &v, &why) != estimator::Status::kOk)
+      return fail(L.line, std::string("param: ") + why.text);
+    const auto first = param_lines.find(L.name);
+    if (first != param_lines.end())
+      return fail(L.line, "param: " + L.name + " set twice (first at line " +
+                              std::to_string(first->second) + ")");
+    param_lines.emplace(L.name, L.line);
+    return true;
   }
 
   bool start_scan(const Line& L) {
@@ -235,7 +260,7 @@ struct LogReader::Impl {
       if (options.overflow_is_error)
         return fail(L.line, "more than " + std::to_string(estimator::kMaxObservations) +
                                 " observations in one scan");
-      ++group.scan_dropped;
+      if (group.scan_dropped++ == 0) ++stats.overfull_scans;
       ++stats.dropped_observations;
       return true;
     }
@@ -280,7 +305,12 @@ struct LogReader::Impl {
         r.landmark = LandmarkRecord{L.id, L.v[0], L.v[1]};
         break;
       case RecordType::kParam:
-        r.param = ParamRecord{L.name, L.value};
+        r.param = ParamRecord{L.name, L.value, L.setting};
+        ++stats.params;
+        break;
+      case RecordType::kMeta:
+        r.meta = MetaRecord{L.name, L.value};
+        ++stats.metas;
         break;
       case RecordType::kScan:
         return fail(L.line, "internal: scan line routed as a single record");
@@ -403,6 +433,15 @@ void LogWriter::param(const std::string& name, const std::string& value) {
   for (char& c : v)
     if (c == '\n' || c == '\r') c = ' ';
   *out_ << "param," << n << ',' << v << '\n';
+}
+
+void LogWriter::meta(const std::string& key, const std::string& value) {
+  std::string k = key, v = value;
+  for (char& c : k)
+    if (c == ',' || c == '\n' || c == '\r') c = '_';
+  for (char& c : v)
+    if (c == '\n' || c == '\r') c = ' ';
+  *out_ << "meta," << k << ',' << v << '\n';
 }
 
 void LogWriter::landmark(int32_t id, double x_m, double y_m) {

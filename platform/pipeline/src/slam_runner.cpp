@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "estimator/config_table.hpp"
+
 namespace poleslam::pipeline {
 
 SlamRunner::SlamRunner(estimator::Filter* filter) : filter_(filter) {}
@@ -52,7 +54,11 @@ void SlamRunner::flush_motion(uint64_t until_us) {
   }
 }
 
-void SlamRunner::on_scan(const estimator::Scan& scan) {
+void SlamRunner::on_scan(const estimator::Scan& scan, int32_t dropped_observations) {
+  if (dropped_observations > 0) {
+    if (counters_.overfull_scans++ == 0) counters_.first_overfull_us = scan.stamp_us;
+    counters_.dropped_observations += dropped_observations;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   flush_motion(scan.stamp_us);
   if (filter_->update(scan) != estimator::Status::kOk) counters_.rejected_inputs++;
@@ -61,6 +67,24 @@ void SlamRunner::on_scan(const estimator::Scan& scan) {
   counters_.scans++;
   const estimator::Estimate& e = filter_->estimate();
   estimates_.push_back(eval::TimedPose{scan.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+}
+
+void SlamRunner::on_extracted_scan(const estimator::Scan& scan,
+                                   const estimator::ReflectorStats& stats) {
+  extraction_.add(stats);
+  on_scan(scan, stats.dropped_capacity);
+}
+
+void ExtractionCounters::add(const estimator::ReflectorStats& s) {
+  ++scans;
+  clusters += s.clusters;
+  accepted += s.accepted;
+  rejected_width += s.rejected_width;
+  rejected_narrow += s.rejected_narrow;
+  rejected_edge += s.rejected_edge;
+  rejected_range += s.rejected_range;
+  dropped_capacity += s.dropped_capacity;
+  invalid_beams += s.invalid_beams;
 }
 
 void SlamRunner::on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad) {
@@ -90,73 +114,33 @@ estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, u
   return v;
 }
 
-namespace {
-bool parse_float(const std::string& s, float* out) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end == s.c_str() || *end != '\0' || !std::isfinite(v)) return false;
-  *out = static_cast<float>(v);
-  return true;
-}
-}  // namespace
-
 bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,
                  bool* known, std::string* error) {
-  struct Entry {
-    const char* name;
-    float* field;
-  };
-  const Entry table[] = {
-      {"wheel_radius_m", &cfg->geometry.wheel_radius_m},
-      {"track_width_m", &cfg->geometry.track_width_m},
-      {"sigma_range_m", &cfg->sensor.sigma_range_m},
-      {"sigma_bearing_rad", &cfg->sensor.sigma_bearing_rad},
-      {"max_range_m", &cfg->sensor.max_range_m},
-      {"min_range_m", &cfg->sensor.min_range_m},
-      {"fov_rad", &cfg->sensor.fov_rad},
-      {"mount_x_m", &cfg->sensor.mount_x_m},
-      {"mount_y_m", &cfg->sensor.mount_y_m},
-      {"mount_yaw_rad", &cfg->sensor.mount_yaw_rad},
-      {"wheel_rel_sigma", &cfg->motion.wheel_rel_sigma},
-      {"wheel_abs_sigma_rad", &cfg->motion.wheel_abs_sigma_rad},
-      {"gate_mahalanobis2", &cfg->fastslam.gate_mahalanobis2},
-      {"new_landmark_mahalanobis2", &cfg->fastslam.new_landmark_mahalanobis2},
-      {"new_landmark_log_likelihood", &cfg->fastslam.new_landmark_log_likelihood},
-      {"unmatched_log_likelihood", &cfg->fastslam.unmatched_log_likelihood},
-      {"resample_neff_ratio", &cfg->fastslam.resample_neff_ratio},
-      {"thesis_gate_m", &cfg->thesis.association_gate_m},
-      {"thesis_sigma_bearing_rad", &cfg->thesis.weight_sigma_bearing_rad},
-      {"thesis_sigma_range_m", &cfg->thesis.weight_sigma_range_m},
-  };
-  *known = false;
-  for (const Entry& e : table) {
-    if (name != e.name) continue;
-    *known = true;
-    float v = 0.0f;
-    if (!parse_float(value, &v)) {
-      *error = "param " + name + ": '" + value + "' is not a finite number";
-      return false;
-    }
-    *e.field = v;
-    return true;
+  *known = estimator::find_setting(name.c_str()) != nullptr;
+  if (!*known) return true;
+  estimator::SettingError why;
+  if (estimator::set_setting(cfg, name.c_str(), value.c_str(), &why) != estimator::Status::kOk) {
+    *error = std::string("param ") + why.text;
+    return false;
   }
   return true;
 }
 
 bool parse_mode(const std::string& text, estimator::Mode* mode) {
-  if (text == "thesis") {
-    *mode = estimator::Mode::kThesis;
-    return true;
-  }
-  if (text == "fastslam1") {
-    *mode = estimator::Mode::kFastSlam1;
-    return true;
-  }
-  return false;
+  estimator::FilterConfig c;
+  estimator::SettingError why;
+  if (estimator::set_setting(&c, "mode", text.c_str(), &why) != estimator::Status::kOk)
+    return false;
+  *mode = c.mode;
+  return true;
 }
 
 const char* mode_name(estimator::Mode mode) {
-  return mode == estimator::Mode::kThesis ? "thesis" : "fastslam1";
+  const estimator::Setting* s = estimator::find_setting("mode");
+  for (int32_t k = 0; k < s->word_count; ++k) {
+    if (s->words[k].value == static_cast<int32_t>(mode)) return s->words[k].word;
+  }
+  return "unknown";
 }
 
 }  // namespace poleslam::pipeline

@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "estimator/config_table.hpp"
 #include "logio/log.hpp"
+#include "setting_samples.hpp"
 
 using namespace poleslam;
 using namespace poleslam::logio;
@@ -47,7 +49,7 @@ TEST_CASE("round trip: the writer's output reads back into the same records") {
   std::ostringstream os;
   LogWriter w(&os);
   w.comment("simulated run\nsecond line");
-  w.param("world", "lab_hall, twice");
+  w.meta("world", "lab_hall, twice");
   w.landmark(1, 1.3, 1.5);
   w.landmark(16, 12.0, -6.25);
   w.truth(0.0, 4.0, 3.0, 0.0);
@@ -75,9 +77,9 @@ TEST_CASE("round trip: the writer's output reads back into the same records") {
   const auto recs = read_all(text, &err, &last, {}, &st);
   REQUIRE_MESSAGE(last == ReadStatus::kEnd, err);
   REQUIRE(recs.size() == 9);
-  CHECK(recs[0].type == RecordType::kParam);
-  CHECK(recs[0].param.name == "world");
-  CHECK(recs[0].param.value == "lab_hall, twice");
+  CHECK(recs[0].type == RecordType::kMeta);
+  CHECK(recs[0].meta.key == "world");
+  CHECK(recs[0].meta.value == "lab_hall, twice");
   CHECK(recs[1].landmark.id == 1);
   CHECK(recs[1].landmark.x_m == doctest::Approx(1.3));
   CHECK(recs[2].landmark.y_m == doctest::Approx(-6.25));
@@ -105,6 +107,7 @@ TEST_CASE("round trip: the writer's output reads back into the same records") {
   CHECK(st.scans == 2);
   CHECK(st.observations == 2);
   CHECK(st.comments == 1);
+  CHECK(st.metas == 1);
 }
 
 TEST_CASE("grouping: consecutive obs lines with one t form one scan; the next t starts another") {
@@ -156,6 +159,7 @@ TEST_CASE("too many observations in one scan: dropped and counted, or an error w
   CHECK(recs[0].scan.count == poleslam::estimator::kMaxObservations);
   CHECK(recs[0].scan_dropped == 3);
   CHECK(st.dropped_observations == 3);
+  CHECK(st.overfull_scans == 1);
   CHECK(recs[0].scan.obs[0].range_m == 1.0f);  // the first ones are kept
 
   ReaderOptions strict;
@@ -178,6 +182,8 @@ TEST_CASE("malformed lines: each error names the file and the line") {
   expect_error("obs,0,1,2,3,4\n", 1, "expected 4 or 5 fields");
   expect_error("param,name\n", 1, "param");
   expect_error("param,,x\n", 1, "empty name");
+  expect_error("meta,key\n", 1, "meta");
+  expect_error("meta,,x\n", 1, "empty name");
   expect_error("odom,0,abc,0\n", 1, "'abc' is not a number");
   expect_error("odom,0,1.5x,0\n", 1, "is not a number");
   expect_error("odom,0,,0\n", 1, "empty field 'left_rad'");
@@ -258,7 +264,8 @@ TEST_CASE("seconds_to_us rounds to the nearest microsecond") {
 TEST_CASE("mutated lines never crash the reader; every error names a line of the input") {
   std::ostringstream os;
   LogWriter w(&os);
-  w.param("world", "x");
+  w.meta("world", "x");
+  w.param("sigma_range_m", "0.02");
   w.landmark(3, 1.0, 2.0);
   for (int i = 1; i <= 40; ++i) {
     w.odom(0.02 * i, 0.001 * i, -0.002 * i);
@@ -317,4 +324,55 @@ TEST_CASE("mutated lines never crash the reader; every error names a line of the
   }
   CHECK(errors > 500);  // most mutations are caught
   CHECK(clean > 0);     // some (in comments, digits) are still valid logs
+}
+
+TEST_CASE("param lines: every setting reads back; the value is checked when the log is read") {
+  // One line per row of the settings table, each with a non-default value.
+  std::ostringstream os;
+  LogWriter w(&os);
+  w.meta("world", "unit test");
+  for (const estimator::Setting* s = estimator::settings_begin(); s != estimator::settings_end();
+       ++s) {
+    w.param(s->name, test::setting_text(*s, test::non_default_value(*s)));
+  }
+  std::string err;
+  ReadStatus last;
+  ReaderStats st;
+  const auto recs = read_all(os.str(), &err, &last, {}, &st);
+  REQUIRE_MESSAGE(last == ReadStatus::kEnd, err);
+  REQUIRE(recs.size() == static_cast<size_t>(estimator::setting_count() + 1));
+  CHECK(st.params == estimator::setting_count());
+  CHECK(st.metas == 1);
+  for (size_t k = 1; k < recs.size(); ++k) {
+    const Record& r = recs[k];
+    REQUIRE(r.type == RecordType::kParam);
+    REQUIRE(r.param.setting != nullptr);
+    INFO(r.param.name);
+    CHECK(r.param.name == r.param.setting->name);
+    estimator::FilterConfig c;
+    estimator::SettingError why;
+    REQUIRE(estimator::set_setting(&c, r.param.name.c_str(), r.param.value.c_str(), &why) ==
+            estimator::Status::kOk);
+    CHECK(test::same_value(*r.param.setting, r.param.setting->get(c),
+                           test::non_default_value(*r.param.setting)));
+  }
+}
+
+TEST_CASE("param lines: an unknown, misspelled, repeated or out-of-range setting is an error") {
+  // The issue's case: a misspelled name used to be skipped without a word.
+  expect_error("odom,0,0,0\nparam,track_m,0.5\n", 2, "unknown setting 'track_m'");
+  expect_error("param,track_m,0.5\n", 1, "did you mean 'track_width_m'");
+  expect_error("param,world,lab_hall\n", 1, "meta,world,VALUE");
+  expect_error("param,sigma_range_m,nan\n", 1, "not a finite number");
+  expect_error("param,sigma_range_m,-0.1\n", 1, "(0, +inf)");
+  expect_error("param,particles,many\n", 1, "not an integer");
+  expect_error("param,map_full_policy,evict\n", 1, "drop | replace_tentative | replace_stale");
+  expect_error("param,sigma_range_m,0.02\nparam,sigma_range_m,0.03\n", 2,
+               "set twice (first at line 1)");
+  // Information that is not a setting is a meta record, free-form.
+  std::string err;
+  ReadStatus last;
+  const auto recs = read_all("meta,world,lab_hall\nmeta,seed,7\nmeta,seed,8\n", &err, &last);
+  REQUIRE(last == ReadStatus::kEnd);
+  CHECK(recs.size() == 3);
 }

@@ -16,7 +16,7 @@ TEST_CASE("a simulated run round-trips through the log") {
   sim::Simulator s(w, 4);
   std::ostringstream os;
   logio::LogWriter lw(&os);
-  lw.param("world", w.name);
+  lw.meta("world", w.name);
   for (const sim::Pole& p : w.poles) lw.landmark(p.id, p.centre.x_m, p.centre.y_m);
   estimator::ReflectorConfig rc;
   test::SimScanView masks;

@@ -7,7 +7,8 @@
 //   scan,t,0                           a scan with no poles (the empty-scan marker)
 //   truth,t,x_m,y_m,theta_rad          ground-truth pose
 //   landmark,id,x_m,y_m                ground-truth pole position
-//   param,name,value                   free-form key/value (world name, seed, ...)
+//   param,name,value                   a filter setting (docs/config.md); unknown names are errors
+//   meta,key,value                     information about the run (world name, seed, ...)
 // t is in seconds (>= 0) of one monotonic clock; the writer prints microseconds (6 decimals).
 //
 // Host tooling: allocation is fine here. Threading: one reader/writer per thread.
@@ -20,6 +21,7 @@
 #include <memory>
 #include <string>
 
+#include "estimator/config_table.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::logio {
@@ -28,7 +30,7 @@ namespace poleslam::logio {
 uint64_t seconds_to_us(double t_s);
 double us_to_seconds(uint64_t t_us);
 
-enum class RecordType : uint8_t { kOdom, kTwist, kScan, kTruth, kLandmark, kParam };
+enum class RecordType : uint8_t { kOdom, kTwist, kScan, kTruth, kLandmark, kParam, kMeta };
 
 struct OdomRecord {
   double t_s = 0.0;
@@ -57,9 +59,18 @@ struct LandmarkRecord {
   double y_m = 0.0;
 };
 
+/// A filter setting. The reader has checked the name against the settings table and the value
+/// against the setting's type and range: applying it cannot fail.
 struct ParamRecord {
   std::string name;
-  std::string value;  ///< everything after the second comma, verbatim
+  std::string value;  ///< everything after the second comma, blanks trimmed
+  const estimator::Setting* setting = nullptr;  ///< the table's row (static storage)
+};
+
+/// Information about the run that is not a setting (world, simulator seed, source, ...).
+struct MetaRecord {
+  std::string key;
+  std::string value;  ///< everything after the second comma, blanks trimmed
 };
 
 /// One typed record. Only the member named by `type` is meaningful.
@@ -71,6 +82,7 @@ struct Record {
   TruthRecord truth;
   LandmarkRecord landmark;
   ParamRecord param;
+  MetaRecord meta;
   double scan_t_s = 0.0;     ///< kScan: the scan's time
   estimator::Scan scan;      ///< kScan: stamp_us = seconds_to_us(scan_t_s)
   int32_t scan_dropped = 0;  ///< kScan: obs lines beyond kMaxObservations (dropped)
@@ -88,7 +100,10 @@ struct ReaderStats {
   int64_t records = 0;
   int64_t scans = 0;
   int64_t observations = 0;
-  int64_t dropped_observations = 0;
+  int64_t dropped_observations = 0;  ///< obs lines beyond kMaxObservations in a scan
+  int64_t overfull_scans = 0;        ///< scans that had such lines
+  int64_t params = 0;
+  int64_t metas = 0;
   int64_t comments = 0;
 };
 
@@ -126,7 +141,10 @@ class LogWriter {
   explicit LogWriter(std::ostream* out);
 
   void comment(const std::string& text);  ///< '# text' (newlines in text become spaces)
+  /// 'param,name,value': name must be a setting (docs/config.md) or readers refuse the log.
   void param(const std::string& name, const std::string& value);
+  /// 'meta,key,value' (commas in key become '_', newlines in value spaces).
+  void meta(const std::string& key, const std::string& value);
   void landmark(int32_t id, double x_m, double y_m);
   void odom(double t_s, double left_rad, double right_rad);
   void twist(double t_s, double v_mps, double omega_radps);

@@ -21,8 +21,25 @@ namespace poleslam::pipeline {
 struct RunnerCounters {
   int64_t scans = 0;
   int64_t motion_steps = 0;
-  int64_t rejected_inputs = 0;  ///< odometry/twist/scan the filter refused
-  double step_us_total = 0.0;   ///< wall time of motion+update for each scan
+  int64_t rejected_inputs = 0;       ///< odometry/twist/scan the filter refused
+  int64_t overfull_scans = 0;        ///< scans that came with more than kMaxObservations poles
+  int64_t dropped_observations = 0;  ///< the observations those scans lost
+  uint64_t first_overfull_us = 0;    ///< stamp of the first overfull scan (0: none)
+  double step_us_total = 0.0;        ///< wall time of motion+update for each scan
+};
+
+/// Reflector extraction's counters (estimator::ReflectorStats) summed over a run.
+struct ExtractionCounters {
+  int64_t scans = 0;
+  int64_t clusters = 0;
+  int64_t accepted = 0;  ///< observations produced (including those dropped for capacity)
+  int64_t rejected_width = 0;
+  int64_t rejected_narrow = 0;
+  int64_t rejected_edge = 0;
+  int64_t rejected_range = 0;
+  int64_t dropped_capacity = 0;
+  int64_t invalid_beams = 0;
+  void add(const estimator::ReflectorStats& s);
 };
 
 class SlamRunner {
@@ -32,8 +49,13 @@ class SlamRunner {
 
   void on_odom(uint64_t stamp_us, double left_rad, double right_rad);
   void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
-  /// Applies pending motion, then the scan. Records the estimate.
-  void on_scan(const estimator::Scan& scan);
+  /// Applies pending motion, then the scan. Records the estimate. `dropped_observations`: poles
+  /// the scan lost before it got here because it had more than kMaxObservations (a log
+  /// reader's Record::scan_dropped); counted in overfull_scans / dropped_observations.
+  void on_scan(const estimator::Scan& scan, int32_t dropped_observations = 0);
+  /// A scan that came out of reflector extraction: its counters are summed (extraction()), the
+  /// poles it dropped for capacity counted as above, then on_scan.
+  void on_extracted_scan(const estimator::Scan& scan, const estimator::ReflectorStats& stats);
   void on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad);
   /// Applies motion still pending at the end of the input.
   void finish();
@@ -41,6 +63,7 @@ class SlamRunner {
   const std::vector<eval::TimedPose>& estimates() const { return estimates_; }
   const std::vector<eval::TimedPose>& truths() const { return truths_; }
   const RunnerCounters& counters() const { return counters_; }
+  const ExtractionCounters& extraction() const { return extraction_; }
 
  private:
   void flush_motion(uint64_t until_us);
@@ -57,6 +80,7 @@ class SlamRunner {
   std::vector<eval::TimedPose> estimates_;
   std::vector<eval::TimedPose> truths_;
   RunnerCounters counters_;
+  ExtractionCounters extraction_;
 };
 
 /// Borrowed RawScanView of a driver's or the simulator's ScanFrame. `reflective` and `valid`
@@ -64,14 +88,14 @@ class SlamRunner {
 estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
                                uint8_t* valid);
 
-/// Applies a `param,name,value` of a log to the configuration. Known names: wheel_radius_m,
-/// track_width_m, sigma_range_m, sigma_bearing_rad, max_range_m, min_range_m, fov_rad,
-/// wheel_rel_sigma, wheel_abs_sigma_rad. @return true if the name was known and the value valid;
-/// false with *error for a known name with a bad value; unknown names return true, *known=false.
+/// Sets one filter setting by its name (docs/config.md, the table in estimator/config_table.hpp).
+/// @return true with *known = true if the name is a setting and the value valid; false with
+/// *error for a setting with a bad value; true with *known = false for a name that is no
+/// setting (the caller must treat that as an error: settings::apply does, with file and line).
 bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,
                  bool* known, std::string* error);
 
-/// Parses "thesis" / "fastslam1". @return false for anything else.
+/// Parses a word of the `mode` setting ("thesis", "fastslam1"). @return false for anything else.
 bool parse_mode(const std::string& text, estimator::Mode* mode);
 const char* mode_name(estimator::Mode mode);
 
