@@ -426,22 +426,25 @@ void LogWriter::comment(const std::string& text) {
   *out_ << "# " << t << '\n';
 }
 
-void LogWriter::param(const std::string& name, const std::string& value) {
-  std::string n = name, v = value;
-  for (char& c : n)
-    if (c == ',' || c == '\n' || c == '\r') c = '_';
-  for (char& c : v)
-    if (c == '\n' || c == '\r') c = ' ';
-  *out_ << "param," << n << ',' << v << '\n';
-}
-
-void LogWriter::meta(const std::string& key, const std::string& value) {
+namespace {
+/// 'kind,key,value': commas and newlines in the key become '_', newlines in the value spaces.
+void key_value(std::ostream* out, const char* kind, const std::string& key,
+               const std::string& value) {
   std::string k = key, v = value;
   for (char& c : k)
     if (c == ',' || c == '\n' || c == '\r') c = '_';
   for (char& c : v)
     if (c == '\n' || c == '\r') c = ' ';
-  *out_ << "meta," << k << ',' << v << '\n';
+  *out << kind << ',' << k << ',' << v << '\n';
+}
+}  // namespace
+
+void LogWriter::param(const std::string& name, const std::string& value) {
+  key_value(out_, "param", name, value);
+}
+
+void LogWriter::meta(const std::string& key, const std::string& value) {
+  key_value(out_, "meta", key, value);
 }
 
 void LogWriter::landmark(int32_t id, double x_m, double y_m) {
