@@ -108,8 +108,9 @@ struct FilterConfig {
   MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
 };
 
-/// Checks every field (finite, in range). @return kOk or kInvalidArgument with *why naming
-/// the offending field (a static string).
+/// Checks every setting against its range (the table in config_table.hpp) and the rules between
+/// settings (max_range_m > min_range_m, ...). @return kOk or kInvalidArgument with *why naming
+/// the offending setting (a static string; validate_settings() gives the range as well).
 Status validate(const FilterConfig& config, const char** why);
 
 }  // namespace poleslam::estimator
