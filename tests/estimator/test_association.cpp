@@ -107,6 +107,8 @@ TEST_CASE("a far observation starts a new landmark with covariance G R G^T") {
 
 TEST_CASE("an observation in the ambiguous band changes only the weight") {
   Fixture f;
+  f.cfg.fastslam.same_pole_m = 0.0f;  // the Mahalanobis gates alone
+  f.u = make_update_params(f.cfg);
   f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
   // Range off by ~3.4 sigma: d2 ~ 11.6, between gate 9.21 and new 13.8.
   Scan s;
@@ -116,6 +118,33 @@ TEST_CASE("an observation in the ambiguous band changes only the weight") {
   CHECK(f.p.n == 1);
   CHECK(f.p.seen[0] == 5);
   CHECK(f.p.log_w == doctest::Approx(f.cfg.fastslam.unmatched_log_likelihood));
+}
+
+TEST_CASE("within same_pole_m an observation is its landmark, whatever the configured noise") {
+  // The same 17 cm offset as the ambiguous band above (d2 ~ 11.6) and a noise configured ten
+  // times too low (d2 ~ 1160): with the floor the pole is matched and moves, never mapped twice.
+  for (const float scale : {1.0f, 0.1f}) {
+    Fixture f;
+    f.cfg.sensor.sigma_range_m *= scale;
+    f.cfg.sensor.sigma_bearing_rad *= scale;
+    f.u = make_update_params(f.cfg);
+    f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
+    Scan s;
+    s.count = 1;
+    s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
+    f.run(s);
+    CHECK(f.p.n == 1);
+    CHECK(f.p.seen[0] == 6);
+    CHECK(f.p.lx[0] > 4.0f);
+  }
+  // Beyond same_pole_m and beyond the new-landmark gate: a second pole.
+  Fixture f;
+  f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f, 0.6f);
+  f.run(s);
+  CHECK(f.p.n == 2);
 }
 
 TEST_CASE("known ids associate by id, whatever the distance") {
