@@ -1,6 +1,7 @@
 #include "estimator/particle_filter_cpu.hpp"
 
 #include <cmath>
+#include <limits>
 #include <new>
 
 #include "estimator/particle_steps.hpp"
@@ -25,7 +26,8 @@ struct ParticleFilterCpu::Block {
   float max_lw;
   int32_t argmax;
   double sum_w;
-  double sum_w2;
+  uint64_t sum_q;  ///< fixed-point weights (resample.hpp): exact in any order
+  U128 sum_q2;
   double sx, sy, st;
   double cxx, cxy, cxt, cyy, cyt, ctt;
 };
@@ -95,19 +97,19 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   params_ = make_update_params(config);
   const int32_t m = config.particles;
   block_count_ = (m + kBlock - 1) / kBlock;
-  tree_n2_ = next_pow2(m);
   // Value-initialised: unused landmark slots are zero, so particle bytes are reproducible.
   buf_a_.reset(new (std::nothrow) Particle[m]());
   copy_count_.reset(new (std::nothrow) int32_t[m]);
   copy_src_.reset(new (std::nothrow) int32_t[m]);
   copy_dst_.reset(new (std::nothrow) int32_t[m]);
+  ancestors_.reset(new (std::nothrow) int32_t[m]);
   weights_.reset(new (std::nothrow) double[m]);
+  fixed_.reset(new (std::nothrow) uint64_t[m]);
   indices_.reset(new (std::nothrow) int32_t[m]);
   pstats_.reset(new (std::nothrow) ParticleUpdateStats[m]);
   blocks_.reset(new (std::nothrow) Block[block_count_]);
-  tree_.reset(config.mode == Mode::kThesis ? new (std::nothrow) double[2 * tree_n2_ - 1] : nullptr);
-  if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !weights_ || !indices_ || !pstats_ ||
-      !blocks_ || (config.mode == Mode::kThesis && !tree_)) {
+  if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !ancestors_ || !weights_ || !fixed_ ||
+      !indices_ || !pstats_ || !blocks_) {
     return Status::kOutOfMemory;
   }
   if (!pool_.init(config.threads)) return Status::kBackendError;
@@ -134,6 +136,7 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
       particle_init(&particles_[i], start, config_.initial_sigma_xy_m,
                     config_.initial_sigma_theta_rad, key);
       weights_[i] = w0;
+      ancestors_[i] = i;
     }
   };
   pool_.for_ranges(m, body);
@@ -222,9 +225,10 @@ Status ParticleFilterCpu::update(const Scan& scan) {
       const int32_t lo = blk * kBlock;
       const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
       Block& bk = blocks_[blk];
-      bk.max_lw = particles_[lo].log_w;
+      // From -inf, so that a NaN log weight never becomes the maximum (its weight is then 0).
+      bk.max_lw = -std::numeric_limits<float>::infinity();
       bk.argmax = lo;
-      for (int32_t i = lo + 1; i < hi; ++i) {
+      for (int32_t i = lo; i < hi; ++i) {
         if (particles_[i].log_w > bk.max_lw) {
           bk.max_lw = particles_[i].log_w;
           bk.argmax = i;
@@ -242,52 +246,58 @@ Status ParticleFilterCpu::update(const Scan& scan) {
     }
   }
   if (!std::isfinite(max_lw)) {
-    // Cannot happen with finite inputs; if it does, restart the weights rather than spread NaN.
+    // Cannot happen with finite inputs (every log weight NaN or -inf, or one +inf); if it does,
+    // restart the weights rather than spread NaN.
     for (int32_t i = 0; i < m; ++i) particles_[i].log_w = 0.0f;
     max_lw = 0.0f;
     best = 0;
   }
+  const int32_t frac_bits = weight_fixed_bits(m);
   auto block_exp = [&](int32_t b, int32_t e) {
     for (int32_t blk = b; blk < e; ++blk) {
       const int32_t lo = blk * kBlock;
       const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
       double sum = 0.0;
+      uint64_t sum_q = 0;
+      U128 sum_q2{0, 0};
       for (int32_t i = lo; i < hi; ++i) {
         // Keep log weights relative to the best particle so they never drift out of range.
         particles_[i].log_w -= max_lw;
-        const double w = std::exp(static_cast<double>(particles_[i].log_w));
+        const double w = relative_weight(particles_[i].log_w);
+        const uint64_t q = weight_to_fixed(w, frac_bits);
         weights_[i] = w;
+        fixed_[i] = q;
         sum += w;
+        sum_q += q;
+        sum_q2 = u128_add(sum_q2, u128_mul(q, q));
       }
       blocks_[blk].sum_w = sum;
+      blocks_[blk].sum_q = sum_q;
+      blocks_[blk].sum_q2 = sum_q2;
     }
   };
   pool_.for_ranges(block_count_, block_exp);
   double total = 0.0;
-  for (int32_t blk = 0; blk < block_count_; ++blk) total += blocks_[blk].sum_w;
+  uint64_t total_q = 0;
+  U128 total_q2{0, 0};
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    total += blocks_[blk].sum_w;
+    total_q += blocks_[blk].sum_q;
+    total_q2 = u128_add(total_q2, blocks_[blk].sum_q2);
+  }
   const double inv_total = 1.0 / total;
   auto block_norm = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      double s2 = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        weights_[i] *= inv_total;
-        s2 += weights_[i] * weights_[i];
-      }
-      blocks_[blk].sum_w2 = s2;
-    }
+    for (int32_t i = b; i < e; ++i) weights_[i] *= inv_total;
   };
-  pool_.for_ranges(block_count_, block_norm);
-  double sum_w2 = 0.0;
-  for (int32_t blk = 0; blk < block_count_; ++blk) sum_w2 += blocks_[blk].sum_w2;
+  pool_.for_ranges(m, block_norm);
 
   for (int32_t i = 0; i < m; ++i) {
     stats_.map_full_drops += pstats_[i].map_full_drops;
     stats_.map_full_evictions += pstats_[i].map_full_evictions;
   }
   estimate_.stamp_us = scan.stamp_us;
-  estimate_.neff = 1.0 / sum_w2;
+  // From the exact fixed-point sums: the same Neff (and resampling decision) on every backend.
+  estimate_.neff = neff_from_fixed(total_q, total_q2);
   estimate_.best_particle = best;
   compute_estimate();
   estimate_dirty_ = false;
@@ -304,42 +314,34 @@ Status ParticleFilterCpu::update(const Scan& scan) {
 
 void ParticleFilterCpu::resample() {
   const int32_t m = config_.particles;
+  // Copies per particle from the fixed-point weights (resample.hpp: the same draws on every
+  // backend). fixed_ becomes the inclusive CDF.
+  uint64_t* cdf = fixed_.get();
+  const uint64_t total = fixed_cdf(cdf, m, cdf);
+  int32_t* count = copy_count_.get();
   if (config_.mode == Mode::kThesis) {
-    // Thesis section 3.5: M independent uniforms searched in the cumulative-weight tree.
-    build_sum_tree(weights_.get(), m, tree_n2_, tree_.get());
+    // Thesis section 3.5: M independent draws, each searched in the cumulative weights.
     auto body = [&](int32_t b, int32_t e) {
       for (int32_t i = b; i < e; ++i) {
         const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kResample};
         const r123::Philox4x32::ctr_type r = rng_block(key, 0);
-        int32_t idx = sum_tree_search(tree_.get(), tree_n2_, u64_to_unit(r.v[0], r.v[1]));
-        indices_[i] = idx < m ? idx : m - 1;
+        const uint64_t d = multinomial_draw(total, r.v[0], r.v[1]);
+        indices_[i] = cdf_search([cdf](int32_t s) { return cdf[s]; }, m, d);
       }
     };
     pool_.for_ranges(m, body);
-  }
-  // In place: a particle drawn at least once keeps its slot; its extra copies go to the slots of
-  // particles drawn zero times. Sources are never destinations, so the copies run in parallel,
-  // and only (M - distinct survivors) particles move instead of all M.
-  int32_t* count = copy_count_.get();
-  if (config_.mode == Mode::kThesis) {
     for (int32_t i = 0; i < m; ++i) count[i] = 0;
     for (int32_t i = 0; i < m; ++i) count[indices_[i]]++;
   } else {
     const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
     const r123::Philox4x32::ctr_type r = rng_block(key, 0);
-    resample_systematic_counts(weights_.get(), m, u64_to_unit(r.v[0], r.v[1]), count);
+    systematic_counts(cdf, m, systematic_grid(total, m, r.v[0], r.v[1]), count);
   }
-  int32_t copies = 0;
-  int32_t hole = 0;
-  for (int32_t src = 0; src < m; ++src) {
-    for (int32_t c = 1; c < count[src]; ++c) {
-      while (count[hole] != 0) ++hole;  // terminates: #holes == #extra copies
-      copy_dst_[copies] = hole;
-      copy_src_[copies] = src;
-      ++copies;
-      ++hole;
-    }
-  }
+  // In place: a particle drawn at least once keeps its slot; its extra copies go to the slots of
+  // particles drawn zero times. Sources are never destinations, so the copies run in parallel,
+  // and only (M - distinct survivors) particles move instead of all M.
+  const int32_t copies =
+      resample_copy_plan(count, m, copy_src_.get(), copy_dst_.get(), ancestors_.get());
   const double w0 = 1.0 / m;
   auto copy = [&](int32_t b, int32_t e) {
     for (int32_t i = b; i < e; ++i) particles_[copy_dst_[i]] = particles_[copy_src_[i]];

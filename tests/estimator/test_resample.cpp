@@ -1,78 +1,137 @@
-// Resampling: unbiasedness (statistical, fixed seeds), the thesis tree, Neff.
+// Resampling on fixed-point weights: the integer helpers, Neff, the systematic and multinomial
+// draws (exactness, unbiasedness with fixed seeds), the thesis's Table 3.1 and the in-place copy
+// plan.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "estimator/capacity.hpp"
 #include "estimator/resample.hpp"
 #include "estimator/rng.hpp"
 
 using namespace poleslam::estimator;
 
-TEST_CASE("Neff from log weights") {
-  std::vector<double> w(8);
-  std::vector<float> equal(8, -3.0f);
-  CHECK(normalize_log_weights(equal.data(), 8, w.data()) == doctest::Approx(8.0));
-  std::vector<float> one_hot(8, -1000.0f);
-  one_hot[3] = 0.0f;
-  CHECK(normalize_log_weights(one_hot.data(), 8, w.data()) == doctest::Approx(1.0));
-  CHECK(w[3] == doctest::Approx(1.0));
-  // w proportional to 1, 1, 2: normalised .25 .25 .5 -> Neff = 1 / (1/16 + 1/16 + 1/4) = 8/3
-  std::vector<float> lw = {0.0f, 0.0f, std::log(2.0f)};
-  CHECK(normalize_log_weights(lw.data(), 3, w.data()) == doctest::Approx(8.0 / 3.0).epsilon(1e-6));
-  // Huge log weights do not overflow (max is subtracted first).
-  std::vector<float> big = {80000.0f, 80000.0f};
-  CHECK(normalize_log_weights(big.data(), 2, w.data()) == doctest::Approx(2.0));
-}
+namespace {
 
-TEST_CASE("systematic resampling copies each particle floor or ceil of M w times") {
-  const std::vector<double> w = {0.1, 0.35, 0.05, 0.3, 0.2};
-  const int32_t m = 5;
-  std::vector<int32_t> idx(m);
-  for (int trial = 0; trial < 200; ++trial) {
-    const RngKey key{11, static_cast<uint64_t>(trial), 0, RngStream::kResample};
-    const auto r = rng_block(key, 0);
-    resample_systematic(w.data(), m, u64_to_unit(r.v[0], r.v[1]), idx.data());
-    std::vector<int> count(m, 0);
-    for (int i = 0; i < m; ++i) {
-      count[idx[i]]++;
-      if (i > 0) CHECK(idx[i] >= idx[i - 1]);
-    }
-    for (int i = 0; i < m; ++i) {
-      CHECK(count[i] >= static_cast<int>(std::floor(m * w[i])));
-      CHECK(count[i] <= static_cast<int>(std::ceil(m * w[i])));
-    }
-  }
-}
-
-TEST_CASE("systematic counts are exactly the histogram of the systematic indices") {
-  // Weights with zeros, a dominant particle, ties and round-off in the running sum; positions
-  // from many u0 including the ends of [0, 1).
+/// A fixed sequence of 64-bit values (LCG): test inputs, not filter draws.
+struct Lcg {
   uint64_t z = 12345;
-  auto next = [&z]() {
+  uint64_t next() {
     z = z * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(z >> 11) * (1.0 / 9007199254740992.0);
+    return z;
+  }
+  double unit() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+};
+
+std::vector<uint64_t> fixed_weights(const std::vector<double>& w) {
+  const int32_t bits = weight_fixed_bits(static_cast<int32_t>(w.size()));
+  const double max = *std::max_element(w.begin(), w.end());
+  std::vector<uint64_t> q;
+  for (double x : w) q.push_back(weight_to_fixed(x / max, bits));
+  return q;
+}
+
+/// Systematic counts of q for the random words (hi, lo), and the CDF.
+std::vector<int32_t> systematic(const std::vector<uint64_t>& q, uint32_t hi, uint32_t lo,
+                                std::vector<uint64_t>* cdf_out = nullptr) {
+  const int32_t m = static_cast<int32_t>(q.size());
+  std::vector<uint64_t> cdf(q.size());
+  const uint64_t total = fixed_cdf(q.data(), m, cdf.data());
+  std::vector<int32_t> count(q.size());
+  systematic_counts(cdf.data(), m, systematic_grid(total, m, hi, lo), count.data());
+  if (cdf_out) *cdf_out = cdf;
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("128-bit products and sums are exact") {
+  Lcg g;
+  for (int i = 0; i < 100000; ++i) {
+    const uint64_t a = g.next() >> (i % 40);
+    const uint64_t b = g.next() >> (i % 23);
+    __extension__ typedef unsigned __int128 u128;
+    const u128 ref = static_cast<u128>(a) * b;
+    const U128 p = u128_mul(a, b);
+    REQUIRE(p.lo == static_cast<uint64_t>(ref));
+    REQUIRE(p.hi == static_cast<uint64_t>(ref >> 64));
+    const U128 s = u128_add(p, U128{0, ~uint64_t{0}});
+    const u128 rs = ref + ~uint64_t{0};
+    REQUIRE(s.lo == static_cast<uint64_t>(rs));
+    REQUIRE(s.hi == static_cast<uint64_t>(rs >> 64));
+  }
+  CHECK(mulhi_u64(~uint64_t{0}, ~uint64_t{0}) == ~uint64_t{0} - 1);
+}
+
+TEST_CASE("fixed-point weights: scale, clamps, Neff") {
+  CHECK(weight_fixed_bits(1) == 62);
+  CHECK(weight_fixed_bits(1024) == 52);
+  CHECK(weight_fixed_bits(1025) == 51);
+  CHECK(weight_fixed_bits(kMaxParticles) == 40);
+  CHECK(weight_to_fixed(1.0, 52) == (uint64_t{1} << 52));
+  CHECK(weight_to_fixed(0.5, 52) == (uint64_t{1} << 51));
+  CHECK(weight_to_fixed(2.0, 52) == (uint64_t{1} << 52));
+  CHECK(weight_to_fixed(std::nan(""), 52) == 0u);
+  CHECK(weight_to_fixed(-1.0, 52) == 0u);
+  CHECK(weight_to_fixed(1e-17, 52) == 0u);
+  CHECK(relative_weight(0.0f) == 1.0);
+  CHECK(relative_weight(std::nanf("")) == 0.0);
+  CHECK(relative_weight(-1000.0f) == 0.0);
+  // Neff: equal weights -> m; one dominant -> 1; w proportional to 1, 1, 2 -> 8/3.
+  auto neff = [](const std::vector<double>& w) {
+    const std::vector<uint64_t> q = fixed_weights(w);
+    uint64_t t = 0;
+    U128 s2{0, 0};
+    for (uint64_t x : q) {
+      t += x;
+      s2 = u128_add(s2, u128_mul(x, x));
+    }
+    return neff_from_fixed(t, s2);
   };
+  CHECK(neff(std::vector<double>(8, 0.3)) == doctest::Approx(8.0));
+  std::vector<double> one_hot(8, 1e-30);
+  one_hot[3] = 1.0;
+  CHECK(neff(one_hot) == doctest::Approx(1.0));
+  CHECK(neff({1.0, 1.0, 2.0}) == doctest::Approx(8.0 / 3.0).epsilon(1e-12));
+  CHECK(neff_from_fixed(0, U128{0, 0}) == 0.0);
+}
+
+TEST_CASE("systematic: counts are the positions' histogram and floor or ceil of M w") {
+  // Weights with zeros, a dominant particle and ties; many random words including the extremes.
+  Lcg g;
   for (int32_t m : {1, 2, 3, 7, 64, 1000, 1024}) {
-    std::vector<double> w(m);
-    std::vector<int32_t> idx(m);
-    std::vector<int32_t> count(m);
-    for (int trial = 0; trial < 300; ++trial) {
-      double sum = 0.0;
-      for (int32_t i = 0; i < m; ++i) {
-        const double u = next();
-        w[i] = trial % 5 == 0 ? 1.0 : (u < 0.3 ? 0.0 : (u < 0.31 ? 1e3 : u));
-        sum += w[i];
+    for (int trial = 0; trial < 200; ++trial) {
+      std::vector<double> w(static_cast<size_t>(m));
+      for (double& x : w) {
+        const double u = g.unit();
+        x = trial % 5 == 0 ? 1.0 : (u < 0.3 ? 0.0 : (u < 0.31 ? 1e3 : u));
       }
-      if (sum == 0.0) w[0] = sum = 1.0;
-      for (double& x : w) x /= sum;
-      const double u0 = trial == 0 ? 0.0 : (trial == 1 ? 1.0 - 1e-16 : next());
-      resample_systematic(w.data(), m, u0, idx.data());
-      resample_systematic_counts(w.data(), m, u0, count.data());
-      std::vector<int32_t> hist(m, 0);
-      for (int32_t i = 0; i < m; ++i) hist[idx[i]]++;
+      w[0] = std::max(w[0], 1e-3);
+      const std::vector<uint64_t> q = fixed_weights(w);
+      const uint32_t hi = trial == 0 ? 0u : (trial == 1 ? ~0u : static_cast<uint32_t>(g.next()));
+      const uint32_t lo = trial == 1 ? ~0u : static_cast<uint32_t>(g.next());
+      std::vector<uint64_t> cdf;
+      const std::vector<int32_t> count = systematic(q, hi, lo, &cdf);
+      const uint64_t total = cdf.back();
+      const SystematicGrid grid = systematic_grid(total, m, hi, lo);
+      // Brute force: every position searched in the CDF.
+      std::vector<int32_t> hist(static_cast<size_t>(m), 0);
+      for (int32_t k = 0; k < m; ++k) {
+        const uint64_t p = systematic_position(grid, k);
+        REQUIRE(p < total);
+        if (k > 0) REQUIRE(p >= systematic_position(grid, k - 1));
+        hist[static_cast<size_t>(cdf_search([&](int32_t s) { return cdf[s]; }, m, p))]++;
+      }
       INFO("m " << m << " trial " << trial);
       REQUIRE(hist == count);
+      for (int32_t s = 0; s < m; ++s) {
+        const double mw = m * static_cast<double>(q[s]) / static_cast<double>(total);
+        REQUIRE(count[s] >= static_cast<int32_t>(std::floor(mw - 1e-9)));
+        REQUIRE(count[s] <= static_cast<int32_t>(std::ceil(mw + 1e-9)));
+        if (q[s] == 0) REQUIRE(count[s] == 0);
+      }
     }
   }
 }
@@ -80,71 +139,111 @@ TEST_CASE("systematic counts are exactly the histogram of the systematic indices
 TEST_CASE("systematic resampling is unbiased: mean copies = M w (fixed seed)") {
   const int32_t m = 64;
   std::vector<double> w(m);
-  double sum = 0.0;
-  for (int i = 0; i < m; ++i) sum += (w[i] = 1.0 + (i % 7) * (i % 3));
-  for (double& x : w) x /= sum;
+  for (int i = 0; i < m; ++i) w[i] = 1.0 + (i % 7) * (i % 3);
+  const std::vector<uint64_t> q = fixed_weights(w);
+  uint64_t total = 0;
+  for (uint64_t x : q) total += x;
   std::vector<double> mean(m, 0.0);
-  std::vector<int32_t> idx(m);
   const int trials = 4000;
   for (int t = 0; t < trials; ++t) {
     const auto r = rng_block(RngKey{5, static_cast<uint64_t>(t), 0, RngStream::kResample}, 0);
-    resample_systematic(w.data(), m, u64_to_unit(r.v[0], r.v[1]), idx.data());
-    for (int i = 0; i < m; ++i) mean[idx[i]] += 1.0 / trials;
+    const std::vector<int32_t> count = systematic(q, r.v[0], r.v[1]);
+    for (int i = 0; i < m; ++i) mean[i] += count[i] / static_cast<double>(trials);
   }
   for (int i = 0; i < m; ++i) {
     // Per trial the count is floor or ceil of M w: Bernoulli spread <= 0.5, so 4000 trials give
     // a standard error <= 0.008; 0.05 is > 6 sigma.
-    CHECK(std::fabs(mean[i] - m * w[i]) < 0.05);
+    CHECK(std::fabs(mean[i] - m * static_cast<double>(q[i]) / static_cast<double>(total)) < 0.05);
   }
 }
 
-TEST_CASE("thesis sum tree reproduces the thesis's Table 3.1") {
-  const double w[4] = {0.15, 0.5, 0.1, 0.25};
-  double tree[7];
-  build_sum_tree(w, 4, 4, tree);
-  // Figure 3.3b: 1 0.65 0.35 0.15 0.5 0.1 0.25
-  CHECK(tree[0] == doctest::Approx(1.0));
-  CHECK(tree[1] == doctest::Approx(0.65));
-  CHECK(tree[2] == doctest::Approx(0.35));
-  CHECK(tree[3] == doctest::Approx(0.15));
+TEST_CASE("multinomial draws reproduce the thesis's Table 3.1") {
+  const std::vector<double> w = {0.15, 0.5, 0.1, 0.25};
+  const std::vector<uint64_t> q = fixed_weights(w);
+  std::vector<uint64_t> cdf(4);
+  const uint64_t total = fixed_cdf(q.data(), 4, cdf.data());
   // Table 3.1: random numbers 0.325 0.901 0.546 0.118 select particles 2 4 2 1 (1-based).
-  CHECK(sum_tree_search(tree, 4, 0.325) == 1);
-  CHECK(sum_tree_search(tree, 4, 0.901) == 3);
-  CHECK(sum_tree_search(tree, 4, 0.546) == 1);
-  CHECK(sum_tree_search(tree, 4, 0.118) == 0);
-}
-
-TEST_CASE("tree search never picks zero-weight padding or zero-weight particles") {
-  const double w[5] = {0.2, 0.0, 0.3, 0.5, 0.0};
-  double tree[15];
-  build_sum_tree(w, 5, 8, tree);
-  for (int i = 0; i < 1000; ++i) {
-    const int32_t k = sum_tree_search(tree, 8, (i + 0.5) / 1000.0);
-    CHECK(k >= 0);
-    CHECK(k < 5);
-    CHECK(w[k] > 0.0);
+  const double u[4] = {0.325, 0.901, 0.546, 0.118};
+  const int32_t expect[4] = {1, 3, 1, 0};
+  for (int i = 0; i < 4; ++i) {
+    const uint64_t d = static_cast<uint64_t>(u[i] * static_cast<double>(total));
+    CHECK(cdf_search([&](int32_t s) { return cdf[s]; }, 4, d) == expect[i]);
   }
-  CHECK(sum_tree_search(tree, 8, 0.999999999) == 3);
+  // The draw maps 64 random bits onto [0, Q).
+  CHECK(multinomial_draw(total, 0u, 0u) == 0u);
+  CHECK(multinomial_draw(total, ~0u, ~0u) == total - 1);
+  CHECK(multinomial_draw(total, 0x80000000u, 0u) == total / 2);
 }
 
-TEST_CASE("multinomial tree resampling frequencies pass a chi-square test (fixed seed)") {
-  const int32_t n = 6;
-  const double w[n] = {0.05, 0.1, 0.15, 0.2, 0.2, 0.3};
-  const int32_t n2 = next_pow2(n);
-  std::vector<double> tree(2 * n2 - 1);
-  build_sum_tree(w, n, n2, tree.data());
-  std::vector<int> count(n, 0);
+TEST_CASE("multinomial frequencies pass a chi-square test; zero weights are never drawn") {
+  const std::vector<double> w = {0.05, 0.0, 0.1, 0.15, 0.2, 0.2, 0.3, 0.0};
+  const int32_t n = static_cast<int32_t>(w.size());
+  const std::vector<uint64_t> q = fixed_weights(w);
+  std::vector<uint64_t> cdf(q.size());
+  const uint64_t total = fixed_cdf(q.data(), n, cdf.data());
+  std::vector<int> count(q.size(), 0);
   const int draws = 60000;
   for (int i = 0; i < draws; ++i) {
     const auto r = rng_block(RngKey{3, 9, static_cast<uint32_t>(i), RngStream::kResample}, 0);
-    count[sum_tree_search(tree.data(), n2, u64_to_unit(r.v[0], r.v[1]))]++;
+    count[cdf_search([&](int32_t s) { return cdf[s]; }, n,
+                     multinomial_draw(total, r.v[0], r.v[1]))]++;
   }
   double chi2 = 0.0;
   for (int i = 0; i < n; ++i) {
+    if (w[i] == 0.0) {
+      CHECK(count[i] == 0);
+      continue;
+    }
     const double e = draws * w[i];
     chi2 += (count[i] - e) * (count[i] - e) / e;
   }
   CHECK(chi2 < 20.5);  // chi2(5) at p = 0.001
+}
+
+TEST_CASE("copy plan: survivors keep their slot, extra copies fill the holes in order") {
+  const std::vector<int32_t> count = {0, 3, 1, 0, 0, 2, 1, 1};  // sums to 8, holes 0, 3, 4
+  std::vector<int32_t> src(8), dst(8), anc(8);
+  const int32_t n = resample_copy_plan(count.data(), 8, src.data(), dst.data(), anc.data());
+  REQUIRE(n == 3);
+  // Extra copies in source order (1, 1, 5) into the holes in slot order (0, 3, 4).
+  CHECK(src[0] == 1);
+  CHECK(dst[0] == 0);
+  CHECK(src[1] == 1);
+  CHECK(dst[1] == 3);
+  CHECK(src[2] == 5);
+  CHECK(dst[2] == 4);
+  CHECK(anc == std::vector<int32_t>{1, 1, 2, 1, 5, 5, 6, 7});
+}
+
+TEST_CASE("copy plan of random counts: ancestors' histogram is the counts, sources never move") {
+  Lcg g;
+  for (int trial = 0; trial < 500; ++trial) {
+    const int32_t m = 1 + static_cast<int32_t>(g.next() % 300);
+    std::vector<int32_t> count(static_cast<size_t>(m), 0);
+    for (int32_t k = 0; k < m; ++k) {
+      // Draws concentrated on a few particles in some trials, spread in others.
+      const uint64_t r = g.next();
+      count[static_cast<size_t>(trial % 3 == 0 ? (r >> 33) % 3 : (r >> 33) % m)]++;
+    }
+    std::vector<int32_t> src(static_cast<size_t>(m)), dst(static_cast<size_t>(m));
+    std::vector<int32_t> anc(static_cast<size_t>(m));
+    const int32_t n = resample_copy_plan(count.data(), m, src.data(), dst.data(), anc.data());
+    std::vector<int32_t> hist(static_cast<size_t>(m), 0);
+    int32_t holes = 0;
+    for (int32_t i = 0; i < m; ++i) {
+      hist[static_cast<size_t>(anc[i])]++;
+      if (count[i] > 0) REQUIRE(anc[i] == i);
+      holes += count[i] == 0 ? 1 : 0;
+    }
+    REQUIRE(hist == count);
+    REQUIRE(n == holes);
+    for (int32_t c = 0; c < n; ++c) {
+      REQUIRE(count[dst[c]] == 0);
+      REQUIRE(count[src[c]] > 1);
+      if (c > 0) REQUIRE(dst[c] > dst[c - 1]);
+      if (c > 0) REQUIRE(src[c] >= src[c - 1]);
+    }
+  }
 }
 
 TEST_CASE("uniforms from Philox are in range and keyed") {

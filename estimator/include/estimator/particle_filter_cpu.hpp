@@ -52,6 +52,9 @@ class ParticleFilterCpu final : public Filter {
   /// Read access for tests and diagnostics (valid after init).
   const Particle* particles() const { return particles_; }
   const double* weights() const { return weights_.get(); }
+  /// Source slot of every particle at the latest resampling (itself for a particle that kept its
+  /// slot); the identity before the first.
+  const int32_t* ancestors() const { return ancestors_.get(); }
   int32_t particle_count() const { return config_.particles; }
 
  private:
@@ -81,14 +84,14 @@ class ParticleFilterCpu final : public Filter {
   std::unique_ptr<int32_t[]> copy_count_;  ///< resampling: draws per particle
   std::unique_ptr<int32_t[]> copy_src_;    ///< resampling: (source, destination) of each copy
   std::unique_ptr<int32_t[]> copy_dst_;
+  std::unique_ptr<int32_t[]> ancestors_;
   bool estimate_dirty_ = false;
   std::unique_ptr<double[]> weights_;
+  std::unique_ptr<uint64_t[]> fixed_;  ///< fixed-point weights, then their CDF (resample.hpp)
   std::unique_ptr<int32_t[]> indices_;
-  std::unique_ptr<double[]> tree_;
   std::unique_ptr<ParticleUpdateStats[]> pstats_;
   std::unique_ptr<Block[]> blocks_;
   int32_t block_count_ = 0;
-  int32_t tree_n2_ = 0;
   ScanContext scan_{};
   WorkerPool pool_;
   Estimate estimate_{};

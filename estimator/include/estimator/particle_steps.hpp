@@ -8,6 +8,7 @@
 
 #include "estimator/angle.hpp"
 #include "estimator/config.hpp"
+#include "estimator/fast_math.hpp"
 #include "estimator/hd.hpp"
 #include "estimator/landmark_ekf.hpp"
 #include "estimator/landmark_mask.hpp"
@@ -216,7 +217,7 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float s
   float nb;
   int32_t small;
   if (kExact) {
-    nb = atan2f(cross, dot);
+    nb = ps_atan2(cross, dot);
     small = 1;
   } else {
     const float tn = cross / dot;
@@ -480,7 +481,7 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   if (matches > 0) {
     // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
     log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -
-             0.5f * static_cast<float>(log(det_prod));
+             0.5f * static_cast<float>(ps_log_d(det_prod));
   }
 
   // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
@@ -628,7 +629,7 @@ PS_HD_INLINE void thesis_update_oriented(Particle* p, float c_robot, float s_rob
       const float inv_rb = 1.0f / (zr * sc.range_m[j]);
       float ni = (lrx * sc.cx_m[j] + lry * sc.cy_m[j]) * inv_rb;
       ni = ni > 1.0f ? 1.0f : (ni < -1.0f ? -1.0f : ni);
-      const float da = acosf(ni) / sa;
+      const float da = ps_acos(ni) / sa;
       const float dr = (zr - sc.range_m[j]) / sr;
       log_w += -0.5f * (da * da + dr * dr) - log_norm;
     }
