@@ -2,16 +2,16 @@
 //
 // Kernels per step (docs/cuda_backend.md):
 //   predict: k_predict (motion + estimate, one launch)
-//   update:  k_update (association/EKF/weight + max) -> k_weights (exp, Neff, estimate, map,
-//            resampling decision) -> k_cdf | k_tree -> k_search_* -> k_gather (the last three
-//            return at once unless the device decided to resample) -> one D2H copy.
+//   update:  k_update (association/EKF/weight + max) -> k_weights (exp, fixed-point weights and
+//            their CDF, Neff, estimate, map, resampling decision) -> [k_draws (thesis)] ->
+//            k_counts -> k_fill (the last three return at once unless the device decided to
+//            resample) -> one D2H copy.
 #include <cuda_runtime.h>
 
 #include <climits>
 #include <cstddef>
 
 #include "estimator/particle_steps.hpp"
-#include "estimator/resample.hpp"
 #include "filter_kernels.hpp"
 
 namespace poleslam::cuda_backend {
@@ -173,6 +173,7 @@ __global__ void __launch_bounds__(kThreads)
     estimator::particle_init(p, start, sigma_xy, sigma_th,
                              RngKey{seed, 0, static_cast<uint32_t>(i), RngStream::kInit});
     b.e[i] = 1.0;
+    b.ancestor[i] = i;
     accumulate(v, w0, p->pose, ref);
   }
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
@@ -229,19 +230,18 @@ __global__ void __launch_bounds__(kThreads)
 struct MaxItem {
   float v;
   int32_t idx;
-  int32_t nonfinite;
-  int32_t valid;
   uint32_t drops;
   uint32_t evictions;
 };
 
-/// Max log weight, lowest index on ties: commutative and associative, so the result equals the
-/// CPU backend's first-maximum scan for any combining order.
+constexpr MaxItem kNoMax{-INFINITY, INT_MAX, 0u, 0u};
+
+/// Max log weight, lowest index on ties; a NaN never wins (the CPU backend's scan from -inf with
+/// strict comparisons). Commutative and associative, so any combining order gives the CPU's
+/// result.
 __device__ __forceinline__ MaxItem combine(const MaxItem& a, const MaxItem& b) {
-  const bool take_b = b.valid && (!a.valid || b.v > a.v || (b.v == a.v && b.idx < a.idx));
+  const bool take_b = b.v > a.v || (b.v == a.v && b.idx < a.idx);
   MaxItem r = take_b ? b : a;
-  r.valid = a.valid | b.valid;
-  r.nonfinite = a.nonfinite | b.nonfinite;
   r.drops = a.drops + b.drops;
   r.evictions = a.evictions + b.evictions;
   return r;
@@ -251,8 +251,6 @@ __device__ __forceinline__ MaxItem shfl_down(const MaxItem& x, int off) {
   MaxItem r;
   r.v = __shfl_down_sync(kFull, x.v, off);
   r.idx = __shfl_down_sync(kFull, x.idx, off);
-  r.nonfinite = __shfl_down_sync(kFull, x.nonfinite, off);
-  r.valid = __shfl_down_sync(kFull, x.valid, off);
   r.drops = __shfl_down_sync(kFull, x.drops, off);
   r.evictions = __shfl_down_sync(kFull, x.evictions, off);
   return r;
@@ -267,7 +265,7 @@ __device__ MaxItem block_max(MaxItem x) {
   __syncthreads();
   if (warp == 0) {
     const int nw = static_cast<int>(blockDim.x >> 5);
-    x = lane < nw ? sh[lane] : MaxItem{0.0f, INT_MAX, 0, 0, 0u, 0u};
+    x = lane < nw ? sh[lane] : kNoMax;
     for (int off = 16; off > 0; off >>= 1) x = combine(x, shfl_down(x, off));
   }
   __syncthreads();
@@ -295,7 +293,7 @@ __global__ void __launch_bounds__(kThreads)
     __syncthreads();
     p = reinterpret_cast<Particle*>(stage) + threadIdx.x;
   }
-  MaxItem it{0.0f, INT_MAX, 0, 0, 0u, 0u};
+  MaxItem it = kNoMax;
   if (i < b.m) {
     estimator::ParticleUpdateStats ps{0, 0};
     if (kMode == Mode::kThesis) {
@@ -303,8 +301,7 @@ __global__ void __launch_bounds__(kThreads)
     } else {
       estimator::fastslam1_update_particle(p, sc, u, &ps);
     }
-    const float lw = p->log_w;
-    it = MaxItem{lw, i, isfinite(lw) ? 0 : 1, 1, ps.map_full_drops, ps.map_full_evictions};
+    it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions};
   }
   if (kStaged) {
     __syncthreads();
@@ -313,23 +310,22 @@ __global__ void __launch_bounds__(kThreads)
     }
   }
   it = block_max(it);
-  if (threadIdx.x == 0) {
-    b.maxp[blockIdx.x] = MaxPartial{it.v, it.idx, it.nonfinite, it.valid, it.drops, it.evictions};
-  }
+  if (threadIdx.x == 0) b.maxp[blockIdx.x] = MaxPartial{it.v, it.idx, it.drops, it.evictions};
   unsigned int* ticket = &b.state->tickets[kTicketUpdate];
   if (!last_block_done(ticket)) return;
-  MaxItem acc{0.0f, INT_MAX, 0, 0, 0u, 0u};
+  MaxItem acc = kNoMax;
   for (unsigned int k = threadIdx.x; k < gridDim.x; k += blockDim.x) {
     const MaxPartial* q = &b.maxp[k];
-    const MaxItem x{__ldcg(&q->max_lw), __ldcg(&q->argmax), __ldcg(&q->nonfinite),
-                    __ldcg(&q->valid),  __ldcg(&q->drops),  __ldcg(&q->evictions)};
+    const MaxItem x{__ldcg(&q->max_lw), __ldcg(&q->argmax), __ldcg(&q->drops),
+                    __ldcg(&q->evictions)};
     acc = combine(acc, x);
   }
   acc = block_max(acc);
   if (threadIdx.x == 0) {
     *ticket = 0u;
-    // Non-finite log weight: the CPU backend restarts the weights (max 0, best 0).
-    const bool bad = acc.nonfinite != 0 || !isfinite(acc.v);
+    // Every log weight NaN or -inf, or one +inf: the CPU backend restarts the weights (all log
+    // weights 0, max 0, best 0).
+    const bool bad = !isfinite(acc.v);
     b.state->nonfinite = bad ? 1 : 0;
     b.state->max_lw = bad ? 0.0f : acc.v;
     b.state->best = bad ? 0 : acc.idx;
@@ -338,204 +334,278 @@ __global__ void __launch_bounds__(kThreads)
   }
 }
 
-__global__ void __launch_bounds__(kThreads)
-    k_weights(DeviceBuffers b, double resample_ratio, int32_t confirm_seen) {
-  const bool restart = b.state->nonfinite != 0;
-  const float max_lw = b.state->max_lw;
-  const int32_t best = b.state->best;
-  const Pose2 ref = b.cur[best].pose;  // poses do not change in this kernel
-  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
-  double v[12] = {};
-  if (i < b.m) {
-    Particle* p = &b.cur[i];
-    // Log weights stay relative to the best particle so they never drift out of range.
-    const float lw = (restart ? 0.0f : p->log_w) - max_lw;
-    p->log_w = lw;
-    const double e = exp(static_cast<double>(lw));
-    b.e[i] = e;
-    accumulate(v, e, p->pose, ref);
-  }
-  if (!reduce_moments(v, b.moments, &b.state->tickets[kTicketWeights])) return;
-  const double s = 1.0 / v[kW];
-  const double neff = 1.0 / (v[kW2] * s * s);
-  StepOut* out = b.out;
-  finalize_pose(v, s, ref, out);
-  out->neff = neff;
-  out->best = best;
-  out->new_best = b.m;
-  out->nonfinite = restart ? 1 : 0;
-  const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
-  out->resampled = rs;
-  // The best particle's confirmed landmarks are the published map.
-  out->landmark_count = estimator::particle_confirmed_map(b.cur[best], confirm_seen, out->map);
-  b.state->scale = s;
-  b.state->best_pose = ref;
-  b.state->resample = rs;
-}
-
 // ---------------------------------------------------------------------------------------------
-// Resampling (every kernel returns at once unless k_weights decided to resample)
+// Integer scans and sums (exact, so any order gives the same result)
 // ---------------------------------------------------------------------------------------------
 
-/// Inclusive scan over a block of 1024 threads in a fixed order (warp shuffles, then the
-/// warp totals by warp 0).
-__device__ double block_inclusive_scan(double x, double* warp_tot) {
+/// Inclusive scan over the block (blockDim.x a multiple of 32, at most 1024); *total (if set)
+/// receives the block's total in every thread.
+__device__ uint64_t block_inclusive_scan(uint64_t x, uint64_t* warp_tot, uint64_t* total) {
   const int lane = threadIdx.x & 31;
   const int warp = threadIdx.x >> 5;
+  const int nw = static_cast<int>(blockDim.x >> 5);
   for (int off = 1; off < 32; off <<= 1) {
-    const double y = __shfl_up_sync(kFull, x, off);
+    const uint64_t y = __shfl_up_sync(kFull, x, off);
     if (lane >= off) x += y;
   }
   if (lane == 31) warp_tot[warp] = x;
   __syncthreads();
   if (warp == 0) {
-    const int nw = static_cast<int>(blockDim.x >> 5);
-    double t = lane < nw ? warp_tot[lane] : 0.0;
+    uint64_t t = lane < nw ? warp_tot[lane] : 0u;
     for (int off = 1; off < 32; off <<= 1) {
-      const double y = __shfl_up_sync(kFull, t, off);
+      const uint64_t y = __shfl_up_sync(kFull, t, off);
       if (lane >= off) t += y;
     }
     warp_tot[lane] = t;  // inclusive scan of the warp totals
   }
   __syncthreads();
   if (warp > 0) x += warp_tot[warp - 1];
+  if (total != nullptr) *total = warp_tot[nw - 1];
   __syncthreads();  // warp_tot may be reused
   return x;
 }
 
-/// Systematic resampling, part 1: the CDF of the normalised weights as per-block inclusive
-/// scans plus an exclusive scan of the block totals (computed by the last block).
-__global__ void __launch_bounds__(kScanBlock) k_cdf(DeviceBuffers b) {
-  if (!b.state->resample) return;
-  __shared__ double warp_tot[32];
-  __shared__ double incl_sh[kScanBlock];
-  __shared__ double carry;
-  const double s = b.state->scale;
-  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
-  const double w = i < b.m ? b.e[i] * s : 0.0;
-  const double c = block_inclusive_scan(w, warp_tot);
-  if (i < b.m) b.cdf[i] = c;
-  if (threadIdx.x == blockDim.x - 1) {
-    b.block_off[blockIdx.x] = c;  // the block total, turned into an offset by the last block
-    __threadfence();              // visible device-wide before thread 0 takes the ticket
-  }
-  __syncthreads();
-  unsigned int* ticket = &b.state->tickets[kTicketResample];
-  if (!last_block_done(ticket)) return;
-  // Totals -> exclusive offsets, in chunks of blockDim.x with a carry.
-  if (threadIdx.x == 0) carry = 0.0;
-  __syncthreads();
+/// In the last block: off[k] = sum of tot(j) for j < k over the grid's blocks (exclusive scan of
+/// the block totals, in chunks of blockDim.x with a carry; off may be where tot reads from).
+/// @return the grand total (all threads).
+template <typename Total>
+__device__ uint64_t scan_block_totals(const Total& tot, uint64_t* off, uint64_t* warp_tot) {
+  uint64_t carry = 0;
   const unsigned int nb = gridDim.x;
   for (unsigned int base = 0; base < nb; base += blockDim.x) {
     const unsigned int k = base + threadIdx.x;
-    const double tot = k < nb ? __ldcg(&b.block_off[k]) : 0.0;
-    const double incl = block_inclusive_scan(tot, warp_tot);
-    incl_sh[threadIdx.x] = incl;
-    const double c0 = carry;
-    __syncthreads();
-    // Exclusive = the left neighbour's inclusive value (no subtraction: exact and monotone).
-    if (k < nb) b.block_off[k] = threadIdx.x == 0 ? c0 : c0 + incl_sh[threadIdx.x - 1];
-    if (threadIdx.x == blockDim.x - 1) carry = c0 + incl;
-    __syncthreads();
+    const uint64_t t = k < nb ? tot(k) : 0u;
+    uint64_t chunk = 0;
+    const uint64_t incl = block_inclusive_scan(t, warp_tot, &chunk);
+    if (k < nb) off[k] = carry + incl - t;
+    carry += chunk;
   }
-  if (threadIdx.x == 0) *ticket = 0u;
+  return carry;
 }
 
-/// Systematic resampling, part 2: output i takes the first source whose CDF exceeds
-/// (i + u0) / m (the CPU backend's rule, the last particle if none does).
-__global__ void __launch_bounds__(kThreads) k_search_systematic(DeviceBuffers b, double u0) {
-  if (!b.state->resample) return;
-  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
-  if (i >= b.m) return;
-  const double pos = (static_cast<double>(i) + u0) * (1.0 / static_cast<double>(b.m));
-  int32_t lo = 0;
-  int32_t hi = b.m - 1;
-  while (lo < hi) {
-    const int32_t mid = (lo + hi) >> 1;
-    const double c = b.cdf[mid] + b.block_off[mid / kScanBlock];
-    if (c > pos) {
-      hi = mid;
-    } else {
-      lo = mid + 1;
-    }
-  }
-  b.idx[i] = lo;
-  if (lo == b.state->best) atomicMin(&b.out->new_best, i);
+__device__ __forceinline__ estimator::U128 shfl_down(const estimator::U128& x, int off) {
+  return estimator::U128{__shfl_down_sync(kFull, x.hi, off), __shfl_down_sync(kFull, x.lo, off)};
 }
 
-/// Thesis resampling, part 1: the binary sum tree (build_sum_tree's layout and summation
-/// order, so the nodes equal the CPU backend's bit for bit given equal weights). Each block
-/// builds the subtree over its blockDim.x leaves in shared memory; the last block builds the
-/// levels above the block roots.
-__global__ void __launch_bounds__(kScanBlock) k_tree(DeviceBuffers b, int32_t log2_n2) {
-  if (!b.state->resample) return;
-  __shared__ double sh[kScanBlock];
-  const double s = b.state->scale;
-  const int32_t leaves = static_cast<int32_t>(blockDim.x);
-  const int32_t t = static_cast<int32_t>(threadIdx.x);
-  const int32_t leaf = static_cast<int32_t>(blockIdx.x) * leaves + t;
-  const double w = leaf < b.m ? b.e[leaf] * s : 0.0;
-  b.tree[b.n2 - 1 + leaf] = w;
-  sh[t] = w;
+/// Block sum of a 128-bit value; the total is valid in thread 0.
+__device__ estimator::U128 block_sum_u128(estimator::U128 x) {
+  __shared__ estimator::U128 sh[32];
+  for (int off = 16; off > 0; off >>= 1) x = estimator::u128_add(x, shfl_down(x, off));
+  const int lane = threadIdx.x & 31;
+  const int warp = threadIdx.x >> 5;
+  if (lane == 0) sh[warp] = x;
   __syncthreads();
-  int32_t h = 1;
-  for (int32_t cnt = leaves >> 1; cnt >= 1; cnt >>= 1, ++h) {
-    double v = 0.0;
-    if (t < cnt) v = sh[2 * t] + sh[2 * t + 1];
-    __syncthreads();
-    if (t < cnt) {
-      sh[t] = v;
-      const int32_t pos = static_cast<int32_t>(blockIdx.x) * cnt + t;
-      b.tree[(1 << (log2_n2 - h)) - 1 + pos] = v;
-    }
-    __syncthreads();
+  if (warp == 0) {
+    const int nw = static_cast<int>(blockDim.x >> 5);
+    x = lane < nw ? sh[lane] : estimator::U128{0u, 0u};
+    for (int off = 16; off > 0; off >>= 1) x = estimator::u128_add(x, shfl_down(x, off));
   }
-  unsigned int* ticket = &b.state->tickets[kTicketResample];
-  if (!last_block_done(ticket)) return;
-  for (; h <= log2_n2; ++h) {
-    const int32_t cnt = b.n2 >> h;
-    const int32_t first = (1 << (log2_n2 - h)) - 1;
-    const int32_t child = (1 << (log2_n2 - h + 1)) - 1;
-    for (int32_t k = t; k < cnt; k += leaves) {
-      b.tree[first + k] = __ldcg(&b.tree[child + 2 * k]) + __ldcg(&b.tree[child + 2 * k + 1]);
-    }
-    __threadfence_block();
-    __syncthreads();
-  }
-  if (threadIdx.x == 0) *ticket = 0u;
+  __syncthreads();
+  return x;
 }
 
-/// Thesis resampling, part 2: one uniform per output (key {seed, step, i, kResample}) searched
-/// in the tree with the estimator's sum_tree_search.
+/// A cumulative sum stored as per-block inclusive scans plus exclusive block offsets:
+/// value(s) = off[block of s] + loc[s], masked (the copy plan packs two sums in one word).
+struct BlockedSum {
+  const uint64_t* loc;
+  const uint64_t* off;
+  uint64_t mask;
+  int shift;
+  __device__ uint64_t operator()(int32_t s) const {
+    return ((__ldcg(&off[s / kThreads]) + __ldcg(&loc[s])) >> shift) & mask;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Weights, estimate and the resampling decision
+// ---------------------------------------------------------------------------------------------
+
+/// Relative and fixed-point weights (estimator/resample.hpp), the block-local CDF of the fixed
+/// weights, and the moments; the last block adds everything up: mean pose, covariance, Neff from
+/// the exact fixed-point sums (so the resampling decision is the CPU backend's), the CDF's
+/// block offsets, the published map, and the decision.
 __global__ void __launch_bounds__(kThreads)
-    k_search_tree(DeviceBuffers b, uint64_t seed, uint64_t step) {
+    k_weights(DeviceBuffers b, double resample_ratio, int32_t confirm_seen) {
+  __shared__ uint64_t warp_tot[32];
+  __shared__ double sh[32][12];
+  const bool restart = b.state->nonfinite != 0;
+  const float max_lw = b.state->max_lw;
+  const int32_t best = b.state->best;
+  const Pose2 ref = b.cur[best].pose;  // poses do not change in this kernel
+  const int32_t frac_bits = estimator::weight_fixed_bits(b.m);
+  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  double v[12] = {};
+  uint64_t q = 0;
+  if (i < b.m) {
+    Particle* p = &b.cur[i];
+    // Log weights stay relative to the best particle so they never drift out of range.
+    const float lw = (restart ? 0.0f : p->log_w) - max_lw;
+    p->log_w = lw;
+    const double e = estimator::relative_weight(lw);
+    q = estimator::weight_to_fixed(e, frac_bits);
+    b.e[i] = e;
+    accumulate(v, e, p->pose, ref);
+  }
+  uint64_t block_q = 0;
+  const uint64_t c = block_inclusive_scan(q, warp_tot, &block_q);
+  if (i < b.m) b.cdf_loc[i] = c;
+  const estimator::U128 q2 = block_sum_u128(estimator::u128_mul(q, q));
+  block_sum<12>(v, sh);
+  if (threadIdx.x == 0) {
+    b.fixed[blockIdx.x] = FixedPartial{block_q, q2};
+    for (int k = 0; k < 12; ++k) b.moments[blockIdx.x].v[k] = v[k];
+  }
+  unsigned int* ticket = &b.state->tickets[kTicketWeights];
+  if (!last_block_done(ticket)) return;
+  // The last block: totals in a fixed order.
+  for (int k = 0; k < 12; ++k) v[k] = 0.0;
+  estimator::U128 s2{0u, 0u};
+  for (unsigned int k = threadIdx.x; k < gridDim.x; k += blockDim.x) {
+    for (int j = 0; j < 12; ++j) v[j] += __ldcg(&b.moments[k].v[j]);
+    s2 = estimator::u128_add(
+        s2, estimator::U128{__ldcg(&b.fixed[k].sum_sq.hi), __ldcg(&b.fixed[k].sum_sq.lo)});
+  }
+  block_sum<12>(v, sh);
+  s2 = block_sum_u128(s2);
+  const FixedPartial* fp = b.fixed;
+  const uint64_t total_q =
+      scan_block_totals([fp](unsigned int k) { return __ldcg(&fp[k].sum); }, b.cdf_off, warp_tot);
+  if (threadIdx.x != 0) return;
+  *ticket = 0u;
+  const double s = 1.0 / v[kW];
+  const double neff = estimator::neff_from_fixed(total_q, s2);
+  StepOut* out = b.out;
+  finalize_pose(v, s, ref, out);
+  out->neff = neff;
+  out->best = best;
+  out->new_best = best;
+  out->nonfinite = restart ? 1 : 0;
+  const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
+  out->resampled = rs;
+  // The best particle's confirmed landmarks are the published map.
+  out->landmark_count = estimator::particle_confirmed_map(b.cur[best], confirm_seen, out->map);
+  b.state->scale = s;
+  b.state->total_fixed = total_q;
+  b.state->best_pose = ref;
+  b.state->resample = rs;
+  b.state->best_moved = 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resampling (every kernel returns at once unless k_weights decided to resample): copies per
+// particle, then the CPU backend's in-place copy plan (resample_copy_plan): a particle drawn at
+// least once keeps its slot, the extra copies in source order fill the empty slots in slot
+// order. Sources are never destinations, so the copies need no second buffer.
+// ---------------------------------------------------------------------------------------------
+
+/// Thesis: draw k searches d_k (key {seed, step, k, kResample}) in the CDF and counts a copy of
+/// the particle it lands on (integer atomics: the counts do not depend on their order). Lanes
+/// of a warp that land on the same particle add once together (degenerate weights send every
+/// draw to one particle).
+__global__ void __launch_bounds__(kThreads) k_draws(DeviceBuffers b, uint64_t seed, uint64_t step) {
   if (!b.state->resample) return;
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   if (i >= b.m) return;
   const RngKey key{seed, step, static_cast<uint32_t>(i), RngStream::kResample};
   const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
-  int32_t idx = estimator::sum_tree_search(b.tree, b.n2, estimator::u64_to_unit(r.v[0], r.v[1]));
-  idx = idx < b.m ? idx : b.m - 1;
-  b.idx[i] = idx;
-  if (idx == b.state->best) atomicMin(&b.out->new_best, i);
+  const uint64_t d = estimator::multinomial_draw(b.state->total_fixed, r.v[0], r.v[1]);
+  const int32_t s =
+      estimator::cdf_search(BlockedSum{b.cdf_loc, b.cdf_off, ~uint64_t{0}, 0}, b.m, d);
+  const unsigned int same = __match_any_sync(__activemask(), s);
+  if ((threadIdx.x & 31) == static_cast<unsigned int>(__ffs(same) - 1)) {
+    atomicAdd(&b.count[s], __popc(same));
+  }
 }
 
-/// Resampling, part 3: spare[i] = cur[idx[i]] with log weight 0 and weight 1/m; one warp per
-/// particle so the 32-bit words of a particle are read and written coalesced.
-__global__ void __launch_bounds__(kThreads) k_gather(DeviceBuffers b) {
+/// Copies per particle (systematic: from the positions below each CDF value; thesis: the draws'
+/// counts), then per block inclusive scans of the copy plan's two counters packed in one word
+/// (empty slot << 32 | extra copies; each sum stays below 2^23) and their block offsets.
+template <bool kSystematic>
+__global__ void __launch_bounds__(kThreads)
+    k_counts(DeviceBuffers b, uint32_t word_hi, uint32_t word_lo) {
   if (!b.state->resample) return;
-  const int64_t g = static_cast<int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
-  if (g == 0) b.state->scale = 1.0 / static_cast<double>(b.m);
-  const int64_t pi = g >> 5;
-  const int lane = static_cast<int>(g & 31);
-  if (pi >= b.m) return;
-  const uint32_t* src = reinterpret_cast<const uint32_t*>(&b.cur[b.idx[pi]]);
-  uint32_t* dst = reinterpret_cast<uint32_t*>(&b.spare[pi]);
-  for (int w = lane; w < kParticleWords; w += 32) dst[w] = w == kLogWWord ? 0u : src[w];
-  if (lane == 0) b.e[pi] = 1.0;
-  // Multinomial draws may miss the best particle; the host then takes particle 0 as the best,
-  // and the next estimate's reference pose must be that particle's.
-  if (pi == 0 && lane == 0 && b.out->new_best >= b.m) b.state->best_pose = b.cur[b.idx[0]].pose;
+  __shared__ uint64_t warp_tot[32];
+  __shared__ int32_t below[kThreads];
+  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  int32_t cnt = 0;
+  if (kSystematic) {
+    const BlockedSum cdf{b.cdf_loc, b.cdf_off, ~uint64_t{0}, 0};
+    const estimator::SystematicGrid g =
+        estimator::systematic_grid(b.state->total_fixed, b.m, word_hi, word_lo);
+    const int32_t k = i < b.m ? estimator::systematic_positions_below(g, cdf(i)) : b.m;
+    below[threadIdx.x] = k;
+    __syncthreads();
+    int32_t prev = 0;
+    if (threadIdx.x > 0) {
+      prev = below[threadIdx.x - 1];
+    } else if (i > 0) {
+      prev = estimator::systematic_positions_below(g, cdf(i - 1));
+    }
+    cnt = i < b.m ? k - prev : 0;
+    if (i < b.m) b.count[i] = cnt;
+  } else {
+    cnt = i < b.m ? b.count[i] : 0;
+  }
+  const bool hole = i < b.m && cnt == 0;
+  const uint64_t x =
+      (static_cast<uint64_t>(hole ? 1 : 0) << 32) | static_cast<uint64_t>(cnt > 1 ? cnt - 1 : 0);
+  uint64_t block_total = 0;
+  const uint64_t incl = block_inclusive_scan(x, warp_tot, &block_total);
+  if (i < b.m) {
+    b.plan_loc[i] = incl;
+    b.ancestor[i] = i;  // the empty slots' sources follow in k_fill
+  }
+  // The best particle keeps its slot when it survived; otherwise slot 0 is reported (the CPU).
+  if (i < b.m && i == b.state->best && cnt == 0) {
+    b.out->new_best = 0;
+    b.state->best_moved = 1;
+  }
+  if (threadIdx.x == 0) b.plan_off[blockIdx.x] = block_total;
+  unsigned int* ticket = &b.state->tickets[kTicketResample];
+  if (!last_block_done(ticket)) return;
+  const uint64_t* tot = b.plan_off;
+  scan_block_totals([tot](unsigned int k) { return __ldcg(&tot[k]); }, b.plan_off, warp_tot);
+  if (threadIdx.x == 0) *ticket = 0u;
+}
+
+/// The copy plan executed: empty slot i, the h-th empty slot, takes the source of the h-th extra
+/// copy (the first s whose inclusive extra-copy count exceeds h). A warp copies its slots one
+/// after the other, each as coalesced 32-bit words. Then every log weight is 0, every weight 1/m,
+/// and the copy counts are 0 again for the next resampling.
+__global__ void __launch_bounds__(kThreads) k_fill(DeviceBuffers b) {
+  if (!b.state->resample) return;
+  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  const int lane = static_cast<int>(threadIdx.x & 31);
+  const bool hole = i < b.m && b.count[i] == 0;
+  int32_t src = i;
+  if (hole) {
+    const uint64_t plan = __ldcg(&b.plan_off[blockIdx.x]) + b.plan_loc[i];
+    const uint64_t rank = (plan >> 32) - 1;  // empty slots before this one
+    src = estimator::cdf_search(BlockedSum{b.plan_loc, b.plan_off, 0xffffffffu, 0}, b.m, rank);
+    b.ancestor[i] = src;
+  }
+  unsigned int holes = __ballot_sync(kFull, hole);
+  while (holes != 0u) {
+    const int h = __ffs(holes) - 1;
+    holes &= holes - 1u;
+    const int32_t s = __shfl_sync(kFull, src, h);
+    const int32_t d = static_cast<int32_t>(blockIdx.x * blockDim.x) + (threadIdx.x & ~31u) + h;
+    const uint32_t* from = reinterpret_cast<const uint32_t*>(&b.cur[s]);
+    uint32_t* to = reinterpret_cast<uint32_t*>(&b.cur[d]);
+    // The source's log weight word is never read: its own thread resets it meanwhile.
+    for (int w = lane; w < kParticleWords; w += 32) to[w] = w == kLogWWord ? 0u : __ldcg(&from[w]);
+  }
+  __syncwarp();
+  if (i >= b.m) return;
+  if (!hole) b.cur[i].log_w = 0.0f;
+  b.e[i] = 1.0;
+  b.count[i] = 0;
+  if (i == 0) {
+    b.state->scale = 1.0 / static_cast<double>(b.m);
+    // A best particle that lost its slot is reported as slot 0 (k_counts): the next estimate's
+    // reference heading is then that slot's (copied) pose.
+    if (b.state->best_moved) b.state->best_pose = b.cur[0].pose;
+  }
 }
 
 inline unsigned int blocks_for(int64_t items, int64_t per_block) {
@@ -575,8 +645,8 @@ cudaError_t launch_copy_out(const DeviceBuffers& b, StepOut* host_out, cudaStrea
 
 cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& sc,
                           const estimator::UpdateParams& u, Mode mode, double resample_ratio,
-                          uint64_t seed, uint64_t step, double u0, int32_t confirm_seen,
-                          StepOut* host_out, cudaStream_t stream) {
+                          uint64_t seed, uint64_t step, int32_t confirm_seen, StepOut* host_out,
+                          cudaStream_t stream, const cudaEvent_t* marks) {
   const unsigned int grid = blocks_for(b.m, kThreads);
   if (b.staged) {
     const unsigned int sgrid = blocks_for(b.m, kStagedThreads);
@@ -592,29 +662,28 @@ cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& 
     k_update<Mode::kFastSlam1, false><<<grid, kThreads, 0, stream>>>(b, sc, u);
   }
   cudaError_t err = cudaGetLastError();
+  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[0], stream);
   if (err != cudaSuccess) return err;
   k_weights<<<grid, kThreads, 0, stream>>>(b, resample_ratio, confirm_seen);
   err = cudaGetLastError();
+  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[1], stream);
   if (err != cudaSuccess) return err;
   if (mode == Mode::kThesis) {
-    int32_t log2_n2 = 0;
-    while ((1 << log2_n2) < b.n2) ++log2_n2;
-    const int32_t leaves = b.n2 < kScanBlock ? b.n2 : kScanBlock;
-    k_tree<<<static_cast<unsigned int>(b.n2 / leaves), static_cast<unsigned int>(leaves), 0,
-             stream>>>(b, log2_n2);
+    k_draws<<<grid, kThreads, 0, stream>>>(b, seed, step);
     err = cudaGetLastError();
     if (err != cudaSuccess) return err;
-    k_search_tree<<<grid, kThreads, 0, stream>>>(b, seed, step);
+    k_counts<false><<<grid, kThreads, 0, stream>>>(b, 0u, 0u);
   } else {
-    k_cdf<<<blocks_for(b.m, kScanBlock), kScanBlock, 0, stream>>>(b);
-    err = cudaGetLastError();
-    if (err != cudaSuccess) return err;
-    k_search_systematic<<<grid, kThreads, 0, stream>>>(b, u0);
+    // The systematic grid's random words: the CPU backend's key (block 0, words 0 and 1).
+    const RngKey key{seed, step, 0u, RngStream::kResample};
+    const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
+    k_counts<true><<<grid, kThreads, 0, stream>>>(b, r.v[0], r.v[1]);
   }
   err = cudaGetLastError();
   if (err != cudaSuccess) return err;
-  k_gather<<<blocks_for(static_cast<int64_t>(b.m) * 32, kThreads), kThreads, 0, stream>>>(b);
+  k_fill<<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
+  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[2], stream);
   if (err != cudaSuccess) return err;
   return cudaMemcpyAsync(host_out, b.out, sizeof(StepOut), cudaMemcpyDeviceToHost, stream);
 }

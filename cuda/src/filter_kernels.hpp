@@ -6,7 +6,9 @@
 // "last block done" pattern: blocks write fixed-size partials, take a ticket, and the block
 // that takes the last ticket combines all partials in a fixed order (strided per thread, then a
 // fixed shuffle tree). The combination order never depends on which block finished first, so
-// results are bitwise identical from run to run on one GPU and build.
+// results are bitwise identical from run to run on one GPU and build. Resampling works on the
+// estimator's fixed-point weights (estimator/resample.hpp), whose sums are exact in any order, so
+// it draws the CPU backend's ancestors bit for bit.
 #pragma once
 
 #include <cuda_runtime_api.h>
@@ -15,18 +17,18 @@
 
 #include "estimator/config.hpp"
 #include "estimator/particle.hpp"
+#include "estimator/resample.hpp"
 #include "estimator/scan_context.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::cuda_backend {
 
-/// Threads per block of the per-particle kernels (and so particles per block partial).
+/// Threads per block of the per-particle kernels (and so particles per block partial and per
+/// block of the scans).
 constexpr int32_t kThreads = 256;
 /// Threads per block of the staged update kernel (its particles in shared memory:
 /// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in).
 constexpr int32_t kStagedThreads = 64;
-/// Particles per block of the systematic CDF scan and leaves per block of the sum tree.
-constexpr int32_t kScanBlock = 1024;
 
 /// Weighted moments of the particle cloud about a reference pose (x_ref, y_ref, theta_ref).
 /// With weights a_i and scale s (w_i = s a_i): W = sum a, W2 = sum a^2, first moments of
@@ -37,24 +39,31 @@ struct Moments {
 };
 enum MomentIndex : int { kW = 0, kW2, kDx, kDy, kDtF, kDtD, kXx, kXy, kXt, kYy, kYt, kTt };
 
-/// Block partial of the update kernel: max log weight with its (lowest) index, a non-finite
-/// flag and the map-full counters.
+/// Block partial of the update kernel: max log weight with its (lowest) index and the map-full
+/// counters.
 struct MaxPartial {
   float max_lw;
   int32_t argmax;
-  int32_t nonfinite;
-  int32_t valid;
   uint32_t drops;
   uint32_t evictions;
 };
 
+/// Block partial of the fixed-point weights: their sum (also the block's CDF total) and the sum
+/// of their squares (Neff).
+struct FixedPartial {
+  uint64_t sum;
+  estimator::U128 sum_sq;
+};
+
 /// Device-resident filter state shared by the kernels of a step.
 struct DevState {
-  double scale;                ///< w_i = e_i * scale (e = unnormalised weights buffer)
-  float max_lw;                ///< max log weight of this update
-  int32_t best;                ///< most likely particle (before resampling)
-  int32_t nonfinite;           ///< a log weight was NaN/Inf: weights restart (CPU rule)
-  int32_t resample;            ///< this update resamples
+  double scale;          ///< w_i = e_i * scale (e = relative weights buffer)
+  uint64_t total_fixed;  ///< Q: sum of the fixed-point weights of this update
+  float max_lw;          ///< max log weight of this update
+  int32_t best;          ///< most likely particle (before resampling)
+  int32_t nonfinite;     ///< the max log weight was NaN/Inf: weights restart (CPU rule)
+  int32_t resample;      ///< this update resamples
+  int32_t best_moved;    ///< the resampling drew the best particle zero times (slot 0 reported)
   estimator::Pose2 best_pose;  ///< pose of the best particle after the latest step
   uint32_t tickets[4];         ///< last-block-done counters, one per reduction kernel
 };
@@ -65,7 +74,7 @@ struct StepOut {
   double cov[6];          ///< xx xy xt yy yt tt
   double neff;
   int32_t best;      ///< best particle before resampling
-  int32_t new_best;  ///< its first copy after resampling (atomicMin over outputs)
+  int32_t new_best;  ///< after resampling: `best` if it kept its slot, else 0 (the CPU's rule)
   int32_t resampled;
   int32_t nonfinite;
   uint32_t drops;
@@ -76,19 +85,20 @@ struct StepOut {
 
 /// Device pointers of one filter (all allocated by init()).
 struct DeviceBuffers {
-  estimator::Particle* cur;
-  estimator::Particle* spare;
-  double* e;          ///< unnormalised weights (exp of relative log weight), m
-  int32_t* idx;       ///< resampling sources, m
-  double* cdf;        ///< systematic: per-block inclusive scans, m
-  double* block_off;  ///< systematic: exclusive scan of the block totals, ceil(m / kScanBlock)
-  double* tree;       ///< thesis: 2 n2 - 1 nodes (null in fastslam1)
-  Moments* moments;   ///< ceil(m / kThreads)
-  MaxPartial* maxp;   ///< ceil(m / kStagedThreads) (the update kernel's blocks)
+  estimator::Particle* cur;  ///< the particles (resampling copies in place)
+  double* e;                 ///< relative weights exp(log_w - max), m
+  uint64_t* cdf_loc;         ///< fixed-point weights' inclusive prefix sums within each block, m
+  uint64_t* cdf_off;         ///< exclusive prefix sums of the block totals, blocks
+  int32_t* count;            ///< copies per particle of a resampling (0 between resamplings), m
+  uint64_t* plan_loc;        ///< per block inclusive scans of (hole << 32 | extra copies), m
+  uint64_t* plan_off;        ///< their exclusive block offsets, blocks
+  int32_t* ancestor;         ///< source slot of every particle at the latest resampling, m
+  Moments* moments;          ///< ceil(m / kThreads)
+  FixedPartial* fixed;       ///< ceil(m / kThreads)
+  MaxPartial* maxp;          ///< ceil(m / kStagedThreads) (the update kernel's blocks)
   DevState* state;
   StepOut* out;
   int32_t m;
-  int32_t n2;      ///< next_pow2(m) (thesis tree)
   int32_t staged;  ///< update kernel variant: 1 = particles staged in shared memory
 };
 
@@ -112,11 +122,13 @@ cudaError_t launch_predict_twist(const DeviceBuffers& b, float v_mps, float w_ra
 cudaError_t launch_copy_out(const DeviceBuffers& b, StepOut* host_out, cudaStream_t stream);
 
 /// The measurement update of a step: per-particle update, weights + Neff + estimate + map,
-/// then (gated on the device by Neff < ratio * m) resampling into b.spare. Ends with the
-/// device-to-host copy of StepOut into `host_out` (pinned); the caller synchronises.
+/// then (gated on the device by Neff < ratio * m) resampling in place. Ends with the
+/// device-to-host copy of StepOut into `host_out` (pinned); the caller synchronises. `marks`
+/// (optional, 3 events): recorded after the update kernel, the weights kernel and resampling.
 cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& sc,
                           const estimator::UpdateParams& u, estimator::Mode mode,
-                          double resample_ratio, uint64_t seed, uint64_t step, double u0,
-                          int32_t confirm_seen, StepOut* host_out, cudaStream_t stream);
+                          double resample_ratio, uint64_t seed, uint64_t step, int32_t confirm_seen,
+                          StepOut* host_out, cudaStream_t stream,
+                          const cudaEvent_t* marks = nullptr);
 
 }  // namespace poleslam::cuda_backend

@@ -9,11 +9,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
-#include <utility>
 
 #include "estimator/angle.hpp"
-#include "estimator/resample.hpp"
-#include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
 #include "filter_kernels.hpp"
 
@@ -41,6 +38,8 @@ constexpr float kMaxTwistDtS = 10.0f;
 
 struct ParticleFilterCuda::Device {
   cudaStream_t stream = nullptr;
+  // Stage timing: predict start/end, update start, then launch_update's three marks.
+  cudaEvent_t ev[6] = {};
   DeviceBuffers b{};
   StepOut* host_out = nullptr;  // pinned: the one device-to-host copy of a step lands here
 };
@@ -87,12 +86,15 @@ void ParticleFilterCuda::release() {
   // Teardown: errors are ignored (nothing useful to do with them in a destructor).
   DeviceBuffers& b = dev_->b;
   if (dev_->stream) cudaStreamSynchronize(dev_->stream);
-  void* ptrs[] = {b.cur,  b.spare,   b.e,    b.idx,   b.cdf, b.block_off,
-                  b.tree, b.moments, b.maxp, b.state, b.out};
+  void* ptrs[] = {b.cur,      b.e,       b.cdf_loc, b.cdf_off, b.count, b.plan_loc, b.plan_off,
+                  b.ancestor, b.moments, b.fixed,   b.maxp,    b.state, b.out};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
   if (dev_->host_out) cudaFreeHost(dev_->host_out);
+  for (cudaEvent_t e : dev_->ev) {
+    if (e) cudaEventDestroy(e);
+  }
   if (dev_->stream) cudaStreamDestroy(dev_->stream);
   cudaGetLastError();
   delete dev_;
@@ -105,6 +107,8 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   release();
   failed_ = false;
   last_error_[0] = '\0';
+  have_stages_ = false;
+  predict_timed_ = false;
   config_ = config;
   params_ = estimator::make_update_params(config);
   dev_ = new (std::nothrow) Device();
@@ -118,16 +122,14 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   DeviceBuffers& b = dev_->b;
   const int32_t m = config.particles;
   b.m = m;
-  b.n2 = estimator::next_pow2(m);
   const size_t blocks = static_cast<size_t>((m + kThreads - 1) / kThreads);
-  const size_t scan_blocks = static_cast<size_t>((m + kScanBlock - 1) / kScanBlock);
   const size_t staged_blocks = static_cast<size_t>((m + kStagedThreads - 1) / kStagedThreads);
-  const bool thesis = config.mode == estimator::Mode::kThesis;
   // Update-kernel variant (docs/cuda_backend.md): POLESLAM_CUDA_UPDATE=direct|staged, for
   // measuring both on one build; the default is the faster one on the H100.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
   b.staged = variant != nullptr && std::strcmp(variant, "direct") == 0 ? 0 : 1;
   PS_CUDA_CHECK(cudaStreamCreateWithFlags(&dev_->stream, cudaStreamNonBlocking));
+  for (cudaEvent_t& e : dev_->ev) PS_CUDA_CHECK(cudaEventCreate(&e));
 
   // Allocation failures are kOutOfMemory (not sticky: the error is cleared).
   struct Alloc {
@@ -136,12 +138,14 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   };
   const Alloc allocs[] = {
       {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m},
-      {reinterpret_cast<void**>(&b.spare), sizeof(estimator::Particle) * m},
       {reinterpret_cast<void**>(&b.e), sizeof(double) * m},
-      {reinterpret_cast<void**>(&b.idx), sizeof(int32_t) * m},
-      {reinterpret_cast<void**>(&b.cdf), thesis ? 0 : sizeof(double) * m},
-      {reinterpret_cast<void**>(&b.block_off), thesis ? 0 : sizeof(double) * scan_blocks},
-      {reinterpret_cast<void**>(&b.tree), thesis ? sizeof(double) * (2 * size_t(b.n2) - 1) : 0},
+      {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m},
+      {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks},
+      {reinterpret_cast<void**>(&b.count), sizeof(int32_t) * m},
+      {reinterpret_cast<void**>(&b.plan_loc), sizeof(uint64_t) * m},
+      {reinterpret_cast<void**>(&b.plan_off), sizeof(uint64_t) * blocks},
+      {reinterpret_cast<void**>(&b.ancestor), sizeof(int32_t) * m},
+      {reinterpret_cast<void**>(&b.fixed), sizeof(FixedPartial) * blocks},
       {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks},
       {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks},
       {reinterpret_cast<void**>(&b.state), sizeof(DevState)},
@@ -169,8 +173,9 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   PS_CUDA_CHECK(herr);
   // Zeroed like the CPU backend's value-initialised buffers: unused landmark slots are 0, so
   // particle bytes are reproducible; the tickets start at 0.
+  // The copy counts are 0 between resamplings (k_fill restores it).
   PS_CUDA_CHECK(cudaMemsetAsync(b.cur, 0, sizeof(estimator::Particle) * m, dev_->stream));
-  PS_CUDA_CHECK(cudaMemsetAsync(b.spare, 0, sizeof(estimator::Particle) * m, dev_->stream));
+  PS_CUDA_CHECK(cudaMemsetAsync(b.count, 0, sizeof(int32_t) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.state, 0, sizeof(DevState), dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.out, 0, sizeof(StepOut), dev_->stream));
   initialized_ = true;
@@ -196,9 +201,8 @@ Status ParticleFilterCuda::collect(bool full) const {
   }
   estimate_.neff = o.neff;
   estimate_.resampled = o.resampled != 0;
-  // After resampling the best particle is its first copy (0 if multinomial drew none).
-  estimate_.best_particle =
-      o.resampled ? (o.new_best < config_.particles ? o.new_best : 0) : o.best;
+  // After resampling the best particle keeps its slot if it survived, else slot 0 is reported.
+  estimate_.best_particle = o.resampled ? o.new_best : o.best;
   const int32_t n =
       o.landmark_count < estimator::kMaxLandmarks ? o.landmark_count : estimator::kMaxLandmarks;
   estimate_.landmark_count = n;
@@ -242,9 +246,12 @@ Status ParticleFilterCuda::predict(const estimator::WheelInput& in) {
     return Status::kInvalidArgument;
   }
   ++step_;
+  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[0], dev_->stream));
   PS_CUDA_CHECK(launch_predict_wheels(dev_->b, in.left_rad, in.right_rad, config_.geometry,
                                       config_.motion, config_.mode, config_.seed, step_,
                                       estimate_.best_particle, dev_->stream));
+  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[1], dev_->stream));
+  predict_timed_ = stage_timing_;
   PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
   pending_predict_ = true;
   pending_stamp_us_ = in.stamp_us;
@@ -261,9 +268,12 @@ Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
     return Status::kInvalidArgument;
   }
   ++step_;
+  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[0], dev_->stream));
   PS_CUDA_CHECK(launch_predict_twist(dev_->b, in.v_mps, in.omega_radps, in.dt_s, config_.motion,
                                      config_.mode, config_.seed, step_, estimate_.best_particle,
                                      dev_->stream));
+  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[1], dev_->stream));
+  predict_timed_ = stage_timing_;
   PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
   pending_predict_ = true;
   pending_stamp_us_ = in.stamp_us;
@@ -287,27 +297,48 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   if (scan.count > estimator::kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - estimator::kMaxObservations);
   }
-  // Systematic u0 from the CPU backend's key (block 0, words 0 and 1).
-  const estimator::RngKey key{config_.seed, step_, 0u, estimator::RngStream::kResample};
-  const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
-  const double u0 = estimator::u64_to_unit(r.v[0], r.v[1]);
   const double ratio = config_.mode == estimator::Mode::kThesis
                            ? 0.5
                            : static_cast<double>(config_.fastslam.resample_neff_ratio);
-  PS_CUDA_CHECK(launch_update(dev_->b, sc, params_, config_.mode, ratio, config_.seed, step_, u0,
-                              config_.fastslam.confirm_seen, dev_->host_out, dev_->stream));
+  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[2], dev_->stream));
+  PS_CUDA_CHECK(launch_update(dev_->b, sc, params_, config_.mode, ratio, config_.seed, step_,
+                              config_.fastslam.confirm_seen, dev_->host_out, dev_->stream,
+                              stage_timing_ ? dev_->ev + 3 : nullptr));
+  const bool predict_timed = predict_timed_ && pending_predict_;
   const Status s = collect(true);
   if (s != Status::kOk) return s;
   const StepOut& o = *dev_->host_out;
+  if (stage_timing_) {
+    const Status t = read_stage_times(predict_timed, o.resampled != 0);
+    if (t != Status::kOk) return t;
+  }
   estimate_.stamp_us = scan.stamp_us;
   stats_.map_full_drops += o.drops;
   stats_.map_full_evictions += o.evictions;
-  if (o.resampled) {
-    std::swap(dev_->b.cur, dev_->b.spare);
-    stats_.resamples++;
-  }
+  if (o.resampled) stats_.resamples++;
   stats_.updates++;
   return Status::kOk;
+}
+
+Status ParticleFilterCuda::read_stage_times(bool with_predict, bool resampled) {
+  float ms[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+  if (with_predict) PS_CUDA_CHECK(cudaEventElapsedTime(&ms[0], dev_->ev[0], dev_->ev[1]));
+  for (int k = 0; k < 3; ++k) {
+    PS_CUDA_CHECK(cudaEventElapsedTime(&ms[k + 1], dev_->ev[k + 2], dev_->ev[k + 3]));
+  }
+  stages_.predict_us = 1e3 * ms[0];
+  stages_.update_us = 1e3 * ms[1];
+  stages_.weights_us = 1e3 * ms[2];
+  stages_.resample_us = 1e3 * ms[3];
+  stages_.resampled = resampled;
+  have_stages_ = true;
+  return Status::kOk;
+}
+
+bool ParticleFilterCuda::stage_times(StageTimes* out) const {
+  if (!stage_timing_ || !have_stages_ || out == nullptr) return false;
+  *out = stages_;
+  return true;
 }
 
 const estimator::Estimate& ParticleFilterCuda::estimate() const {
@@ -323,6 +354,16 @@ Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t 
   PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
   PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.cur, sizeof(estimator::Particle) * size_t(count),
                            cudaMemcpyDeviceToHost));
+  return Status::kOk;
+}
+
+Status ParticleFilterCuda::download_ancestors(int32_t* out, int32_t count) const {
+  if (!initialized_) return Status::kNotInitialized;
+  if (failed_) return Status::kBackendError;
+  if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  PS_CUDA_CHECK(
+      cudaMemcpy(out, dev_->b.ancestor, sizeof(int32_t) * size_t(count), cudaMemcpyDeviceToHost));
   return Status::kOk;
 }
 

@@ -1,42 +1,114 @@
 #!/usr/bin/env bash
-# cuda/tools/device_quick.sh: the short GPU session when device time is scarce. Runs binaries
-# built here with the gpu-core preset (Release, sm_90) and copied to build-carry/ with
-# libcudart.so.13 and the thesis baseline (nvcc -O3 -std=c++17 -arch=sm_90 thesis_slam.cu):
-#   mkdir -p build-carry && cp build-gpu/bin/poleslam-bench build-gpu/tests/test_cuda_filter \
-#     /usr/local/cuda/lib/libcudart.so.13 build-carry/
-# device_run.sh is the full version (builds on the device, ctest, sanitizers, ncu).
+# cuda/tools/device_quick.sh: one GPU-machine session with binaries built elsewhere (device time is
+# scarce: nothing is compiled there). Run from a folder holding (cuda/tools/stage_device.sh makes
+# it):
+#   bin/     test_cuda_filter, test_cuda_sim_parity (optional), poleslam-bench, poleslam (optional),
+#            thesis_slam (the 2013 kernels, nvcc -O3 -arch=sm_90), libcudart.so.13, other .so files
+# Order: parity tests -> compute-sanitizer memcheck + racecheck -> bench (both modes, 1k..1M, with
+# per-stage times) and the thesis kernels on the same card -> kernel times (ncu) -> accuracy runs
+# (sim --backend cuda, if poleslam is there) -> a short table last. Logs go to $OUT (at most 8
+# files come back). Environment: QUICK_PARTICLES (bench list), QUICK_SKIP (words: sanitize ncu
+# accuracy).
 set -u
 OUT=${OUT:-/tmp/poleslam-out}
 mkdir -p "$OUT"
-C=build-carry
-export LD_LIBRARY_PATH="$PWD/$C${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+B=$PWD/bin
+export LD_LIBRARY_PATH="$B${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 S="$OUT/summary.txt"
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv >"$S" 2>&1
-timeout 200 "$C/test_cuda_filter" >"$OUT/test_cuda.log" 2>&1
-echo "test_cuda_filter rc=$?" >>"$S"
-P=1024,4096,16384,65536,262144,1048576
-BL="$OUT/bench.log"
+L="$OUT/log.txt"
+P=${QUICK_PARTICLES:-1024,65536,1048576}
+SKIP=${QUICK_SKIP:-}
+nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv >"$S" 2>&1
+step() { echo "== $*" >>"$L"; }
+t0=$(date +%s)
+
+step test_cuda_filter
+timeout 240 "$B/test_cuda_filter" >>"$L" 2>&1
+echo "test_cuda_filter rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+if [ -x "$B/test_cuda_sim_parity" ]; then
+  step test_cuda_sim_parity
+  timeout 240 "$B/test_cuda_sim_parity" >>"$L" 2>&1
+  echo "test_cuda_sim_parity rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+fi
+
+case " $SKIP " in *" sanitize "*) ;; *)
+  for tool in memcheck racecheck; do
+    step "compute-sanitizer $tool"
+    timeout 150 compute-sanitizer --tool "$tool" --error-exitcode 9 "$B/test_cuda_filter" \
+      -tc="GPU bad*,thesis*,fastslam1*" >"$OUT/sanitizer_$tool.txt" 2>&1
+    echo "compute-sanitizer $tool rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+    tail -3 "$OUT/sanitizer_$tool.txt" >>"$S"
+  done ;;
+esac
+
+BL="$OUT/bench.txt"
 : >"$BL"
-for run in "staged fastslam1" "staged thesis" "direct fastslam1" "direct thesis"; do
-  set -- $run
-  echo "## cuda update=$1 mode=$2" >>"$BL"
-  POLESLAM_CUDA_UPDATE=$1 timeout 100 "$C/poleslam-bench" --backend cuda --particles "$P" \
-    --mode "$2" >>"$BL" 2>&1
-  echo "bench cuda $1 $2 rc=$?" >>"$S"
-done
 for mode in fastslam1 thesis; do
-  echo "## cpu mode=$mode" >>"$BL"
-  timeout 60 "$C/poleslam-bench" --backend cpu --particles 1024 --mode "$mode" >>"$BL" 2>&1
-  echo "bench cpu $mode rc=$?" >>"$S"
+  echo "## cuda mode=$mode" >>"$BL"
+  timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" --mode "$mode" --stages >>"$BL" 2>&1
+  echo "bench cuda $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
 done
-timeout 100 "$C/thesis_slam" >"$OUT/thesis_baseline.log" 2>&1
-echo "thesis baseline rc=$?" >>"$S"
+echo "## cuda update=direct mode=fastslam1" >>"$BL"
+POLESLAM_CUDA_UPDATE=direct timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" \
+  --mode fastslam1 >>"$BL" 2>&1
+echo "bench cuda direct fastslam1 rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+echo "## cpu mode=fastslam1" >>"$BL"
+timeout 60 "$B/poleslam-bench" --backend cpu --particles 1024 --mode fastslam1 >>"$BL" 2>&1
+step thesis_baseline
+timeout 150 "$B/thesis_slam" >"$OUT/thesis_baseline.txt" 2>&1
+echo "thesis baseline rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+
+case " $SKIP " in *" ncu "*) ;; *)
+  # Kernel durations at 65,536 and 1,048,576 particles after the warm-up lap (252 steps).
+  # QUICK_KERNELS: kernels per step "fastslam1 thesis" (skip the warm-up lap's, time 6 steps).
+  set -- ${QUICK_KERNELS:-6 7}
+  for m in 65536 1048576; do
+    for mode in fastslam1 thesis; do
+      k=$1
+      [ "$mode" = thesis ] && k=$2
+      echo "## ncu $m $mode" >>"$OUT/ncu.txt"
+      timeout 120 ncu --metrics gpu__time_duration.sum --launch-skip $((253 * k)) \
+        --launch-count $((6 * k)) "$B/poleslam-bench" --backend cuda --particles "$m" --steps 20 \
+        --mode "$mode" >>"$OUT/ncu.txt" 2>&1
+      echo "ncu $m $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+    done
+  done ;;
+esac
+
+case " $SKIP " in *" accuracy "*) ;; *)
+  if [ -x "$B/poleslam" ]; then
+    AL="$OUT/accuracy.txt"
+    : >"$AL"
+    for m in 1024 65536 1048576; do
+      for mode in fastslam1 thesis; do
+        echo "## sim cuda $m $mode" >>"$AL"
+        timeout 200 "$B/poleslam" sim --backend cuda --particles "$m" --mode "$mode" --json \
+          >>"$AL" 2>&1
+        echo "sim cuda $m $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+      done
+    done
+  fi ;;
+esac
+
 echo "==== summary"
 cat "$S"
 echo "==== CUDA test messages"
-grep -E "difference|per-step|divergent|ERROR|values|Status|test cases|assertions|SKIPPED|rc=" \
-  "$OUT/test_cuda.log" | cut -c1-300
+grep -E "MESSAGE|steps,|estimate|ERROR|FAILED|test cases|assertions|SKIPPED|Status" "$L" |
+  grep -v "^\[doctest\] run with" | cut -c1-400 | tail -40
 echo "==== bench tables"
-grep -E "^##|^[0-9]+ +(fastslam1|thesis)|bench:" "$BL"
+grep -E "^##|^[0-9]+ +(fastslam1|thesis)|^ +stage|bench:" "$BL"
 echo "==== thesis baseline"
-tail -8 "$OUT/thesis_baseline.log"
+tail -8 "$OUT/thesis_baseline.txt"
+if [ -f "$OUT/ncu.txt" ]; then
+  echo "==== ncu: mean and max us per kernel"
+  awk 'function flush() { for (k in n) printf "  %-12s n %3d mean %9.2f max %9.2f\n", k, n[k],
+         s[k] / n[k], mx[k]; delete n; delete s; delete mx }
+       /^## ncu/ { flush(); print; next }
+       /(::| )k_[a-z_]+[<(]/ { match($0, /(::| )k_[a-z_]+[<(]/)
+         k = substr($0, RSTART, RLENGTH - 1); sub(/^(::| )/, "", k) }
+       /gpu__time_duration.sum/ { u = $(NF-1); v = $NF; gsub(",", "", v); v = v + 0
+         if (u ~ /^ms/) v *= 1000; else if (u ~ /^ns/) v /= 1000
+         n[k]++; s[k] += v; if (v > mx[k]) mx[k] = v }
+       END { flush() }' "$OUT/ncu.txt"
+fi
+[ -f "$OUT/accuracy.txt" ] && grep -E "^##|rmse|error" "$OUT/accuracy.txt" | cut -c1-300

@@ -6,9 +6,19 @@
 #include <vector>
 
 #include "bench_scenario.hpp"
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+#include "cuda_backend/particle_filter_cuda.hpp"
+#endif
 
 namespace poleslam::bench {
 namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 double thread_cpu_us() {
   timespec ts{};
   if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
@@ -17,9 +27,16 @@ double thread_cpu_us() {
 }  // namespace
 
 bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
-                      int32_t timed_steps, BenchResult* out, const char** why) {
+                      int32_t timed_steps, BenchResult* out, const char** why, bool stages) {
   const Scenario sc = make_ring_scenario(timed_steps);
   config.initial_pose = sc.start;
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+  auto* cuda = stages ? dynamic_cast<cuda_backend::ParticleFilterCuda*>(filter) : nullptr;
+  if (cuda != nullptr) cuda->set_stage_timing(true);
+#else
+  (void)stages;
+#endif
+  std::vector<double> stage[4];
   if (filter->init(config) != estimator::Status::kOk) {
     *why = "filter init failed";
     return false;
@@ -46,8 +63,23 @@ bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
       cpu.push_back(c1 - c0);
       obs += st.scan.count;
       lms += filter->estimate().landmark_count;
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+      cuda_backend::StageTimes t;
+      if (cuda != nullptr && cuda->stage_times(&t)) {
+        stage[0].push_back(t.predict_us);
+        stage[1].push_back(t.update_us);
+        stage[2].push_back(t.weights_us);
+        if (t.resampled) stage[3].push_back(t.resample_us);
+      }
+#endif
     }
   }
+  out->has_stages = !stage[1].empty();
+  out->stage_predict_us = median(stage[0]);
+  out->stage_update_us = median(stage[1]);
+  out->stage_weights_us = median(stage[2]);
+  out->stage_resample_us = median(stage[3]);
+  out->resampling_steps = static_cast<int32_t>(stage[3].size());
   const uint64_t resamples = filter->stats().resamples;
   std::vector<double> sorted = us;
   std::sort(sorted.begin(), sorted.end());

@@ -20,12 +20,21 @@ struct BenchResult {
   double mean_observations = 0.0;
   double mean_landmarks = 0.0;  ///< landmarks in the best particle's map during timing
   uint64_t resamples = 0;
+  /// Per-stage GPU medians [us] (CUDA backend with stages on; has_stages false otherwise):
+  /// predict, update, weights over all timed steps; resample over the steps that resampled.
+  bool has_stages = false;
+  double stage_predict_us = 0.0;
+  double stage_update_us = 0.0;
+  double stage_weights_us = 0.0;
+  double stage_resample_us = 0.0;
+  int32_t resampling_steps = 0;  ///< timed steps that resampled
 };
 
 /// Runs the warm-up lap, then times `timed_steps` predict+update steps on `filter`, which must
-/// be constructed but not initialised; `config.initial_pose` is set from the scenario.
+/// be constructed but not initialised; `config.initial_pose` is set from the scenario. `stages`:
+/// also collect the CUDA backend's per-stage GPU times (ignored for other backends).
 /// @return false with *why if init or a step failed.
 bool run_filter_bench(estimator::Filter* filter, estimator::FilterConfig config,
-                      int32_t timed_steps, BenchResult* out, const char** why);
+                      int32_t timed_steps, BenchResult* out, const char** why, bool stages = false);
 
 }  // namespace poleslam::bench

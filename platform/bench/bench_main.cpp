@@ -4,7 +4,9 @@
 //
 //   poleslam-bench [--particles N[,N...]] [--mode thesis|fastslam1] [--threads T[,T...]]
 //                  [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] [--steps S] [--seed S]
-// Prints one JSON object per configuration, then a table.
+//                  [--stages]
+// Prints one JSON object per configuration, then a table. --stages (CUDA backend): median GPU
+// time of each stage (predict, update, weights; resample over the steps that resampled).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -38,7 +40,7 @@ int usage() {
   std::fprintf(stderr,
                "usage: poleslam-bench [--particles N[,N..]] [--mode thesis|fastslam1] "
                "[--threads T[,T..]] [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] "
-               "[--steps S] [--seed S]\n");
+               "[--steps S] [--seed S] [--stages]\n");
   return 2;
 }
 
@@ -53,6 +55,7 @@ int main(int argc, char** argv) {
   estimator::CpuIsa isa = estimator::CpuIsa::kAuto;
   long steps = 300;
   long seed = 1;
+  bool stages = false;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
@@ -76,6 +79,8 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(a, "--seed") == 0 && v && parse_list(v, &one) && one.size() == 1) {
       seed = one[0];
       ++i;
+    } else if (std::strcmp(a, "--stages") == 0) {
+      stages = true;
     } else {
       std::fprintf(stderr, "poleslam-bench: bad or incomplete option '%s'\n", a);
       return usage();
@@ -102,7 +107,8 @@ int main(int argc, char** argv) {
       c.seed = static_cast<uint64_t>(seed);
       bench::BenchResult r;
       const char* err = nullptr;
-      if (!bench::run_filter_bench(filter.get(), c, static_cast<int32_t>(steps), &r, &err)) {
+      if (!bench::run_filter_bench(filter.get(), c, static_cast<int32_t>(steps), &r, &err,
+                                   stages)) {
         std::fprintf(stderr, "poleslam-bench: %s (particles %ld)\n", err, m);
         return 1;
       }
@@ -115,6 +121,13 @@ int main(int argc, char** argv) {
           m, mode.c_str(), filter->backend_name(), bench::filter_cpu_isa(*filter), t, r.steps,
           r.median_step_us, r.p99_step_us, r.mean_step_us, r.median_cpu_us, r.mean_observations,
           r.mean_landmarks, static_cast<unsigned long long>(r.resamples));
+      if (r.has_stages) {
+        std::printf(
+            "{\"particles\":%ld,\"mode\":\"%s\",\"stage_predict_us\":%.2f,\"stage_update_us\":%.2f,"
+            "\"stage_weights_us\":%.2f,\"stage_resample_us\":%.2f,\"resampling_steps\":%d}\n",
+            m, mode.c_str(), r.stage_predict_us, r.stage_update_us, r.stage_weights_us,
+            r.stage_resample_us, r.resampling_steps);
+      }
       std::fflush(stdout);
       rows.push_back(Row{m, t, r, bench::filter_cpu_isa(*filter)});
     }
@@ -126,6 +139,14 @@ int main(int argc, char** argv) {
                 mode.c_str(), backend.c_str(), row.isa.c_str(), row.threads, row.r.median_step_us,
                 row.r.p99_step_us, row.r.median_cpu_us, row.r.mean_observations,
                 row.r.mean_landmarks);
+  }
+  for (const Row& row : rows) {
+    if (!row.r.has_stages) continue;
+    std::printf(
+        "  stage us %-9ld predict %8.1f update %8.1f weights %8.1f resample %8.1f (%d "
+        "resampling steps)\n",
+        row.particles, row.r.stage_predict_us, row.r.stage_update_us, row.r.stage_weights_us,
+        row.r.stage_resample_us, row.r.resampling_steps);
   }
   return 0;
 }

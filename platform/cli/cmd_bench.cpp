@@ -22,6 +22,7 @@ int run(int argc, char** argv) {
   int particles = 1024, threads = 1, steps = 300;
   uint64_t seed = 1;
   bool json = false;
+  bool stages = false;
   app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
   app.add_option("--mode", mode_text, "thesis | fastslam1")
       ->check(CLI::IsMember({"thesis", "fastslam1"}));
@@ -33,6 +34,8 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   app.add_option("--seed", seed, "filter seed");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  app.add_flag("--stages", stages,
+               "CUDA backend: median GPU time per stage (predict, update, weights, resample)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -52,13 +55,22 @@ int run(int argc, char** argv) {
                mode_text.c_str(), particles, threads, backend.c_str(), steps);
   bench::BenchResult r;
   const char* err = nullptr;
-  if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
+  if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err, stages)) {
+    return fail(kCmd, err, 1);
+  }
   std::printf(
       "%s %d particles, %s (isa %s), %d thread(s): median %.1f us/step, p99 %.1f us/step, "
       "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
       mode_text.c_str(), particles, filter->backend_name(), bench::filter_cpu_isa(*filter), threads,
       r.median_step_us, r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations,
       r.mean_landmarks);
+  if (r.has_stages) {
+    std::printf(
+        "GPU stages (median us): predict %.1f, update %.1f, weights %.1f, resample %.1f "
+        "(over %d resampling steps)\n",
+        r.stage_predict_us, r.stage_update_us, r.stage_weights_us, r.stage_resample_us,
+        r.resampling_steps);
+  }
   if (json) {
     nlohmann::json j;
     j["particles"] = particles;
@@ -74,6 +86,13 @@ int run(int argc, char** argv) {
     j["observations_per_scan"] = r.mean_observations;
     j["landmarks_per_particle"] = r.mean_landmarks;
     j["resamples"] = r.resamples;
+    if (r.has_stages) {
+      j["stage_predict_us"] = r.stage_predict_us;
+      j["stage_update_us"] = r.stage_update_us;
+      j["stage_weights_us"] = r.stage_weights_us;
+      j["stage_resample_us"] = r.stage_resample_us;
+      j["resampling_steps"] = r.resampling_steps;
+    }
     std::printf("%s\n", j.dump().c_str());
   }
   return 0;

@@ -7,9 +7,9 @@
 // (seed, step, particle, stream) and resampling rules, so the same particle gets the same noise
 // on either backend. Design, kernels per step and tolerances: docs/cuda_backend.md.
 //
-// Memory: init() allocates every device buffer (two particle buffers for resampling, weights,
-// block partials, CDF/sum tree, state) and the pinned host buffer the estimate comes back
-// through, on one CUDA stream it creates. A step allocates nothing.
+// Memory: init() allocates every device buffer (the particles, resampled in place; weights and
+// their fixed-point CDF, the copy plan, block partials, state) and the pinned host buffer the
+// estimate comes back through, on one CUDA stream it creates. A step allocates nothing.
 // Synchronisation: update() ends with one stream synchronisation (the estimate, the resampling
 // decision and the map come back in one small device-to-host copy). predict() does not wait: its
 // estimate is copied asynchronously and collected by the next update(), or by estimate() if
@@ -29,6 +29,16 @@
 #include "estimator/scan_context.hpp"
 
 namespace poleslam::cuda_backend {
+
+/// GPU time of each stage of the latest step [us], measured with device events between the
+/// stages (only while stage timing is on: the events cost a little time themselves).
+struct StageTimes {
+  double predict_us = 0.0;   ///< motion (0 when the step had no predict)
+  double update_us = 0.0;    ///< per-particle association, EKF, weight
+  double weights_us = 0.0;   ///< weights, Neff, estimate, map, resampling decision
+  double resample_us = 0.0;  ///< copy counts, copy plan and in-place copies (near 0 if none)
+  bool resampled = false;
+};
 
 /// True when a CUDA device can be used (driver present, at least one device, a context can be
 /// made). Otherwise false with *why (if non-null) saying what failed.
@@ -60,12 +70,21 @@ class ParticleFilterCuda final : public estimator::Filter {
   /// range, null out) or kBackendError.
   estimator::Status download_particles(estimator::Particle* out, int32_t count) const;
   estimator::Status download_weights(double* out, int32_t count) const;
+  /// Source slot of each of the first `count` particles at the latest resampling (itself for a
+  /// particle that kept its slot; the identity before the first), as ParticleFilterCpu::ancestors.
+  estimator::Status download_ancestors(int32_t* out, int32_t count) const;
+
+  /// Stage timing (benchmarks): on from the next step. stage_times() gives the latest step's;
+  /// false while timing is off or before the first timed update.
+  void set_stage_timing(bool on) { stage_timing_ = on; }
+  bool stage_times(StageTimes* out) const;
 
  private:
   struct Device;  // device pointers, stream and pinned buffers (CUDA types stay in the .cpp)
 
   estimator::Status fail(int code, const char* call, const char* file, int line) const;
   estimator::Status collect(bool full) const;
+  estimator::Status read_stage_times(bool with_predict, bool resampled);
   void release();
 
   estimator::FilterConfig config_;
@@ -80,6 +99,10 @@ class ParticleFilterCuda final : public estimator::Filter {
   mutable estimator::Estimate estimate_{};
   estimator::FilterStats stats_{};
   mutable char last_error_[256] = {};
+  bool stage_timing_ = false;
+  bool predict_timed_ = false;  ///< the pending step's predict recorded its events
+  StageTimes stages_{};
+  bool have_stages_ = false;
 };
 
 }  // namespace poleslam::cuda_backend
