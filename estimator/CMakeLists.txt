@@ -5,8 +5,10 @@ target_include_directories(poleslam_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_definitions(poleslam_estimator PUBLIC
   POLESLAM_MAX_LANDMARKS=${POLESLAM_MAX_LANDMARKS}
   POLESLAM_MAX_OBSERVATIONS=${POLESLAM_MAX_OBSERVATIONS})
+# The public interface carries only what the public headers include (Random123); Eigen is a test
+# oracle (tests/estimator), not a dependency of the filter, so it does not reach cuda/'s nvcc flags.
 target_link_libraries(poleslam_estimator
-  PUBLIC Eigen3::Eigen poleslam_random123
+  PUBLIC poleslam_random123
   PRIVATE poleslam_warnings Threads::Threads)
 # The per-particle loops are written to vectorise; -O3 lets GCC do it (no fast-math: results
 # stay IEEE and deterministic).

@@ -3,7 +3,8 @@ poleslam_add_rooms()
 file(GLOB _core CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(FILTER _core EXCLUDE REGEX "test_allocations.cpp$")
 if(_core)
-  poleslam_add_test(NAME test_estimator SOURCES ${_core} LIBS poleslam_estimator)
+  # Eigen: the double-precision oracle of test_landmark_ekf.cpp.
+  poleslam_add_test(NAME test_estimator SOURCES ${_core} LIBS poleslam_estimator Eigen3::Eigen)
 endif()
 # Replaces global operator new/malloc counting: its own executable.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_allocations.cpp)
