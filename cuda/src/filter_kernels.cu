@@ -138,15 +138,11 @@ __device__ void finalize_pose(const double (&v)[12], double s, const Pose2& ref,
 // Init and predict
 // ---------------------------------------------------------------------------------------------
 
-struct MotionInput {
-  int32_t twist;  ///< 0: wheels (a = left, b = right); 1: twist (a = v, b = omega, c = dt)
-  float a, b, c;
-};
-
-__device__ __forceinline__ void apply_motion(Particle* p, const MotionInput& in,
+__device__ __forceinline__ void apply_motion(Particle* p, const MotionIn& in,
                                              const estimator::RobotGeometry& g,
                                              const estimator::MotionNoise& noise, Mode mode,
-                                             const RngKey& key) {
+                                             uint64_t seed, uint32_t index) {
+  const RngKey key{seed, in.step, index, RngStream::kMotion};
   if (in.twist) {
     estimator::particle_predict_twist(p, in.a, in.b, in.c, noise, mode, key);
   } else {
@@ -191,32 +187,46 @@ __global__ void __launch_bounds__(kThreads)
     b.state->best_pose = ref;
     b.state->resample = 0;
     b.state->nonfinite = 0;
+    b.state->best_moved = 0;
+    b.state->ref_index = 0;
   }
 }
 
+/// The pending motions (b.in), in order. kEstimate (a motion-only step): also the weighted moments
+/// about the reference, the estimate's best particle after the motions, recomputed by thread 0 of
+/// every block from its pose before them (kept in DevState) with the same function and keys, so
+/// no block waits for another. Without it: the motions alone, for the stage-timed graphs (a step
+/// with an update otherwise moves the particles in k_update).
+template <bool kEstimate>
 __global__ void __launch_bounds__(kThreads)
-    k_predict(DeviceBuffers b, MotionInput in, estimator::RobotGeometry g,
-              estimator::MotionNoise noise, Mode mode, uint64_t seed, uint64_t step, int32_t best) {
-  // Reference = the best particle's pose after this motion, recomputed per block from its
-  // pose before the motion (kept in DevState) with the same function and key.
-  __shared__ alignas(Particle) unsigned char tmp_raw[sizeof(Particle)];
-  Particle* tmp = reinterpret_cast<Particle*>(tmp_raw);
-  if (threadIdx.x == 0) {
-    tmp->pose = b.state->best_pose;
-    apply_motion(tmp, in, g, noise, mode,
-                 RngKey{seed, step, static_cast<uint32_t>(best), RngStream::kMotion});
-  }
+    k_predict(DeviceBuffers b, estimator::RobotGeometry g, estimator::MotionNoise noise, Mode mode,
+              uint64_t seed) {
+  __shared__ MotionIn motion[kMaxPendingMotions];
+  __shared__ alignas(Particle) unsigned char tmp_raw[kEstimate ? sizeof(Particle) : 4];
+  const int32_t n = b.in->n_motion;
+  if (static_cast<int32_t>(threadIdx.x) < n) motion[threadIdx.x] = b.in->motion[threadIdx.x];
   __syncthreads();
-  const Pose2 ref = tmp->pose;
-  const double s = b.state->scale;
+  Pose2 ref{};
+  if (kEstimate) {
+    Particle* tmp = reinterpret_cast<Particle*>(tmp_raw);
+    if (threadIdx.x == 0) {
+      tmp->pose = b.state->best_pose;
+      const uint32_t best = static_cast<uint32_t>(b.state->ref_index);
+      for (int32_t k = 0; k < n; ++k) apply_motion(tmp, motion[k], g, noise, mode, seed, best);
+    }
+    __syncthreads();
+    ref = tmp->pose;
+  }
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   double v[12] = {};
   if (i < b.m) {
     Particle* p = &b.cur[i];
-    apply_motion(p, in, g, noise, mode,
-                 RngKey{seed, step, static_cast<uint32_t>(i), RngStream::kMotion});
-    accumulate(v, b.e[i] * s, p->pose, ref);
+    for (int32_t k = 0; k < n; ++k) {
+      apply_motion(p, motion[k], g, noise, mode, seed, static_cast<uint32_t>(i));
+    }
+    if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p->pose, ref);
   }
+  if (!kEstimate) return;
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
     finalize_pose(v, 1.0, ref, b.out);
     b.state->best_pose = ref;
@@ -272,15 +282,30 @@ __device__ MaxItem block_max(MaxItem x) {
   return x;
 }
 
+/// The step's pending motions (b.in, none in an update-only step) and the measurement update of
+/// each particle: one particle's update depends only on its own motion, so the two share a kernel
+/// and the pose is read and written once.
+///
 /// kStaged: the block's particles are copied into shared memory with coalesced 32-bit loads,
 /// updated there (the per-particle function only sees a Particle*), and copied back. Without
 /// it each thread works on its 740-byte particle in global memory, so a warp's accesses touch
 /// 32 cache lines 740 bytes apart.
 template <Mode kMode, bool kStaged>
 __global__ void __launch_bounds__(kThreads)
-    k_update(DeviceBuffers b, const __grid_constant__ estimator::ScanContext sc,
-             const __grid_constant__ estimator::UpdateParams u) {
+    k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
+             estimator::RobotGeometry g, estimator::MotionNoise noise, uint64_t seed,
+             int32_t with_motions) {
   extern __shared__ uint32_t stage[];
+  // (The motions are read from global memory: the staged variant's shared memory is full.)
+  const int32_t n_motion = with_motions ? b.in->n_motion : 0;
+  // The scan context (read by every particle many times) in shared memory.
+  __shared__ uint32_t sc_words[sizeof(estimator::ScanContext) / 4];
+  static_assert(sizeof(estimator::ScanContext) % 4 == 0, "copied as 32-bit words");
+  for (int w = threadIdx.x; w < static_cast<int>(sizeof(sc_words) / 4); w += blockDim.x) {
+    sc_words[w] = reinterpret_cast<const uint32_t*>(&b.in->sc)[w];
+  }
+  const estimator::ScanContext& sc = *reinterpret_cast<const estimator::ScanContext*>(sc_words);
+  if (!kStaged) __syncthreads();  // the staged variant's copy below synchronises
   const int32_t first = static_cast<int32_t>(blockIdx.x * blockDim.x);
   const int32_t i = first + static_cast<int32_t>(threadIdx.x);
   const int32_t in_block = min(static_cast<int32_t>(blockDim.x), b.m - first);
@@ -295,6 +320,9 @@ __global__ void __launch_bounds__(kThreads)
   }
   MaxItem it = kNoMax;
   if (i < b.m) {
+    for (int32_t k = 0; k < n_motion; ++k) {
+      apply_motion(p, b.in->motion[k], g, noise, kMode, seed, static_cast<uint32_t>(i));
+    }
     estimator::ParticleUpdateStats ps{0, 0};
     if (kMode == Mode::kThesis) {
       estimator::thesis_update_particle(p, sc, u, &ps);
@@ -489,6 +517,7 @@ __global__ void __launch_bounds__(kThreads)
   b.state->best_pose = ref;
   b.state->resample = rs;
   b.state->best_moved = 0;
+  b.state->ref_index = best;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -502,11 +531,11 @@ __global__ void __launch_bounds__(kThreads)
 /// the particle it lands on (integer atomics: the counts do not depend on their order). Lanes
 /// of a warp that land on the same particle add once together (degenerate weights send every
 /// draw to one particle).
-__global__ void __launch_bounds__(kThreads) k_draws(DeviceBuffers b, uint64_t seed, uint64_t step) {
+__global__ void __launch_bounds__(kThreads) k_draws(DeviceBuffers b, uint64_t seed) {
   if (!b.state->resample) return;
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   if (i >= b.m) return;
-  const RngKey key{seed, step, static_cast<uint32_t>(i), RngStream::kResample};
+  const RngKey key{seed, b.in->update_step, static_cast<uint32_t>(i), RngStream::kResample};
   const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
   const uint64_t d = estimator::multinomial_draw(b.state->total_fixed, r.v[0], r.v[1]);
   const int32_t s =
@@ -521,8 +550,7 @@ __global__ void __launch_bounds__(kThreads) k_draws(DeviceBuffers b, uint64_t se
 /// counts), then per block inclusive scans of the copy plan's two counters packed in one word
 /// (empty slot << 32 | extra copies; each sum stays below 2^23) and their block offsets.
 template <bool kSystematic>
-__global__ void __launch_bounds__(kThreads)
-    k_counts(DeviceBuffers b, uint32_t word_hi, uint32_t word_lo) {
+__global__ void __launch_bounds__(kThreads) k_counts(DeviceBuffers b) {
   if (!b.state->resample) return;
   __shared__ uint64_t warp_tot[32];
   __shared__ int32_t below[kThreads];
@@ -531,7 +559,7 @@ __global__ void __launch_bounds__(kThreads)
   if (kSystematic) {
     const BlockedSum cdf{b.cdf_loc, b.cdf_off, ~uint64_t{0}, 0};
     const estimator::SystematicGrid g =
-        estimator::systematic_grid(b.state->total_fixed, b.m, word_hi, word_lo);
+        estimator::systematic_grid(b.state->total_fixed, b.m, b.in->sys_hi, b.in->sys_lo);
     const int32_t k = i < b.m ? estimator::systematic_positions_below(g, cdf(i)) : b.m;
     below[threadIdx.x] = k;
     __syncthreads();
@@ -559,6 +587,7 @@ __global__ void __launch_bounds__(kThreads)
   if (i < b.m && i == b.state->best && cnt == 0) {
     b.out->new_best = 0;
     b.state->best_moved = 1;
+    b.state->ref_index = 0;
   }
   if (threadIdx.x == 0) b.plan_off[blockIdx.x] = block_total;
   unsigned int* ticket = &b.state->tickets[kTicketResample];
@@ -614,78 +643,89 @@ inline unsigned int blocks_for(int64_t items, int64_t per_block) {
 
 }  // namespace
 
-cudaError_t launch_init(const DeviceBuffers& b, const Pose2& start, float sigma_xy,
-                        float sigma_theta, uint64_t seed, cudaStream_t stream) {
+cudaError_t enqueue_init(const DeviceBuffers& b, const Pose2& start, float sigma_xy,
+                         float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream) {
   k_init<<<blocks_for(b.m, kThreads), kThreads, 0, stream>>>(b, start, sigma_xy, sigma_theta, seed);
-  return cudaGetLastError();
-}
-
-cudaError_t launch_predict_wheels(const DeviceBuffers& b, float left_rad, float right_rad,
-                                  const estimator::RobotGeometry& g,
-                                  const estimator::MotionNoise& noise, Mode mode, uint64_t seed,
-                                  uint64_t step, int32_t best, cudaStream_t stream) {
-  const MotionInput in{0, left_rad, right_rad, 0.0f};
-  k_predict<<<blocks_for(b.m, kThreads), kThreads, 0, stream>>>(b, in, g, noise, mode, seed, step,
-                                                                best);
-  return cudaGetLastError();
-}
-
-cudaError_t launch_predict_twist(const DeviceBuffers& b, float v_mps, float w_radps, float dt_s,
-                                 const estimator::MotionNoise& noise, Mode mode, uint64_t seed,
-                                 uint64_t step, int32_t best, cudaStream_t stream) {
-  const MotionInput in{1, v_mps, w_radps, dt_s};
-  k_predict<<<blocks_for(b.m, kThreads), kThreads, 0, stream>>>(b, in, estimator::RobotGeometry{},
-                                                                noise, mode, seed, step, best);
-  return cudaGetLastError();
-}
-
-cudaError_t launch_copy_out(const DeviceBuffers& b, StepOut* host_out, cudaStream_t stream) {
+  const cudaError_t err = cudaGetLastError();
+  if (err != cudaSuccess) return err;
   return cudaMemcpyAsync(host_out, b.out, sizeof(StepOut), cudaMemcpyDeviceToHost, stream);
 }
 
-cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& sc,
-                          const estimator::UpdateParams& u, Mode mode, double resample_ratio,
-                          uint64_t seed, uint64_t step, int32_t confirm_seen, StepOut* host_out,
-                          cudaStream_t stream, const cudaEvent_t* marks) {
+namespace {
+
+/// A stage mark: recorded as an event node of the captured graph (without the flag, capture would
+/// take the record for a dependency between streams and leave it out of the graph).
+cudaError_t record(cudaEvent_t e, cudaStream_t stream) {
+  return cudaEventRecordWithFlags(e, stream, cudaEventRecordExternal);
+}
+
+template <Mode kMode>
+cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool motions,
+                           cudaStream_t stream, const cudaEvent_t* marks) {
   const unsigned int grid = blocks_for(b.m, kThreads);
-  if (b.staged) {
-    const unsigned int sgrid = blocks_for(b.m, kStagedThreads);
+  const int32_t with = motions ? 1 : 0;
+  if (b.update_threads == 0) {
     const size_t shmem = sizeof(Particle) * kStagedThreads;
-    if (mode == Mode::kThesis) {
-      k_update<Mode::kThesis, true><<<sgrid, kStagedThreads, shmem, stream>>>(b, sc, u);
-    } else {
-      k_update<Mode::kFastSlam1, true><<<sgrid, kStagedThreads, shmem, stream>>>(b, sc, u);
-    }
-  } else if (mode == Mode::kThesis) {
-    k_update<Mode::kThesis, false><<<grid, kThreads, 0, stream>>>(b, sc, u);
+    k_update<kMode, true><<<blocks_for(b.m, kStagedThreads), kStagedThreads, shmem, stream>>>(
+        b, st.params, st.geometry, st.noise, st.seed, with);
   } else {
-    k_update<Mode::kFastSlam1, false><<<grid, kThreads, 0, stream>>>(b, sc, u);
+    k_update<kMode, false><<<blocks_for(b.m, b.update_threads), b.update_threads, 0, stream>>>(
+        b, st.params, st.geometry, st.noise, st.seed, with);
   }
   cudaError_t err = cudaGetLastError();
-  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[0], stream);
+  if (err == cudaSuccess && marks != nullptr) err = record(marks[2], stream);
   if (err != cudaSuccess) return err;
-  k_weights<<<grid, kThreads, 0, stream>>>(b, resample_ratio, confirm_seen);
+  k_weights<<<grid, kThreads, 0, stream>>>(b, st.resample_ratio, st.confirm_seen);
   err = cudaGetLastError();
-  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[1], stream);
+  if (err == cudaSuccess && marks != nullptr) err = record(marks[3], stream);
   if (err != cudaSuccess) return err;
-  if (mode == Mode::kThesis) {
-    k_draws<<<grid, kThreads, 0, stream>>>(b, seed, step);
+  if (kMode == Mode::kThesis) {
+    k_draws<<<grid, kThreads, 0, stream>>>(b, st.seed);
     err = cudaGetLastError();
     if (err != cudaSuccess) return err;
-    k_counts<false><<<grid, kThreads, 0, stream>>>(b, 0u, 0u);
-  } else {
-    // The systematic grid's random words: the CPU backend's key (block 0, words 0 and 1).
-    const RngKey key{seed, step, 0u, RngStream::kResample};
-    const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
-    k_counts<true><<<grid, kThreads, 0, stream>>>(b, r.v[0], r.v[1]);
   }
+  k_counts<kMode == Mode::kFastSlam1><<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
   if (err != cudaSuccess) return err;
   k_fill<<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
-  if (err == cudaSuccess && marks != nullptr) err = cudaEventRecord(marks[2], stream);
+  if (err == cudaSuccess && marks != nullptr) err = record(marks[4], stream);
+  return err;
+}
+
+}  // namespace
+
+cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool predict, bool update,
+                         const StepIn* host_in, StepOut* host_out, cudaStream_t stream,
+                         const cudaEvent_t* marks) {
+  // A motion-only step needs neither the scan context nor the map back.
+  const size_t in_bytes = update ? sizeof(StepIn) : offsetof(StepIn, sc);
+  const size_t out_bytes = update ? sizeof(StepOut) : offsetof(StepOut, neff);
+  cudaError_t err = cudaMemcpyAsync(b.in, host_in, in_bytes, cudaMemcpyHostToDevice, stream);
+  if (err == cudaSuccess && marks != nullptr) err = record(marks[0], stream);
   if (err != cudaSuccess) return err;
-  return cudaMemcpyAsync(host_out, b.out, sizeof(StepOut), cudaMemcpyDeviceToHost, stream);
+  // With an update, k_update applies the motions itself, except in a stage-timed graph (marks),
+  // which times them separately.
+  const bool separate_motions = predict && (!update || marks != nullptr);
+  if (separate_motions) {
+    const unsigned int grid = blocks_for(b.m, kThreads);
+    if (update) {
+      k_predict<false><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.noise, st.mode, st.seed);
+    } else {
+      k_predict<true><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.noise, st.mode, st.seed);
+    }
+    err = cudaGetLastError();
+    if (err != cudaSuccess) return err;
+  }
+  if (marks != nullptr) err = record(marks[1], stream);
+  if (err == cudaSuccess && update) {
+    const bool motions = predict && !separate_motions;
+    err = st.mode == Mode::kThesis
+              ? enqueue_update<Mode::kThesis>(b, st, motions, stream, marks)
+              : enqueue_update<Mode::kFastSlam1>(b, st, motions, stream, marks);
+  }
+  if (err != cudaSuccess) return err;
+  return cudaMemcpyAsync(host_out, b.out, out_bytes, cudaMemcpyDeviceToHost, stream);
 }
 
 }  // namespace poleslam::cuda_backend

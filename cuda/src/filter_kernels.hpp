@@ -27,7 +27,8 @@ namespace poleslam::cuda_backend {
 /// block of the scans).
 constexpr int32_t kThreads = 256;
 /// Threads per block of the staged update kernel (its particles in shared memory:
-/// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in).
+/// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in), and the smallest block
+/// of any update variant (sizes the update's block partials).
 constexpr int32_t kStagedThreads = 64;
 
 /// Weighted moments of the particle cloud about a reference pose (x_ref, y_ref, theta_ref).
@@ -64,6 +65,7 @@ struct DevState {
   int32_t nonfinite;     ///< the max log weight was NaN/Inf: weights restart (CPU rule)
   int32_t resample;      ///< this update resamples
   int32_t best_moved;    ///< the resampling drew the best particle zero times (slot 0 reported)
+  int32_t ref_index;     ///< the estimate's best particle (the motion estimate's reference)
   estimator::Pose2 best_pose;  ///< pose of the best particle after the latest step
   uint32_t tickets[4];         ///< last-block-done counters, one per reduction kernel
 };
@@ -83,6 +85,28 @@ struct StepOut {
   estimator::MapLandmark map[estimator::kMaxLandmarks];
 };
 
+/// Motion inputs a step may carry before its update (predict() calls waiting for the next step).
+constexpr int32_t kMaxPendingMotions = 16;
+
+/// One motion input: wheels (a = left, b = right) or twist (a = v, b = omega, c = dt), with the
+/// RNG step it was given at predict().
+struct MotionIn {
+  int32_t twist;
+  float a, b, c;
+  uint64_t step;
+};
+
+/// What a step sends to the device in one small copy (from a pinned host buffer). A motion-only
+/// step copies only the part before `sc`.
+struct StepIn {
+  int32_t n_motion;      ///< motions to apply, in order, before the update (0..kMaxPendingMotions)
+  uint32_t sys_hi;       ///< systematic resampling's random words (the CPU backend's key
+  uint32_t sys_lo;       ///< {seed, update_step, 0, kResample}, block 0, words 0 and 1)
+  uint64_t update_step;  ///< RNG step of the update
+  MotionIn motion[kMaxPendingMotions];
+  estimator::ScanContext sc;
+};
+
 /// Device pointers of one filter (all allocated by init()).
 struct DeviceBuffers {
   estimator::Particle* cur;  ///< the particles (resampling copies in place)
@@ -95,40 +119,40 @@ struct DeviceBuffers {
   int32_t* ancestor;         ///< source slot of every particle at the latest resampling, m
   Moments* moments;          ///< ceil(m / kThreads)
   FixedPartial* fixed;       ///< ceil(m / kThreads)
-  MaxPartial* maxp;          ///< ceil(m / kStagedThreads) (the update kernel's blocks)
+  MaxPartial* maxp;          ///< ceil(m / kStagedThreads) (the update kernel's blocks, at most)
   DevState* state;
   StepOut* out;
+  StepIn* in;
   int32_t m;
-  int32_t staged;  ///< update kernel variant: 1 = particles staged in shared memory
+  /// Update kernel variant: 0 = particles staged in shared memory (kStagedThreads per block),
+  /// else each thread works on its particle in global memory, this many threads per block.
+  int32_t update_threads;
 };
 
-// Each launch function enqueues its kernel(s) on `stream` and returns cudaGetLastError().
+/// Everything a step's kernels take that does not change after init().
+struct StepStatic {
+  estimator::Mode mode;
+  estimator::RobotGeometry geometry;
+  estimator::MotionNoise noise;
+  estimator::UpdateParams params;
+  double resample_ratio;  ///< resample when Neff < ratio * m
+  int32_t confirm_seen;
+  uint64_t seed;
+};
 
-/// particle_init for every particle (key {seed, 0, i, kInit}), weights 1/m, estimate.
-cudaError_t launch_init(const DeviceBuffers& b, const estimator::Pose2& start, float sigma_xy,
-                        float sigma_theta, uint64_t seed, cudaStream_t stream);
+/// particle_init for every particle (key {seed, 0, i, kInit}), weights 1/m, estimate, then the
+/// device-to-host copy of StepOut into `host_out` (pinned). Plain launches (init and reset only).
+cudaError_t enqueue_init(const DeviceBuffers& b, const estimator::Pose2& start, float sigma_xy,
+                         float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream);
 
-/// particle_predict_wheels / particle_predict_twist (key {seed, step, i, kMotion}) fused with
-/// the estimate; `best` is the host's current best particle index.
-cudaError_t launch_predict_wheels(const DeviceBuffers& b, float left_rad, float right_rad,
-                                  const estimator::RobotGeometry& g,
-                                  const estimator::MotionNoise& noise, estimator::Mode mode,
-                                  uint64_t seed, uint64_t step, int32_t best, cudaStream_t stream);
-cudaError_t launch_predict_twist(const DeviceBuffers& b, float v_mps, float w_radps, float dt_s,
-                                 const estimator::MotionNoise& noise, estimator::Mode mode,
-                                 uint64_t seed, uint64_t step, int32_t best, cudaStream_t stream);
-
-/// Asynchronous device-to-host copy of StepOut into `host_out` (pinned).
-cudaError_t launch_copy_out(const DeviceBuffers& b, StepOut* host_out, cudaStream_t stream);
-
-/// The measurement update of a step: per-particle update, weights + Neff + estimate + map,
-/// then (gated on the device by Neff < ratio * m) resampling in place. Ends with the
-/// device-to-host copy of StepOut into `host_out` (pinned); the caller synchronises. `marks`
-/// (optional, 3 events): recorded after the update kernel, the weights kernel and resampling.
-cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& sc,
-                          const estimator::UpdateParams& u, estimator::Mode mode,
-                          double resample_ratio, uint64_t seed, uint64_t step, int32_t confirm_seen,
-                          StepOut* host_out, cudaStream_t stream,
-                          const cudaEvent_t* marks = nullptr);
+/// One step, on `stream` (the host captures it into a CUDA graph once and replays it): copy of
+/// *host_in to the device, the pending motions (`predict`: keys {seed, motion step, i, kMotion};
+/// with the motion estimate unless `update` follows), the update (`update`: per-particle update,
+/// weights, Neff, estimate, map, and resampling in place when the device decides it), copy of
+/// StepOut to *host_out. `marks` (optional, 5 events): recorded at the start and after the
+/// motions, the update kernel, the weights and resampling.
+cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool predict, bool update,
+                         const StepIn* host_in, StepOut* host_out, cudaStream_t stream,
+                         const cudaEvent_t* marks);
 
 }  // namespace poleslam::cuda_backend

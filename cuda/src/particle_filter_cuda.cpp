@@ -11,6 +11,7 @@
 #include <new>
 
 #include "estimator/angle.hpp"
+#include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
 #include "filter_kernels.hpp"
 
@@ -38,11 +39,23 @@ constexpr float kMaxTwistDtS = 10.0f;
 
 struct ParticleFilterCuda::Device {
   cudaStream_t stream = nullptr;
-  // Stage timing: predict start/end, update start, then launch_update's three marks.
-  cudaEvent_t ev[6] = {};
   DeviceBuffers b{};
+  StepStatic st{};
+  StepIn* host_in = nullptr;    // pinned: the one host-to-device copy of a step reads here
   StepOut* host_out = nullptr;  // pinned: the one device-to-host copy of a step lands here
+  // One graph per kind of step, captured at init() and replayed: motions only, update only,
+  // motions + update.
+  cudaGraphExec_t graph[3] = {nullptr, nullptr, nullptr};
+  bool graph_timed = false;  // captured with the stage events
+  // Stage timing: start, after the motions, the update kernel, the weights, resampling.
+  cudaEvent_t ev[5] = {};
 };
+
+namespace {
+
+enum GraphKind : int { kGraphPredict = 0, kGraphUpdate = 1, kGraphPredictUpdate = 2 };
+
+}  // namespace
 
 bool cuda_device_available(std::string* why) {
   int count = 0;
@@ -81,16 +94,21 @@ Status ParticleFilterCuda::fail(int code, const char* call, const char* file, in
 
 void ParticleFilterCuda::release() {
   initialized_ = false;
-  pending_predict_ = false;
+  pending_motions_ = 0;
   if (dev_ == nullptr) return;
   // Teardown: errors are ignored (nothing useful to do with them in a destructor).
   DeviceBuffers& b = dev_->b;
   if (dev_->stream) cudaStreamSynchronize(dev_->stream);
+  for (cudaGraphExec_t& g : dev_->graph) {
+    if (g) cudaGraphExecDestroy(g);
+    g = nullptr;
+  }
   void* ptrs[] = {b.cur,      b.e,       b.cdf_loc, b.cdf_off, b.count, b.plan_loc, b.plan_off,
-                  b.ancestor, b.moments, b.fixed,   b.maxp,    b.state, b.out};
+                  b.ancestor, b.moments, b.fixed,   b.maxp,    b.state, b.out,      b.in};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
+  if (dev_->host_in) cudaFreeHost(dev_->host_in);
   if (dev_->host_out) cudaFreeHost(dev_->host_out);
   for (cudaEvent_t e : dev_->ev) {
     if (e) cudaEventDestroy(e);
@@ -108,9 +126,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   failed_ = false;
   last_error_[0] = '\0';
   have_stages_ = false;
-  predict_timed_ = false;
   config_ = config;
-  params_ = estimator::make_update_params(config);
   dev_ = new (std::nothrow) Device();
   if (dev_ == nullptr) return Status::kOutOfMemory;
   std::string reason;
@@ -124,10 +140,24 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   b.m = m;
   const size_t blocks = static_cast<size_t>((m + kThreads - 1) / kThreads);
   const size_t staged_blocks = static_cast<size_t>((m + kStagedThreads - 1) / kStagedThreads);
-  // Update-kernel variant (docs/cuda_backend.md): POLESLAM_CUDA_UPDATE=direct|staged, for
-  // measuring both on one build; the default is the faster one on the H100.
+  // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
+  // POLESLAM_CUDA_UPDATE=staged (default) | direct (256 threads per block) | direct128 | direct64.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
-  b.staged = variant != nullptr && std::strcmp(variant, "direct") == 0 ? 0 : 1;
+  b.update_threads = 0;
+  if (variant != nullptr && std::strncmp(variant, "direct", 6) == 0) {
+    const int t = std::atoi(variant + 6);
+    b.update_threads = t == 64 || t == 128 ? t : kThreads;
+  }
+  StepStatic& st = dev_->st;
+  st.mode = config.mode;
+  st.geometry = config.geometry;
+  st.noise = config.motion;
+  st.params = estimator::make_update_params(config);
+  st.resample_ratio = config.mode == estimator::Mode::kThesis
+                          ? 0.5
+                          : static_cast<double>(config.fastslam.resample_neff_ratio);
+  st.confirm_seen = config.fastslam.confirm_seen;
+  st.seed = config.seed;
   PS_CUDA_CHECK(cudaStreamCreateWithFlags(&dev_->stream, cudaStreamNonBlocking));
   for (cudaEvent_t& e : dev_->ev) PS_CUDA_CHECK(cudaEventCreate(&e));
 
@@ -135,56 +165,89 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   struct Alloc {
     void** ptr;
     size_t bytes;
+    bool pinned;
   };
   const Alloc allocs[] = {
-      {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m},
-      {reinterpret_cast<void**>(&b.e), sizeof(double) * m},
-      {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m},
-      {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks},
-      {reinterpret_cast<void**>(&b.count), sizeof(int32_t) * m},
-      {reinterpret_cast<void**>(&b.plan_loc), sizeof(uint64_t) * m},
-      {reinterpret_cast<void**>(&b.plan_off), sizeof(uint64_t) * blocks},
-      {reinterpret_cast<void**>(&b.ancestor), sizeof(int32_t) * m},
-      {reinterpret_cast<void**>(&b.fixed), sizeof(FixedPartial) * blocks},
-      {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks},
-      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks},
-      {reinterpret_cast<void**>(&b.state), sizeof(DevState)},
-      {reinterpret_cast<void**>(&b.out), sizeof(StepOut)},
+      {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m, false},
+      {reinterpret_cast<void**>(&b.e), sizeof(double) * m, false},
+      {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m, false},
+      {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks, false},
+      {reinterpret_cast<void**>(&b.count), sizeof(int32_t) * m, false},
+      {reinterpret_cast<void**>(&b.plan_loc), sizeof(uint64_t) * m, false},
+      {reinterpret_cast<void**>(&b.plan_off), sizeof(uint64_t) * blocks, false},
+      {reinterpret_cast<void**>(&b.ancestor), sizeof(int32_t) * m, false},
+      {reinterpret_cast<void**>(&b.fixed), sizeof(FixedPartial) * blocks, false},
+      {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks, false},
+      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks, false},
+      {reinterpret_cast<void**>(&b.state), sizeof(DevState), false},
+      {reinterpret_cast<void**>(&b.out), sizeof(StepOut), false},
+      {reinterpret_cast<void**>(&b.in), sizeof(StepIn), false},
+      {reinterpret_cast<void**>(&dev_->host_in), sizeof(StepIn), true},
+      {reinterpret_cast<void**>(&dev_->host_out), sizeof(StepOut), true},
   };
   for (const Alloc& a : allocs) {
-    if (a.bytes == 0) continue;
-    const cudaError_t err = cudaMalloc(a.ptr, a.bytes);
+    const cudaError_t err = a.pinned ? cudaMallocHost(a.ptr, a.bytes) : cudaMalloc(a.ptr, a.bytes);
     if (err == cudaErrorMemoryAllocation) {
       cudaGetLastError();
-      std::snprintf(last_error_, sizeof(last_error_), "cudaMalloc of %zu bytes: out of memory",
-                    a.bytes);
+      std::snprintf(last_error_, sizeof(last_error_), "%s of %zu bytes: out of memory",
+                    a.pinned ? "cudaMallocHost" : "cudaMalloc", a.bytes);
       release();
       return Status::kOutOfMemory;
     }
     PS_CUDA_CHECK(err);
   }
-  const cudaError_t herr =
-      cudaMallocHost(reinterpret_cast<void**>(&dev_->host_out), sizeof(StepOut));
-  if (herr == cudaErrorMemoryAllocation) {
-    cudaGetLastError();
-    release();
-    return Status::kOutOfMemory;
-  }
-  PS_CUDA_CHECK(herr);
+  *dev_->host_in = StepIn{};
   // Zeroed like the CPU backend's value-initialised buffers: unused landmark slots are 0, so
-  // particle bytes are reproducible; the tickets start at 0.
-  // The copy counts are 0 between resamplings (k_fill restores it).
+  // particle bytes are reproducible; the tickets start at 0; the copy counts are 0 between
+  // resamplings (k_fill restores it).
   PS_CUDA_CHECK(cudaMemsetAsync(b.cur, 0, sizeof(estimator::Particle) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.count, 0, sizeof(int32_t) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.state, 0, sizeof(DevState), dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.out, 0, sizeof(StepOut), dev_->stream));
+  PS_CUDA_CHECK(cudaMemsetAsync(b.in, 0, sizeof(StepIn), dev_->stream));
+  const Status g = build_graphs();
+  if (g != Status::kOk) return g;
   initialized_ = true;
   return reset(config.initial_pose);
 }
 
-Status ParticleFilterCuda::collect(bool full) const {
-  (void)full;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+Status ParticleFilterCuda::build_graphs() {
+  // Each kind of step captured once: the kernels, their fixed arguments (device pointers,
+  // constants) and the two copies through the pinned buffers; a step then only writes its
+  // inputs into host_in and replays its graph.
+  for (int kind = 0; kind < 3; ++kind) {
+    if (dev_->graph[kind]) PS_CUDA_CHECK(cudaGraphExecDestroy(dev_->graph[kind]));
+    dev_->graph[kind] = nullptr;
+    const bool predict = kind != kGraphUpdate;
+    const bool update = kind != kGraphPredict;
+    const cudaEvent_t* marks = stage_timing_ && update ? dev_->ev : nullptr;
+    PS_CUDA_CHECK(cudaStreamBeginCapture(dev_->stream, cudaStreamCaptureModeThreadLocal));
+    const cudaError_t err = enqueue_step(dev_->b, dev_->st, predict, update, dev_->host_in,
+                                         dev_->host_out, dev_->stream, marks);
+    cudaGraph_t graph = nullptr;
+    const cudaError_t end = cudaStreamEndCapture(dev_->stream, &graph);
+    PS_CUDA_CHECK(err);
+    PS_CUDA_CHECK(end);
+    const cudaError_t inst = cudaGraphInstantiate(&dev_->graph[kind], graph, 0);
+    cudaGraphDestroy(graph);
+    PS_CUDA_CHECK(inst);
+    PS_CUDA_CHECK(cudaGraphUpload(dev_->graph[kind], dev_->stream));
+  }
+  dev_->graph_timed = stage_timing_;
+  return Status::kOk;
+}
+
+Status ParticleFilterCuda::run_graph(int kind) {
+  if (dev_->graph_timed != stage_timing_) {
+    const Status g = build_graphs();
+    if (g != Status::kOk) return g;
+  }
+  PS_CUDA_CHECK(cudaGraphLaunch(dev_->graph[kind], dev_->stream));
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));  // the step's one synchronisation
+  return Status::kOk;
+}
+
+void ParticleFilterCuda::read_pose() const {
   const StepOut& o = *dev_->host_out;
   estimate_.pose = o.pose;
   estimate_.cov[0][0] = o.cov[0];
@@ -193,21 +256,20 @@ Status ParticleFilterCuda::collect(bool full) const {
   estimate_.cov[1][1] = o.cov[3];
   estimate_.cov[1][2] = estimate_.cov[2][1] = o.cov[4];
   estimate_.cov[2][2] = o.cov[5];
-  if (!full) {  // a predict: pose and covariance only (the CPU backend's compute_estimate())
-    estimate_.stamp_us = pending_stamp_us_;
-    estimate_.resampled = false;
-    pending_predict_ = false;
-    return Status::kOk;
-  }
-  estimate_.neff = o.neff;
-  estimate_.resampled = o.resampled != 0;
-  // After resampling the best particle keeps its slot if it survived, else slot 0 is reported.
-  estimate_.best_particle = o.resampled ? o.new_best : o.best;
-  const int32_t n =
-      o.landmark_count < estimator::kMaxLandmarks ? o.landmark_count : estimator::kMaxLandmarks;
-  estimate_.landmark_count = n;
-  for (int32_t k = 0; k < n; ++k) estimate_.map[k] = o.map[k];
-  pending_predict_ = false;
+}
+
+Status ParticleFilterCuda::flush_motions() const {
+  if (pending_motions_ == 0) return Status::kOk;
+  // Logically const (as estimate()): the pending motions are applied and their estimate read.
+  auto* self = const_cast<ParticleFilterCuda*>(this);
+  dev_->host_in->n_motion = pending_motions_;
+  const Status s = self->run_graph(kGraphPredict);
+  if (s != Status::kOk) return s;
+  self->pending_motions_ = 0;
+  // A motion step: pose and covariance only (the CPU backend's compute_estimate()).
+  read_pose();
+  estimate_.stamp_us = pending_stamp_us_;
+  estimate_.resampled = false;
   return Status::kOk;
 }
 
@@ -219,20 +281,31 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   }
   step_ = 0;
   scan_index_ = 0;
+  pending_motions_ = 0;  // motions before a reset have no effect (as on the CPU backend)
   stats_ = estimator::FilterStats{};
   estimator::Pose2 start = pose;
   start.theta_rad = estimator::wrap_angle(pose.theta_rad);
-  PS_CUDA_CHECK(launch_init(dev_->b, start, config_.initial_sigma_xy_m,
-                            config_.initial_sigma_theta_rad, config_.seed, dev_->stream));
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
+  PS_CUDA_CHECK(enqueue_init(dev_->b, start, config_.initial_sigma_xy_m,
+                             config_.initial_sigma_theta_rad, config_.seed, dev_->host_out,
+                             dev_->stream));
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
   estimate_ = estimator::Estimate{};
-  const Status s = collect(true);
-  if (s != Status::kOk) return s;
-  estimate_.stamp_us = 0;
+  read_pose();
   estimate_.neff = config_.particles;
-  estimate_.best_particle = 0;
-  estimate_.resampled = false;
-  estimate_.landmark_count = 0;
+  return Status::kOk;
+}
+
+Status ParticleFilterCuda::add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c) {
+  if (pending_motions_ == kMaxPendingMotions) {
+    const Status s = flush_motions();
+    if (s != Status::kOk) return s;
+  }
+  // The graph that applies it has not run yet and none is in flight (every replay waits), so
+  // the pinned buffer can be written.
+  ++step_;
+  dev_->host_in->motion[pending_motions_++] = MotionIn{twist, a, b, c, step_};
+  pending_stamp_us_ = stamp_us;
+  stats_.predictions++;
   return Status::kOk;
 }
 
@@ -245,18 +318,7 @@ Status ParticleFilterCuda::predict(const estimator::WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[0], dev_->stream));
-  PS_CUDA_CHECK(launch_predict_wheels(dev_->b, in.left_rad, in.right_rad, config_.geometry,
-                                      config_.motion, config_.mode, config_.seed, step_,
-                                      estimate_.best_particle, dev_->stream));
-  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[1], dev_->stream));
-  predict_timed_ = stage_timing_;
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
-  pending_predict_ = true;
-  pending_stamp_us_ = in.stamp_us;
-  stats_.predictions++;
-  return Status::kOk;
+  return add_motion(in.stamp_us, 0, in.left_rad, in.right_rad, 0.0f);
 }
 
 Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
@@ -267,18 +329,7 @@ Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[0], dev_->stream));
-  PS_CUDA_CHECK(launch_predict_twist(dev_->b, in.v_mps, in.omega_radps, in.dt_s, config_.motion,
-                                     config_.mode, config_.seed, step_, estimate_.best_particle,
-                                     dev_->stream));
-  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[1], dev_->stream));
-  predict_timed_ = stage_timing_;
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
-  pending_predict_ = true;
-  pending_stamp_us_ = in.stamp_us;
-  stats_.predictions++;
-  return Status::kOk;
+  return add_motion(in.stamp_us, 1, in.v_mps, in.omega_radps, in.dt_s);
 }
 
 Status ParticleFilterCuda::update(const estimator::Scan& scan) {
@@ -290,43 +341,48 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   }
   ++step_;
   ++scan_index_;
-  // The scan context travels as a kernel parameter (__grid_constant__): no staging copy.
-  estimator::ScanContext sc{};
-  const int32_t skipped = estimator::make_scan_context(scan, config_.sensor, scan_index_, &sc);
+  StepIn* in = dev_->host_in;
+  const int32_t skipped = estimator::make_scan_context(scan, config_.sensor, scan_index_, &in->sc);
   stats_.rejected_observations += static_cast<uint64_t>(skipped);
   if (scan.count > estimator::kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - estimator::kMaxObservations);
   }
-  const double ratio = config_.mode == estimator::Mode::kThesis
-                           ? 0.5
-                           : static_cast<double>(config_.fastslam.resample_neff_ratio);
-  if (stage_timing_) PS_CUDA_CHECK(cudaEventRecord(dev_->ev[2], dev_->stream));
-  PS_CUDA_CHECK(launch_update(dev_->b, sc, params_, config_.mode, ratio, config_.seed, step_,
-                              config_.fastslam.confirm_seen, dev_->host_out, dev_->stream,
-                              stage_timing_ ? dev_->ev + 3 : nullptr));
-  const bool predict_timed = predict_timed_ && pending_predict_;
-  const Status s = collect(true);
+  // The systematic grid's random words from the CPU backend's key (block 0, words 0 and 1).
+  const estimator::RngKey key{config_.seed, step_, 0u, estimator::RngStream::kResample};
+  const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
+  in->sys_hi = r.v[0];
+  in->sys_lo = r.v[1];
+  in->update_step = step_;
+  in->n_motion = pending_motions_;
+  const bool timed_predict = pending_motions_ > 0;
+  const Status s = run_graph(pending_motions_ > 0 ? kGraphPredictUpdate : kGraphUpdate);
   if (s != Status::kOk) return s;
+  pending_motions_ = 0;
   const StepOut& o = *dev_->host_out;
-  if (stage_timing_) {
-    const Status t = read_stage_times(predict_timed, o.resampled != 0);
-    if (t != Status::kOk) return t;
-  }
+  read_pose();
   estimate_.stamp_us = scan.stamp_us;
+  estimate_.neff = o.neff;
+  estimate_.resampled = o.resampled != 0;
+  // After resampling the best particle keeps its slot if it survived, else slot 0 is reported.
+  estimate_.best_particle = o.resampled ? o.new_best : o.best;
+  const int32_t n =
+      o.landmark_count < estimator::kMaxLandmarks ? o.landmark_count : estimator::kMaxLandmarks;
+  estimate_.landmark_count = n;
+  for (int32_t k = 0; k < n; ++k) estimate_.map[k] = o.map[k];
   stats_.map_full_drops += o.drops;
   stats_.map_full_evictions += o.evictions;
   if (o.resampled) stats_.resamples++;
   stats_.updates++;
+  if (stage_timing_) return read_stage_times(timed_predict, o.resampled != 0);
   return Status::kOk;
 }
 
 Status ParticleFilterCuda::read_stage_times(bool with_predict, bool resampled) {
-  float ms[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-  if (with_predict) PS_CUDA_CHECK(cudaEventElapsedTime(&ms[0], dev_->ev[0], dev_->ev[1]));
-  for (int k = 0; k < 3; ++k) {
-    PS_CUDA_CHECK(cudaEventElapsedTime(&ms[k + 1], dev_->ev[k + 2], dev_->ev[k + 3]));
+  float ms[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  for (int k = 0; k < 4; ++k) {
+    PS_CUDA_CHECK(cudaEventElapsedTime(&ms[k], dev_->ev[k], dev_->ev[k + 1]));
   }
-  stages_.predict_us = 1e3 * ms[0];
+  stages_.predict_us = with_predict ? 1e3 * ms[0] : 0.0;
   stages_.update_us = 1e3 * ms[1];
   stages_.weights_us = 1e3 * ms[2];
   stages_.resample_us = 1e3 * ms[3];
@@ -343,35 +399,36 @@ bool ParticleFilterCuda::stage_times(StageTimes* out) const {
 
 const estimator::Estimate& ParticleFilterCuda::estimate() const {
   // A failure here is recorded in last_error() and makes the next step return kBackendError.
-  if (pending_predict_ && !failed_ && dev_ != nullptr) (void)collect(false);
+  if (initialized_ && !failed_) (void)flush_motions();
   return estimate_;
 }
 
-Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t count) const {
+Status ParticleFilterCuda::check_download(const void* out, int32_t count) const {
   if (!initialized_) return Status::kNotInitialized;
   if (failed_) return Status::kBackendError;
   if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  return flush_motions();  // the particles as the calls so far left them
+}
+
+Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t count) const {
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
   PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.cur, sizeof(estimator::Particle) * size_t(count),
                            cudaMemcpyDeviceToHost));
   return Status::kOk;
 }
 
 Status ParticleFilterCuda::download_ancestors(int32_t* out, int32_t count) const {
-  if (!initialized_) return Status::kNotInitialized;
-  if (failed_) return Status::kBackendError;
-  if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
   PS_CUDA_CHECK(
       cudaMemcpy(out, dev_->b.ancestor, sizeof(int32_t) * size_t(count), cudaMemcpyDeviceToHost));
   return Status::kOk;
 }
 
 Status ParticleFilterCuda::download_weights(double* out, int32_t count) const {
-  if (!initialized_) return Status::kNotInitialized;
-  if (failed_) return Status::kBackendError;
-  if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
   DevState st{};
   PS_CUDA_CHECK(cudaMemcpy(&st, dev_->b.state, sizeof(DevState), cudaMemcpyDeviceToHost));
   PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.e, sizeof(double) * size_t(count), cudaMemcpyDeviceToHost));

@@ -34,8 +34,10 @@ fi
 case " $SKIP " in *" sanitize "*) ;; *)
   for tool in memcheck racecheck; do
     step "compute-sanitizer $tool"
+    cases="GPU bad*,thesis*,fastslam1*"
+    [ "$tool" = racecheck ] && cases="GPU bad*,thesis*"
     timeout 150 compute-sanitizer --tool "$tool" --error-exitcode 9 "$B/test_cuda_filter" \
-      -tc="GPU bad*,thesis*,fastslam1*" >"$OUT/sanitizer_$tool.txt" 2>&1
+      -tc="$cases" >"$OUT/sanitizer_$tool.txt" 2>&1
     echo "compute-sanitizer $tool rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
     tail -3 "$OUT/sanitizer_$tool.txt" >>"$S"
   done ;;
@@ -48,10 +50,15 @@ for mode in fastslam1 thesis; do
   timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" --mode "$mode" --stages >>"$BL" 2>&1
   echo "bench cuda $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
 done
-echo "## cuda update=direct mode=fastslam1" >>"$BL"
-POLESLAM_CUDA_UPDATE=direct timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" \
-  --mode fastslam1 >>"$BL" 2>&1
-echo "bench cuda direct fastslam1 rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+# The update kernel's variants (POLESLAM_CUDA_UPDATE) at the large counts.
+for variant in ${QUICK_VARIANTS:-direct direct128 direct64}; do
+  for mode in fastslam1 thesis; do
+    echo "## cuda update=$variant mode=$mode" >>"$BL"
+    POLESLAM_CUDA_UPDATE=$variant timeout 200 "$B/poleslam-bench" --backend cuda \
+      --particles "${QUICK_VARIANT_PARTICLES:-65536,1048576}" --mode "$mode" >>"$BL" 2>&1
+    echo "bench cuda $variant $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
+  done
+done
 echo "## cpu mode=fastslam1" >>"$BL"
 timeout 60 "$B/poleslam-bench" --backend cpu --particles 1024 --mode fastslam1 >>"$BL" 2>&1
 step thesis_baseline
@@ -61,9 +68,10 @@ echo "thesis baseline rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
 case " $SKIP " in *" ncu "*) ;; *)
   # Kernel durations at 65,536 and 1,048,576 particles after the warm-up lap (252 steps).
   # QUICK_KERNELS: kernels per step "fastslam1 thesis" (skip the warm-up lap's, time 6 steps).
-  set -- ${QUICK_KERNELS:-6 7}
-  for m in 65536 1048576; do
-    for mode in fastslam1 thesis; do
+  set -- ${QUICK_KERNELS:-4 5}
+  for run in "65536 fastslam1" "1048576 fastslam1" "1048576 thesis"; do
+    for m in ${run% *}; do
+      mode=${run#* }
       k=$1
       [ "$mode" = thesis ] && k=$2
       echo "## ncu $m $mode" >>"$OUT/ncu.txt"

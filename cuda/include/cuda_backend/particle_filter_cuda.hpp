@@ -10,10 +10,12 @@
 // Memory: init() allocates every device buffer (the particles, resampled in place; weights and
 // their fixed-point CDF, the copy plan, block partials, state) and the pinned host buffer the
 // estimate comes back through, on one CUDA stream it creates. A step allocates nothing.
-// Synchronisation: update() ends with one stream synchronisation (the estimate, the resampling
-// decision and the map come back in one small device-to-host copy). predict() does not wait: its
-// estimate is copied asynchronously and collected by the next update(), or by estimate() if
-// that is called first (estimate() then waits for the GPU).
+// Steps: each kind of step (motions only, update, motions + update) is a CUDA graph captured at
+// init(): the inputs go up in one copy from a pinned buffer, the estimate, resampling decision and
+// map come back in one copy to another, and the host waits once. predict() only validates and
+// queues its input (up to 16): the next update() applies the queued motions and the update in one
+// graph replay and one synchronisation; estimate() (and the downloads) apply queued motions first
+// if there are any (then it waits for the GPU).
 // Errors: every CUDA call is checked; a failure returns Status::kBackendError, last_error()
 // names the call, file and line, and the filter stays failed (every later step returns
 // kBackendError) until init() succeeds again. No exceptions.
@@ -56,7 +58,7 @@ class ParticleFilterCuda final : public estimator::Filter {
   estimator::Status predict(const estimator::WheelInput& input) override;
   estimator::Status predict(const estimator::TwistInput& input) override;
   estimator::Status update(const estimator::Scan& scan) override;
-  /// Waits for a pending predict() estimate first (see above).
+  /// Applies queued predict() inputs first (see above).
   const estimator::Estimate& estimate() const override;
   const estimator::FilterStats& stats() const override { return stats_; }
   const estimator::FilterConfig& config() const override { return config_; }
@@ -74,8 +76,9 @@ class ParticleFilterCuda final : public estimator::Filter {
   /// particle that kept its slot; the identity before the first), as ParticleFilterCpu::ancestors.
   estimator::Status download_ancestors(int32_t* out, int32_t count) const;
 
-  /// Stage timing (benchmarks): on from the next step. stage_times() gives the latest step's;
-  /// false while timing is off or before the first timed update.
+  /// Stage timing (benchmarks): on from the next step (its graphs are captured again with device
+  /// events between the stages). stage_times() gives the latest update's; false while timing is
+  /// off or before the first timed update.
   void set_stage_timing(bool on) { stage_timing_ = on; }
   bool stage_times(StageTimes* out) const;
 
@@ -83,15 +86,20 @@ class ParticleFilterCuda final : public estimator::Filter {
   struct Device;  // device pointers, stream and pinned buffers (CUDA types stay in the .cpp)
 
   estimator::Status fail(int code, const char* call, const char* file, int line) const;
-  estimator::Status collect(bool full) const;
+  estimator::Status build_graphs();
+  estimator::Status run_graph(int kind);
+  estimator::Status add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c);
+  /// Applies the queued motions (a motion-only graph) and reads their estimate.
+  estimator::Status flush_motions() const;
+  estimator::Status check_download(const void* out, int32_t count) const;
+  void read_pose() const;
   estimator::Status read_stage_times(bool with_predict, bool resampled);
   void release();
 
   estimator::FilterConfig config_;
-  estimator::UpdateParams params_{};
   bool initialized_ = false;
   mutable bool failed_ = false;
-  mutable bool pending_predict_ = false;
+  int32_t pending_motions_ = 0;  ///< predict() inputs queued in the pinned input buffer
   uint64_t step_ = 0;
   uint32_t scan_index_ = 0;
   uint64_t pending_stamp_us_ = 0;
@@ -100,7 +108,6 @@ class ParticleFilterCuda final : public estimator::Filter {
   estimator::FilterStats stats_{};
   mutable char last_error_[256] = {};
   bool stage_timing_ = false;
-  bool predict_timed_ = false;  ///< the pending step's predict recorded its events
   StageTimes stages_{};
   bool have_stages_ = false;
 };
