@@ -5,8 +5,8 @@
 // The loop plays the estimator thread of the robot: at --rate-hz it advances the simulator to
 // the wall clock (times --speed), runs the pose source on every tick, publishes a PoseSnapshot
 // (wait-free) and runs the commands the clients wrote. The Modbus server runs on its own thread.
-// Pose sources: "filter" (the CPU particle filter on the simulated encoders and scans, default),
-// "odometry" (wheel dead reckoning) and "truth" (the simulator's ground truth).
+// Pose sources: "filter" (the particle filter, --backend cpu or cuda, on the simulated encoders and
+// scans, default), "odometry" (wheel dead reckoning) and "truth" (the simulator's ground truth).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -20,10 +20,11 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <utility>
 
+#include "backend_factory.hpp"
 #include "command.hpp"
 #include "estimator/config.hpp"
-#include "estimator/particle_filter_cpu.hpp"
 #include "estimator/reflector_extraction.hpp"
 #include "estimator/types.hpp"
 #include "hal/scan_frame.hpp"
@@ -62,11 +63,13 @@ enum class Source { kFilter, kOdometry, kTruth };
 // The simulated robot and whichever pose source drives the published pose.
 class SimRobot {
  public:
-  SimRobot(const sim::WorldConfig& world, uint64_t seed, Source source, int particles)
+  SimRobot(const sim::WorldConfig& world, uint64_t seed, Source source, int particles,
+           std::string backend)
       : world_(world),
         seed_(seed),
         source_(source),
         particles_(particles),
+        backend_(std::move(backend)),
         sim_(new sim::Simulator(world, seed)) {}
 
   /// Allocates the filter (source kFilter). @return false with *error.
@@ -86,7 +89,12 @@ class SimRobot {
       *error = std::string("filter configuration: ") + (why != nullptr ? why : "invalid");
       return false;
     }
-    filter_ = std::make_unique<est::ParticleFilterCpu>();
+    std::string unavailable;
+    filter_ = bench::make_filter(backend_, &unavailable);
+    if (!filter_) {
+      *error = unavailable;
+      return false;
+    }
     const est::Status st = filter_->init(fc);
     if (st != est::Status::kOk) {
       *error = std::string("filter init: ") + est::to_string(st);
@@ -190,8 +198,9 @@ class SimRobot {
   uint64_t seed_;
   Source source_;
   int particles_;
+  std::string backend_;
   std::unique_ptr<sim::Simulator> sim_;
-  std::unique_ptr<est::ParticleFilterCpu> filter_;
+  std::unique_ptr<est::Filter> filter_;
   est::ReflectorConfig reflector_;
   est::Scan scan_{};
   uint8_t reflective_[hal::ScanFrame::kMaxBeams] = {};
@@ -246,6 +255,7 @@ int run_modbus_serve(int argc, char** argv) {
   double speed = 1.0;
   std::string word_order_text = "ABCD";
   std::string source_text = "filter";
+  std::string backend = "cpu";
   int particles = 300;
   int max_clients = 64;
   std::string map_file;
@@ -266,6 +276,8 @@ int run_modbus_serve(int argc, char** argv) {
   app.add_option("--word-order", word_order_text, "32-bit word order: ABCD, CDAB, BADC, DCBA");
   app.add_option("--source", source_text, "published pose: filter, odometry or truth");
   app.add_option("--particles", particles, "filter particles")->check(CLI::Range(1, 100000));
+  app.add_option("--backend", backend, "filter backend (source filter): cpu | cuda")
+      ->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--max-clients", max_clients, "simultaneous Modbus clients")
       ->check(CLI::Range(1, 1000));
   app.add_option("--map-file", map_file, "where the save-map command writes the map (JSON)");
@@ -313,7 +325,7 @@ int run_modbus_serve(int argc, char** argv) {
     return 1;
   }
 
-  SimRobot robot(world, seed, source, particles);
+  SimRobot robot(world, seed, source, particles, backend);
   if (!robot.init(&error)) {
     std::fprintf(stderr, "poleslam modbus-serve: %s\n", error.c_str());
     return 1;
