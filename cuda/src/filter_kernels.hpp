@@ -6,7 +6,9 @@
 // "last block done" pattern: blocks write fixed-size partials, take a ticket, and the block
 // that takes the last ticket combines all partials in a fixed order (strided per thread, then a
 // fixed shuffle tree). The combination order never depends on which block finished first, so
-// results are bitwise identical from run to run on one GPU and build.
+// results are bitwise identical from run to run on one GPU and build. Resampling works on the
+// estimator's fixed-point weights (estimator/resample.hpp), whose sums are exact in any order, so
+// it draws the CPU backend's ancestors bit for bit.
 #pragma once
 
 #include <cuda_runtime_api.h>
@@ -15,18 +17,19 @@
 
 #include "estimator/config.hpp"
 #include "estimator/particle.hpp"
+#include "estimator/resample.hpp"
 #include "estimator/scan_context.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::cuda_backend {
 
-/// Threads per block of the per-particle kernels (and so particles per block partial).
+/// Threads per block of the per-particle kernels (and so particles per block partial and per
+/// block of the scans).
 constexpr int32_t kThreads = 256;
 /// Threads per block of the staged update kernel (its particles in shared memory:
-/// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in).
+/// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in), and the smallest block
+/// of any update variant (sizes the update's block partials).
 constexpr int32_t kStagedThreads = 64;
-/// Particles per block of the systematic CDF scan and leaves per block of the sum tree.
-constexpr int32_t kScanBlock = 1024;
 
 /// Weighted moments of the particle cloud about a reference pose (x_ref, y_ref, theta_ref).
 /// With weights a_i and scale s (w_i = s a_i): W = sum a, W2 = sum a^2, first moments of
@@ -37,24 +40,32 @@ struct Moments {
 };
 enum MomentIndex : int { kW = 0, kW2, kDx, kDy, kDtF, kDtD, kXx, kXy, kXt, kYy, kYt, kTt };
 
-/// Block partial of the update kernel: max log weight with its (lowest) index, a non-finite
-/// flag and the map-full counters.
+/// Block partial of the update kernel: max log weight with its (lowest) index and the map-full
+/// counters.
 struct MaxPartial {
   float max_lw;
   int32_t argmax;
-  int32_t nonfinite;
-  int32_t valid;
   uint32_t drops;
   uint32_t evictions;
 };
 
+/// Block partial of the fixed-point weights: their sum (also the block's CDF total) and the sum
+/// of their squares (Neff).
+struct FixedPartial {
+  uint64_t sum;
+  estimator::U128 sum_sq;
+};
+
 /// Device-resident filter state shared by the kernels of a step.
 struct DevState {
-  double scale;                ///< w_i = e_i * scale (e = unnormalised weights buffer)
-  float max_lw;                ///< max log weight of this update
-  int32_t best;                ///< most likely particle (before resampling)
-  int32_t nonfinite;           ///< a log weight was NaN/Inf: weights restart (CPU rule)
-  int32_t resample;            ///< this update resamples
+  double scale;          ///< w_i = e_i * scale (e = relative weights buffer)
+  uint64_t total_fixed;  ///< Q: sum of the fixed-point weights of this update
+  float max_lw;          ///< max log weight of this update
+  int32_t best;          ///< most likely particle (before resampling)
+  int32_t nonfinite;     ///< the max log weight was NaN/Inf: weights restart (CPU rule)
+  int32_t resample;      ///< this update resamples
+  int32_t best_moved;    ///< the resampling drew the best particle zero times (slot 0 reported)
+  int32_t ref_index;     ///< the estimate's best particle (the motion estimate's reference)
   estimator::Pose2 best_pose;  ///< pose of the best particle after the latest step
   uint32_t tickets[4];         ///< last-block-done counters, one per reduction kernel
 };
@@ -65,7 +76,7 @@ struct StepOut {
   double cov[6];          ///< xx xy xt yy yt tt
   double neff;
   int32_t best;      ///< best particle before resampling
-  int32_t new_best;  ///< its first copy after resampling (atomicMin over outputs)
+  int32_t new_best;  ///< after resampling: `best` if it kept its slot, else 0 (the CPU's rule)
   int32_t resampled;
   int32_t nonfinite;
   uint32_t drops;
@@ -76,50 +87,77 @@ struct StepOut {
   estimator::ParticleUpdateStats best_stats;  ///< `best`'s update statistics (noise adaptation)
 };
 
+/// Motion inputs a step may carry before its update (predict() calls waiting for the next step).
+constexpr int32_t kMaxPendingMotions = 16;
+
+/// One motion input: wheels (a = left, b = right) or twist (a = v, b = omega, c = dt), with the
+/// RNG step it was given at predict().
+struct MotionIn {
+  int32_t twist;
+  float a, b, c;
+  uint64_t step;
+};
+
+/// What a step sends to the device in one small copy (from a pinned host buffer). A motion-only
+/// step copies only the part before `sc`.
+struct StepIn {
+  int32_t n_motion;      ///< motions to apply, in order, before the update (0..kMaxPendingMotions)
+  uint32_t sys_hi;       ///< systematic resampling's random words (the CPU backend's key
+  uint32_t sys_lo;       ///< {seed, update_step, 0, kResample}, block 0, words 0 and 1)
+  uint64_t update_step;  ///< RNG step of the update
+  float sigma_range_m;   ///< the update's measurement sigmas (noise adaptation: these change)
+  float sigma_bearing_rad;
+  MotionIn motion[kMaxPendingMotions];
+  estimator::ScanContext sc;
+};
+
 /// Device pointers of one filter (all allocated by init()).
 struct DeviceBuffers {
-  estimator::Particle* cur;
-  estimator::Particle* spare;
-  double* e;          ///< unnormalised weights (exp of relative log weight), m
-  int32_t* idx;       ///< resampling sources, m
-  double* cdf;        ///< systematic: per-block inclusive scans, m
-  double* block_off;  ///< systematic: exclusive scan of the block totals, ceil(m / kScanBlock)
-  double* tree;       ///< thesis: 2 n2 - 1 nodes (null in fastslam1)
-  Moments* moments;   ///< ceil(m / kThreads)
-  MaxPartial* maxp;   ///< ceil(m / kStagedThreads) (the update kernel's blocks)
+  estimator::Particle* cur;  ///< the particles (resampling copies in place)
+  double* e;                 ///< relative weights exp(log_w - max), m
+  uint64_t* cdf_loc;         ///< fixed-point weights' inclusive prefix sums within each block, m
+  uint64_t* cdf_off;         ///< exclusive prefix sums of the block totals, blocks
+  int32_t* count;            ///< copies per particle of a resampling (0 between resamplings), m
+  uint64_t* plan_loc;        ///< per block inclusive scans of (hole << 32 | extra copies), m
+  uint64_t* plan_off;        ///< their exclusive block offsets, blocks
+  int32_t* ancestor;         ///< source slot of every particle at the latest resampling, m
+  Moments* moments;          ///< ceil(m / kThreads)
+  FixedPartial* fixed;       ///< ceil(m / kThreads)
+  MaxPartial* maxp;          ///< ceil(m / kStagedThreads) (the update kernel's blocks, at most)
   estimator::ParticleUpdateStats* pstats;  ///< per particle, of the latest update
   DevState* state;
   StepOut* out;
+  StepIn* in;
   int32_t m;
-  int32_t n2;      ///< next_pow2(m) (thesis tree)
-  int32_t staged;  ///< update kernel variant: 1 = particles staged in shared memory
+  /// Update kernel variant: 0 = particles staged in shared memory (kStagedThreads per block),
+  /// else each thread works on its particle in global memory, this many threads per block.
+  int32_t update_threads;
 };
 
-// Each launch function enqueues its kernel(s) on `stream` and returns cudaGetLastError().
+/// Everything a step's kernels take that does not change after init().
+struct StepStatic {
+  estimator::Mode mode;
+  estimator::RobotGeometry geometry;
+  estimator::MotionNoise noise;
+  estimator::UpdateParams params;
+  double resample_ratio;  ///< resample when Neff < ratio * m
+  int32_t confirm_seen;
+  uint64_t seed;
+};
 
-/// particle_init for every particle (key {seed, 0, i, kInit}), weights 1/m, estimate.
-cudaError_t launch_init(const DeviceBuffers& b, const estimator::Pose2& start, float sigma_xy,
-                        float sigma_theta, uint64_t seed, cudaStream_t stream);
+/// particle_init for every particle (key {seed, 0, i, kInit}), weights 1/m, estimate, then the
+/// device-to-host copy of StepOut into `host_out` (pinned). Plain launches (init and reset only).
+cudaError_t enqueue_init(const DeviceBuffers& b, const estimator::Pose2& start, float sigma_xy,
+                         float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream);
 
-/// particle_predict_wheels / particle_predict_twist (key {seed, step, i, kMotion}) fused with
-/// the estimate; `best` is the host's current best particle index.
-cudaError_t launch_predict_wheels(const DeviceBuffers& b, float left_rad, float right_rad,
-                                  const estimator::RobotGeometry& g,
-                                  const estimator::MotionNoise& noise, estimator::Mode mode,
-                                  uint64_t seed, uint64_t step, int32_t best, cudaStream_t stream);
-cudaError_t launch_predict_twist(const DeviceBuffers& b, float v_mps, float w_radps, float dt_s,
-                                 const estimator::MotionNoise& noise, estimator::Mode mode,
-                                 uint64_t seed, uint64_t step, int32_t best, cudaStream_t stream);
-
-/// Asynchronous device-to-host copy of StepOut into `host_out` (pinned).
-cudaError_t launch_copy_out(const DeviceBuffers& b, StepOut* host_out, cudaStream_t stream);
-
-/// The measurement update of a step: per-particle update, weights + Neff + estimate + map,
-/// then (gated on the device by Neff < ratio * m) resampling into b.spare. Ends with the
-/// device-to-host copy of StepOut into `host_out` (pinned); the caller synchronises.
-cudaError_t launch_update(const DeviceBuffers& b, const estimator::ScanContext& sc,
-                          const estimator::UpdateParams& u, estimator::Mode mode,
-                          double resample_ratio, uint64_t seed, uint64_t step, double u0,
-                          int32_t confirm_seen, StepOut* host_out, cudaStream_t stream);
+/// One step, on `stream` (the host captures it into a CUDA graph once and replays it): copy of
+/// *host_in to the device, the pending motions (`predict`: keys {seed, motion step, i, kMotion};
+/// with the motion estimate unless `update` follows), the update (`update`: per-particle update,
+/// weights, Neff, estimate, map, and resampling in place when the device decides it), copy of
+/// StepOut to *host_out. `marks` (optional, 5 events): recorded at the start and after the
+/// motions, the update kernel, the weights and resampling.
+cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool predict, bool update,
+                         const StepIn* host_in, StepOut* host_out, cudaStream_t stream,
+                         const cudaEvent_t* marks);
 
 }  // namespace poleslam::cuda_backend

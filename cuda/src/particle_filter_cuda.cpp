@@ -9,11 +9,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
-#include <utility>
 
 #include "estimator/angle.hpp"
 #include "estimator/fast_math.hpp"
-#include "estimator/resample.hpp"
 #include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
 #include "filter_kernels.hpp"
@@ -43,8 +41,22 @@ constexpr float kMaxTwistDtS = 10.0f;
 struct ParticleFilterCuda::Device {
   cudaStream_t stream = nullptr;
   DeviceBuffers b{};
+  StepStatic st{};
+  StepIn* host_in = nullptr;    // pinned: the one host-to-device copy of a step reads here
   StepOut* host_out = nullptr;  // pinned: the one device-to-host copy of a step lands here
+  // One graph per kind of step, captured at init() and replayed: motions only, update only,
+  // motions + update.
+  cudaGraphExec_t graph[3] = {nullptr, nullptr, nullptr};
+  bool graph_timed = false;  // captured with the stage events
+  // Stage timing: start, after the motions, the update kernel, the weights, resampling.
+  cudaEvent_t ev[5] = {};
 };
+
+namespace {
+
+enum GraphKind : int { kGraphPredict = 0, kGraphUpdate = 1, kGraphPredictUpdate = 2 };
+
+}  // namespace
 
 bool cuda_device_available(std::string* why) {
   int count = 0;
@@ -83,17 +95,26 @@ Status ParticleFilterCuda::fail(int code, const char* call, const char* file, in
 
 void ParticleFilterCuda::release() {
   initialized_ = false;
-  pending_predict_ = false;
+  pending_motions_ = 0;
   if (dev_ == nullptr) return;
   // Teardown: errors are ignored (nothing useful to do with them in a destructor).
   DeviceBuffers& b = dev_->b;
   if (dev_->stream) cudaStreamSynchronize(dev_->stream);
-  void* ptrs[] = {b.cur,  b.spare,   b.e,    b.idx,   b.cdf, b.block_off,
-                  b.tree, b.moments, b.maxp, b.state, b.out, b.pstats};
+  for (cudaGraphExec_t& g : dev_->graph) {
+    if (g) cudaGraphExecDestroy(g);
+    g = nullptr;
+  }
+  void* ptrs[] = {b.cur,      b.e,        b.cdf_loc,  b.cdf_off, b.count,
+                  b.plan_loc, b.plan_off, b.ancestor, b.moments, b.fixed,
+                  b.maxp,     b.state,    b.out,      b.in,      b.pstats};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
+  if (dev_->host_in) cudaFreeHost(dev_->host_in);
   if (dev_->host_out) cudaFreeHost(dev_->host_out);
+  for (cudaEvent_t e : dev_->ev) {
+    if (e) cudaEventDestroy(e);
+  }
   if (dev_->stream) cudaStreamDestroy(dev_->stream);
   cudaGetLastError();
   delete dev_;
@@ -106,13 +127,8 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   release();
   failed_ = false;
   last_error_[0] = '\0';
+  have_stages_ = false;
   config_ = config;
-  params_ = estimator::make_update_params(config);
-  noise_.configure(config.fastslam, config.mode);
-  if (site_.init(config.mode == estimator::Mode::kThesis ? 0 : config.site.capacity) !=
-      Status::kOk) {
-    return Status::kOutOfMemory;
-  }
   dev_ = new (std::nothrow) Device();
   if (dev_ == nullptr) return Status::kOutOfMemory;
   std::string reason;
@@ -124,69 +140,122 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   DeviceBuffers& b = dev_->b;
   const int32_t m = config.particles;
   b.m = m;
-  b.n2 = estimator::next_pow2(m);
   const size_t blocks = static_cast<size_t>((m + kThreads - 1) / kThreads);
-  const size_t scan_blocks = static_cast<size_t>((m + kScanBlock - 1) / kScanBlock);
   const size_t staged_blocks = static_cast<size_t>((m + kStagedThreads - 1) / kStagedThreads);
-  const bool thesis = config.mode == estimator::Mode::kThesis;
-  // Update-kernel variant (docs/cuda_backend.md): POLESLAM_CUDA_UPDATE=direct|staged, for
-  // measuring both on one build; the default is the faster one on the H100.
+  // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
+  // POLESLAM_CUDA_UPDATE=staged (default) | direct (256 threads per block) | direct128 | direct64.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
-  b.staged = variant != nullptr && std::strcmp(variant, "direct") == 0 ? 0 : 1;
+  b.update_threads = 0;
+  if (variant != nullptr && std::strncmp(variant, "direct", 6) == 0) {
+    const int t = std::atoi(variant + 6);
+    b.update_threads = t == 64 || t == 128 ? t : kThreads;
+  }
+  StepStatic& st = dev_->st;
+  st.mode = config.mode;
+  st.geometry = config.geometry;
+  st.noise = config.motion;
+  st.params = estimator::make_update_params(config);
+  noise_.configure(config.fastslam, config.mode);
+  if (site_.init(config.mode == estimator::Mode::kThesis ? 0 : config.site.capacity) !=
+      Status::kOk) {
+    return Status::kOutOfMemory;
+  }
+  st.resample_ratio = config.mode == estimator::Mode::kThesis
+                          ? 0.5
+                          : static_cast<double>(config.fastslam.resample_neff_ratio);
+  st.confirm_seen = config.fastslam.confirm_seen;
+  st.seed = config.seed;
   PS_CUDA_CHECK(cudaStreamCreateWithFlags(&dev_->stream, cudaStreamNonBlocking));
+  for (cudaEvent_t& e : dev_->ev) PS_CUDA_CHECK(cudaEventCreate(&e));
 
   // Allocation failures are kOutOfMemory (not sticky: the error is cleared).
   struct Alloc {
     void** ptr;
     size_t bytes;
+    bool pinned;
   };
   const Alloc allocs[] = {
-      {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m},
-      {reinterpret_cast<void**>(&b.spare), sizeof(estimator::Particle) * m},
-      {reinterpret_cast<void**>(&b.e), sizeof(double) * m},
-      {reinterpret_cast<void**>(&b.idx), sizeof(int32_t) * m},
-      {reinterpret_cast<void**>(&b.cdf), thesis ? 0 : sizeof(double) * m},
-      {reinterpret_cast<void**>(&b.block_off), thesis ? 0 : sizeof(double) * scan_blocks},
-      {reinterpret_cast<void**>(&b.tree), thesis ? sizeof(double) * (2 * size_t(b.n2) - 1) : 0},
-      {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks},
-      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks},
-      {reinterpret_cast<void**>(&b.pstats), sizeof(estimator::ParticleUpdateStats) * m},
-      {reinterpret_cast<void**>(&b.state), sizeof(DevState)},
-      {reinterpret_cast<void**>(&b.out), sizeof(StepOut)},
+      {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m, false},
+      {reinterpret_cast<void**>(&b.e), sizeof(double) * m, false},
+      {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m, false},
+      {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks, false},
+      {reinterpret_cast<void**>(&b.count), sizeof(int32_t) * m, false},
+      {reinterpret_cast<void**>(&b.plan_loc), sizeof(uint64_t) * m, false},
+      {reinterpret_cast<void**>(&b.plan_off), sizeof(uint64_t) * blocks, false},
+      {reinterpret_cast<void**>(&b.ancestor), sizeof(int32_t) * m, false},
+      {reinterpret_cast<void**>(&b.fixed), sizeof(FixedPartial) * blocks, false},
+      {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks, false},
+      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks, false},
+      {reinterpret_cast<void**>(&b.pstats), sizeof(estimator::ParticleUpdateStats) * m, false},
+      {reinterpret_cast<void**>(&b.state), sizeof(DevState), false},
+      {reinterpret_cast<void**>(&b.out), sizeof(StepOut), false},
+      {reinterpret_cast<void**>(&b.in), sizeof(StepIn), false},
+      {reinterpret_cast<void**>(&dev_->host_in), sizeof(StepIn), true},
+      {reinterpret_cast<void**>(&dev_->host_out), sizeof(StepOut), true},
   };
   for (const Alloc& a : allocs) {
-    if (a.bytes == 0) continue;
-    const cudaError_t err = cudaMalloc(a.ptr, a.bytes);
+    const cudaError_t err = a.pinned ? cudaMallocHost(a.ptr, a.bytes) : cudaMalloc(a.ptr, a.bytes);
     if (err == cudaErrorMemoryAllocation) {
       cudaGetLastError();
-      std::snprintf(last_error_, sizeof(last_error_), "cudaMalloc of %zu bytes: out of memory",
-                    a.bytes);
+      std::snprintf(last_error_, sizeof(last_error_), "%s of %zu bytes: out of memory",
+                    a.pinned ? "cudaMallocHost" : "cudaMalloc", a.bytes);
       release();
       return Status::kOutOfMemory;
     }
     PS_CUDA_CHECK(err);
   }
-  const cudaError_t herr =
-      cudaMallocHost(reinterpret_cast<void**>(&dev_->host_out), sizeof(StepOut));
-  if (herr == cudaErrorMemoryAllocation) {
-    cudaGetLastError();
-    release();
-    return Status::kOutOfMemory;
-  }
-  PS_CUDA_CHECK(herr);
+  *dev_->host_in = StepIn{};
   // Zeroed like the CPU backend's value-initialised buffers: unused landmark slots are 0, so
-  // particle bytes are reproducible; the tickets start at 0.
+  // particle bytes are reproducible; the tickets start at 0; the copy counts are 0 between
+  // resamplings (k_fill restores it).
   PS_CUDA_CHECK(cudaMemsetAsync(b.cur, 0, sizeof(estimator::Particle) * m, dev_->stream));
-  PS_CUDA_CHECK(cudaMemsetAsync(b.spare, 0, sizeof(estimator::Particle) * m, dev_->stream));
+  PS_CUDA_CHECK(cudaMemsetAsync(b.count, 0, sizeof(int32_t) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.state, 0, sizeof(DevState), dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.out, 0, sizeof(StepOut), dev_->stream));
+  PS_CUDA_CHECK(cudaMemsetAsync(b.in, 0, sizeof(StepIn), dev_->stream));
+  const Status g = build_graphs();
+  if (g != Status::kOk) return g;
   initialized_ = true;
   return reset(config.initial_pose);
 }
 
-Status ParticleFilterCuda::collect(bool full) const {
-  (void)full;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+Status ParticleFilterCuda::build_graphs() {
+  // Each kind of step captured once: the kernels, their fixed arguments (device pointers,
+  // constants) and the two copies through the pinned buffers; a step then only writes its
+  // inputs into host_in and replays its graph.
+  for (int kind = 0; kind < 3; ++kind) {
+    if (dev_->graph[kind]) PS_CUDA_CHECK(cudaGraphExecDestroy(dev_->graph[kind]));
+    dev_->graph[kind] = nullptr;
+    const bool predict = kind != kGraphUpdate;
+    const bool update = kind != kGraphPredict;
+    const cudaEvent_t* marks = stage_timing_ && update ? dev_->ev : nullptr;
+    PS_CUDA_CHECK(cudaStreamBeginCapture(dev_->stream, cudaStreamCaptureModeThreadLocal));
+    const cudaError_t err = enqueue_step(dev_->b, dev_->st, predict, update, dev_->host_in,
+                                         dev_->host_out, dev_->stream, marks);
+    cudaGraph_t graph = nullptr;
+    const cudaError_t end = cudaStreamEndCapture(dev_->stream, &graph);
+    PS_CUDA_CHECK(err);
+    PS_CUDA_CHECK(end);
+    const cudaError_t inst = cudaGraphInstantiate(&dev_->graph[kind], graph, 0);
+    cudaGraphDestroy(graph);
+    PS_CUDA_CHECK(inst);
+    PS_CUDA_CHECK(cudaGraphUpload(dev_->graph[kind], dev_->stream));
+  }
+  dev_->graph_timed = stage_timing_;
+  return Status::kOk;
+}
+
+Status ParticleFilterCuda::run_graph(int kind) {
+  if (dev_->graph_timed != stage_timing_) {
+    const Status g = build_graphs();
+    if (g != Status::kOk) return g;
+  }
+  PS_CUDA_CHECK(cudaGraphLaunch(dev_->graph[kind], dev_->stream));
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));  // the step's one synchronisation
+  return Status::kOk;
+}
+
+void ParticleFilterCuda::read_pose() const {
   const StepOut& o = *dev_->host_out;
   estimate_.pose = o.pose;
   estimate_.cov[0][0] = o.cov[0];
@@ -195,22 +264,20 @@ Status ParticleFilterCuda::collect(bool full) const {
   estimate_.cov[1][1] = o.cov[3];
   estimate_.cov[1][2] = estimate_.cov[2][1] = o.cov[4];
   estimate_.cov[2][2] = o.cov[5];
-  if (!full) {  // a predict: pose and covariance only (the CPU backend's compute_estimate())
-    estimate_.stamp_us = pending_stamp_us_;
-    estimate_.resampled = false;
-    pending_predict_ = false;
-    return Status::kOk;
-  }
-  estimate_.neff = o.neff;
-  estimate_.resampled = o.resampled != 0;
-  // After resampling the best particle is its first copy (0 if multinomial drew none).
-  estimate_.best_particle =
-      o.resampled ? (o.new_best < config_.particles ? o.new_best : 0) : o.best;
-  const int32_t n =
-      o.landmark_count < estimator::kMaxLandmarks ? o.landmark_count : estimator::kMaxLandmarks;
-  estimate_.landmark_count = n;
-  for (int32_t k = 0; k < n; ++k) estimate_.map[k] = o.map[k];
-  pending_predict_ = false;
+}
+
+Status ParticleFilterCuda::flush_motions() const {
+  if (pending_motions_ == 0) return Status::kOk;
+  // Logically const (as estimate()): the pending motions are applied and their estimate read.
+  auto* self = const_cast<ParticleFilterCuda*>(this);
+  dev_->host_in->n_motion = pending_motions_;
+  const Status s = self->run_graph(kGraphPredict);
+  if (s != Status::kOk) return s;
+  self->pending_motions_ = 0;
+  // A motion step: pose and covariance only (the CPU backend's compute_estimate()).
+  read_pose();
+  estimate_.stamp_us = pending_stamp_us_;
+  estimate_.resampled = false;
   return Status::kOk;
 }
 
@@ -222,26 +289,37 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   }
   step_ = 0;
   scan_index_ = 0;
+  pending_motions_ = 0;  // motions before a reset have no effect (as on the CPU backend)
   stats_ = estimator::FilterStats{};
   estimator::Pose2 start = pose;
   start.theta_rad = estimator::wrap_angle(pose.theta_rad);
-  PS_CUDA_CHECK(launch_init(dev_->b, start, config_.initial_sigma_xy_m,
-                            config_.initial_sigma_theta_rad, config_.seed, dev_->stream));
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
+  PS_CUDA_CHECK(enqueue_init(dev_->b, start, config_.initial_sigma_xy_m,
+                             config_.initial_sigma_theta_rad, config_.seed, dev_->host_out,
+                             dev_->stream));
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
   estimate_ = estimator::Estimate{};
-  const Status s = collect(true);
-  if (s != Status::kOk) return s;
-  estimate_.stamp_us = 0;
+  read_pose();
   estimate_.neff = config_.particles;
-  estimate_.best_particle = 0;
-  estimate_.resampled = false;
-  estimate_.landmark_count = 0;
   site_.clear();
   noise_.reset();
   float sn;
   float cs;
   estimator::ps_sincos(start.theta_rad, &sn, &cs);
-  recall_sensor_ = estimator::sensor_pose(start, cs, sn, params_);
+  recall_sensor_ = estimator::sensor_pose(start, cs, sn, dev_->st.params);
+  return Status::kOk;
+}
+
+Status ParticleFilterCuda::add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c) {
+  if (pending_motions_ == kMaxPendingMotions) {
+    const Status s = flush_motions();
+    if (s != Status::kOk) return s;
+  }
+  // The graph that applies it has not run yet and none is in flight (every replay waits), so
+  // the pinned buffer can be written.
+  ++step_;
+  dev_->host_in->motion[pending_motions_++] = MotionIn{twist, a, b, c, step_};
+  pending_stamp_us_ = stamp_us;
+  stats_.predictions++;
   return Status::kOk;
 }
 
@@ -254,15 +332,7 @@ Status ParticleFilterCuda::predict(const estimator::WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  PS_CUDA_CHECK(launch_predict_wheels(dev_->b, in.left_rad, in.right_rad, config_.geometry,
-                                      config_.motion, config_.mode, config_.seed, step_,
-                                      estimate_.best_particle, dev_->stream));
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
-  pending_predict_ = true;
-  pending_stamp_us_ = in.stamp_us;
-  stats_.predictions++;
-  return Status::kOk;
+  return add_motion(in.stamp_us, 0, in.left_rad, in.right_rad, 0.0f);
 }
 
 Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
@@ -273,15 +343,7 @@ Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  ++step_;
-  PS_CUDA_CHECK(launch_predict_twist(dev_->b, in.v_mps, in.omega_radps, in.dt_s, config_.motion,
-                                     config_.mode, config_.seed, step_, estimate_.best_particle,
-                                     dev_->stream));
-  PS_CUDA_CHECK(launch_copy_out(dev_->b, dev_->host_out, dev_->stream));
-  pending_predict_ = true;
-  pending_stamp_us_ = in.stamp_us;
-  stats_.predictions++;
-  return Status::kOk;
+  return add_motion(in.stamp_us, 1, in.v_mps, in.omega_radps, in.dt_s);
 }
 
 Status ParticleFilterCuda::update(const estimator::Scan& scan) {
@@ -293,30 +355,41 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   }
   ++step_;
   ++scan_index_;
-  // The scan context travels as a kernel parameter (__grid_constant__): no staging copy.
-  estimator::ScanContext sc{};
-  const int32_t skipped = estimator::make_scan_context(scan, config_.sensor, scan_index_, &sc);
+  StepIn* in = dev_->host_in;
+  const int32_t skipped = estimator::make_scan_context(scan, config_.sensor, scan_index_, &in->sc);
   stats_.rejected_observations += static_cast<uint64_t>(skipped);
   if (scan.count > estimator::kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - estimator::kMaxObservations);
   }
-  // Archived poles near the scanner, less those the best particle carries (as the CPU backend).
-  site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,
-               estimate_.map, estimate_.landmark_count, &sc.recall);
-  // Systematic u0 from the CPU backend's key (block 0, words 0 and 1).
+  // The systematic grid's random words from the CPU backend's key (block 0, words 0 and 1).
   const estimator::RngKey key{config_.seed, step_, 0u, estimator::RngStream::kResample};
   const r123::Philox4x32::ctr_type r = estimator::rng_block(key, 0);
-  const double u0 = estimator::u64_to_unit(r.v[0], r.v[1]);
-  const double ratio = config_.mode == estimator::Mode::kThesis
-                           ? 0.5
-                           : static_cast<double>(config_.fastslam.resample_neff_ratio);
-  PS_CUDA_CHECK(launch_update(dev_->b, sc, noise_.scaled(params_), config_.mode, ratio,
-                              config_.seed, step_, u0, config_.fastslam.confirm_seen,
-                              dev_->host_out, dev_->stream));
-  const Status s = collect(true);
+  in->sys_hi = r.v[0];
+  in->sys_lo = r.v[1];
+  in->update_step = step_;
+  in->n_motion = pending_motions_;
+  // Archived poles near the scanner, less those the best particle carries (as the CPU backend),
+  // and the adapted measurement sigmas.
+  site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,
+               estimate_.map, estimate_.landmark_count, &in->sc.recall);
+  const estimator::UpdateParams scaled = noise_.scaled(dev_->st.params);
+  in->sigma_range_m = scaled.sigma_range_m;
+  in->sigma_bearing_rad = scaled.sigma_bearing_rad;
+  const bool timed_predict = pending_motions_ > 0;
+  const Status s = run_graph(pending_motions_ > 0 ? kGraphPredictUpdate : kGraphUpdate);
   if (s != Status::kOk) return s;
+  pending_motions_ = 0;
   const StepOut& o = *dev_->host_out;
+  read_pose();
   estimate_.stamp_us = scan.stamp_us;
+  estimate_.neff = o.neff;
+  estimate_.resampled = o.resampled != 0;
+  // After resampling the best particle keeps its slot if it survived, else slot 0 is reported.
+  estimate_.best_particle = o.resampled ? o.new_best : o.best;
+  const int32_t n =
+      o.landmark_count < estimator::kMaxLandmarks ? o.landmark_count : estimator::kMaxLandmarks;
+  estimate_.landmark_count = n;
+  for (int32_t k = 0; k < n; ++k) estimate_.map[k] = o.map[k];
   stats_.map_full_drops += o.drops;
   stats_.map_full_evictions += o.evictions;
   // The site map merges the best particle's map from its own pose (as the CPU backend). Not yet
@@ -325,42 +398,71 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
     float sn;
     float cs;
     estimator::ps_sincos(o.best_pose.theta_rad, &sn, &cs);
-    recall_sensor_ = estimator::sensor_pose(o.best_pose, cs, sn, params_);
-    site_.merge(estimate_.map, estimate_.landmark_count, recall_sensor_, params_,
+    recall_sensor_ = estimator::sensor_pose(o.best_pose, cs, sn, dev_->st.params);
+    site_.merge(estimate_.map, estimate_.landmark_count, recall_sensor_, dev_->st.params,
                 config_.fastslam.same_pole_m, scan_index_);
   }
   noise_.observe(o.best_stats);
   estimate_.noise_scale_range = noise_.range_scale();
   estimate_.noise_scale_bearing = noise_.bearing_scale();
-  if (o.resampled) {
-    std::swap(dev_->b.cur, dev_->b.spare);
-    stats_.resamples++;
-  }
+  if (o.resampled) stats_.resamples++;
   stats_.updates++;
+  if (stage_timing_) return read_stage_times(timed_predict, o.resampled != 0);
   return Status::kOk;
+}
+
+Status ParticleFilterCuda::read_stage_times(bool with_predict, bool resampled) {
+  float ms[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  for (int k = 0; k < 4; ++k) {
+    PS_CUDA_CHECK(cudaEventElapsedTime(&ms[k], dev_->ev[k], dev_->ev[k + 1]));
+  }
+  stages_.predict_us = with_predict ? 1e3 * ms[0] : 0.0;
+  stages_.update_us = 1e3 * ms[1];
+  stages_.weights_us = 1e3 * ms[2];
+  stages_.resample_us = 1e3 * ms[3];
+  stages_.resampled = resampled;
+  have_stages_ = true;
+  return Status::kOk;
+}
+
+bool ParticleFilterCuda::stage_times(StageTimes* out) const {
+  if (!stage_timing_ || !have_stages_ || out == nullptr) return false;
+  *out = stages_;
+  return true;
 }
 
 const estimator::Estimate& ParticleFilterCuda::estimate() const {
   // A failure here is recorded in last_error() and makes the next step return kBackendError.
-  if (pending_predict_ && !failed_ && dev_ != nullptr) (void)collect(false);
+  if (initialized_ && !failed_) (void)flush_motions();
   return estimate_;
 }
 
-Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t count) const {
+Status ParticleFilterCuda::check_download(const void* out, int32_t count) const {
   if (!initialized_) return Status::kNotInitialized;
   if (failed_) return Status::kBackendError;
   if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  return flush_motions();  // the particles as the calls so far left them
+}
+
+Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t count) const {
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
   PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.cur, sizeof(estimator::Particle) * size_t(count),
                            cudaMemcpyDeviceToHost));
   return Status::kOk;
 }
 
+Status ParticleFilterCuda::download_ancestors(int32_t* out, int32_t count) const {
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
+  PS_CUDA_CHECK(
+      cudaMemcpy(out, dev_->b.ancestor, sizeof(int32_t) * size_t(count), cudaMemcpyDeviceToHost));
+  return Status::kOk;
+}
+
 Status ParticleFilterCuda::download_weights(double* out, int32_t count) const {
-  if (!initialized_) return Status::kNotInitialized;
-  if (failed_) return Status::kBackendError;
-  if (out == nullptr || count < 0 || count > config_.particles) return Status::kInvalidArgument;
-  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
+  const Status s = check_download(out, count);
+  if (s != Status::kOk) return s;
   DevState st{};
   PS_CUDA_CHECK(cudaMemcpy(&st, dev_->b.state, sizeof(DevState), cudaMemcpyDeviceToHost));
   PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.e, sizeof(double) * size_t(count), cudaMemcpyDeviceToHost));

@@ -21,6 +21,7 @@ int run(int argc, char** argv) {
   std::string backend = "cpu", isa_text = "auto";
   int steps = 300;
   bool json = false;
+  bool stages = false;
   FilterOptions opts;
   opts.add_to(&app);
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
@@ -29,6 +30,8 @@ int run(int argc, char** argv) {
   app.add_option("--steps", steps, "timed steps after the warm-up lap")
       ->check(CLI::Range(1, 1000000));
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  app.add_flag("--stages", stages,
+               "CUDA backend: median GPU time per stage (predict, update, weights, resample)");
   app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
@@ -56,13 +59,22 @@ int run(int argc, char** argv) {
                mode_text.c_str(), particles, threads, backend.c_str(), steps);
   bench::BenchResult r;
   const char* err = nullptr;
-  if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err)) return fail(kCmd, err, 1);
+  if (!bench::run_filter_bench(filter.get(), cfg, steps, &r, &err, stages)) {
+    return fail(kCmd, err, 1);
+  }
   std::printf(
       "%s %d particles, %s (isa %s), %d thread(s): median %.1f us/step, p99 %.1f us/step, "
       "median CPU %.1f us/step (%d steps, %.1f observations/scan, %.1f landmarks)\n",
       mode_text.c_str(), particles, filter->backend_name(), bench::filter_cpu_isa(*filter), threads,
       r.median_step_us, r.p99_step_us, r.median_cpu_us, r.steps, r.mean_observations,
       r.mean_landmarks);
+  if (r.has_stages) {
+    std::printf(
+        "GPU stages (median us): predict %.1f, update %.1f, weights %.1f, resample %.1f "
+        "(over %d resampling steps)\n",
+        r.stage_predict_us, r.stage_update_us, r.stage_weights_us, r.stage_resample_us,
+        r.resampling_steps);
+  }
   if (json) {
     nlohmann::json j;
     j["particles"] = particles;
@@ -78,6 +90,13 @@ int run(int argc, char** argv) {
     j["observations_per_scan"] = r.mean_observations;
     j["landmarks_per_particle"] = r.mean_landmarks;
     j["resamples"] = r.resamples;
+    if (r.has_stages) {
+      j["stage_predict_us"] = r.stage_predict_us;
+      j["stage_update_us"] = r.stage_update_us;
+      j["stage_weights_us"] = r.stage_weights_us;
+      j["stage_resample_us"] = r.stage_resample_us;
+      j["resampling_steps"] = r.resampling_steps;
+    }
     std::printf("%s\n", j.dump().c_str());
   }
   return 0;
