@@ -154,6 +154,12 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   st.mode = config.mode;
   st.geometry = config.geometry;
   st.noise = config.motion;
+  if (config.mode == estimator::Mode::kFastSlam2) {
+    std::snprintf(last_error_, sizeof(last_error_),
+                  "mode fastslam2 is not on the CUDA backend yet (use --backend cpu)");
+    failed_ = true;
+    return Status::kInvalidArgument;
+  }
   st.params = estimator::make_update_params(config);
   noise_.configure(config.fastslam, config.mode);
   if (site_.init(config.mode == estimator::Mode::kThesis ? 0 : config.site.capacity) !=

@@ -35,6 +35,9 @@ const EnumWord kModeWords[] = {
      "the 2013 thesis algorithm, faithful to its text (docs/thesis_mode.md)"},
     {"fastslam1", static_cast<int32_t>(Mode::kFastSlam1),
      "FastSLAM 1.0 with per-landmark EKFs (docs/fastslam1.md)"},
+    {"fastslam2", static_cast<int32_t>(Mode::kFastSlam2),
+     "FastSLAM 2.0: each pose drawn from the motion and the scan's observations "
+     "(docs/fastslam2.md)"},
 };
 const EnumWord kMapFullWords[] = {
     {"drop", static_cast<int32_t>(MapFullPolicy::kDropObservation),
@@ -109,7 +112,8 @@ const Setting kRows[] = {
   PS_FLOAT("initial_sigma_theta_rad", initial_sigma_theta_rad, "rad", PS_GE(0.0), "sd of the initial particle cloud's heading"),
   PS_FLOAT("wheel_radius_m", geometry.wheel_radius_m, "m", PS_GT(0.0), "drive wheel radius"),
   PS_FLOAT("track_width_m", geometry.track_width_m, "m", PS_GT(0.0), "distance between the wheel contact points"),
-  PS_FLOAT("wheel_rel_sigma", motion.wheel_rel_sigma, "1", PS_GE(0.0), "wheel input: sd of each wheel's rotation per radian turned"),
+  PS_FLOAT("wheel_rw_sigma", motion.wheel_rw_sigma, "rad/sqrt(rad)", PS_GE(0.0), "wheel input: random-walk sd of each wheel's rotation per square root of a radian turned (slip)"),
+  PS_FLOAT("wheel_rel_sigma", motion.wheel_rel_sigma, "1", PS_GE(0.0), "wheel input: sd of each wheel's rotation per radian turned (calibration error)"),
   PS_FLOAT("wheel_abs_sigma_rad", motion.wheel_abs_sigma_rad, "rad", PS_GE(0.0), "wheel input: additive sd of each wheel's rotation per input"),
   PS_FLOAT("twist_v_rel", motion.twist_v_rel, "1", PS_GE(0.0), "twist input: sd of v per m/s of |v|"),
   PS_FLOAT("twist_v_abs_mps", motion.twist_v_abs_mps, "m/s", PS_GE(0.0), "twist input: additive sd of v"),
@@ -175,7 +179,7 @@ const Group kGroups[] = {
     {"mode", "The run"},
     {"initial_x_m", "Start"},
     {"wheel_radius_m", "Robot geometry"},
-    {"wheel_rel_sigma", "Motion noise"},
+    {"wheel_rw_sigma", "Motion noise"},
     {"mount_x_m", "Sensor model"},
     {"gate_mahalanobis2", "FastSLAM 1.0"},
     {"site_capacity", "Site map"},

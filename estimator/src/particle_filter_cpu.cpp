@@ -21,6 +21,11 @@ constexpr int32_t kBlock = 1024;
 constexpr float kMaxWheelIncrementRad = 1000.0f;
 constexpr float kMaxTwistDtS = 10.0f;
 
+// FastSLAM 2.0 draws the motion at the next update; beyond this much motion without one (a gap
+// in the scans) it spreads the particles at once, so the linearised prior stays small.
+constexpr double kFs2MaxPriorTravelM = 1.0;
+constexpr double kFs2MaxPriorTurnRad = 0.5;
+
 }  // namespace
 
 struct ParticleFilterCpu::Block {
@@ -153,6 +158,7 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
   publish_map();
   site_.clear();
   noise_.reset();
+  motion_cov_.reset();
   float sn;
   float cs;
   ps_sincos(start.theta_rad, &sn, &cs);
@@ -163,6 +169,34 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
 template <typename Motion>
 Status ParticleFilterCpu::run_motion(uint64_t stamp_us, Motion motion) {
   ++step_;
+  if (config_.mode == Mode::kFastSlam2) {
+    // FastSLAM 2.0 moves every particle without noise; the motion's covariance waits for the
+    // update (the caller has added this input to motion_cov_), where each pose is drawn from it
+    // and the scan. A long stretch without an update spreads the particles now instead, so that
+    // the linearised prior stays small.
+    auto exact = [&](int32_t b, int32_t e) {
+      for (int32_t i = b; i < e; ++i) motion(&particles_[i], NormalPair{0.0f, 0.0f});
+    };
+    pool_.for_ranges(config_.particles, exact);
+    if (motion_cov_.travel_m() > kFs2MaxPriorTravelM ||
+        motion_cov_.turn_rad() > kFs2MaxPriorTurnRad) {
+      float q[6];
+      motion_cov_.packed(q);
+      auto diffuse = [&](int32_t b, int32_t e) {
+        for (int32_t i = b; i < e; ++i) {
+          const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
+          particle_diffuse(&particles_[i], q, rng_normals4(key, 0));
+        }
+      };
+      pool_.for_ranges(config_.particles, diffuse);
+      motion_cov_.reset();
+    }
+    stats_.predictions++;
+    estimate_.stamp_us = stamp_us;
+    estimate_.resampled = false;
+    estimate_dirty_ = true;
+    return Status::kOk;
+  }
   auto body = [&](int32_t b, int32_t e) {
     // Noise for a chunk of particles in one vectorised loop, then the motion per particle: the
     // same draws as particle_predict_* makes one particle at a time.
@@ -191,6 +225,9 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
+  if (config_.mode == Mode::kFastSlam2) {
+    motion_cov_.add_wheels(in.left_rad, in.right_rad, config_.geometry, config_.motion);
+  }
   return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
     particle_apply_wheels(p, in.left_rad, in.right_rad, config_.geometry, config_.motion,
                           config_.mode, q);
@@ -203,6 +240,9 @@ Status ParticleFilterCpu::predict(const TwistInput& in) {
       in.dt_s <= 0.0f || in.dt_s > kMaxTwistDtS) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
+  }
+  if (config_.mode == Mode::kFastSlam2) {
+    motion_cov_.add_twist(in.v_mps, in.omega_radps, in.dt_s, config_.motion);
   }
   return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
     particle_apply_twist(p, in.v_mps, in.omega_radps, in.dt_s, config_.motion, config_.mode, q);
@@ -222,6 +262,11 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   if (scan.count > kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - kMaxObservations);
   }
+  // FastSLAM 2.0's motion prior since the last update and the key of its pose draws.
+  motion_cov_.packed(scan_.motion_cov);
+  scan_.rng_seed = config_.seed;
+  scan_.rng_step = step_;
+  motion_cov_.reset();
   // Archived poles near the scanner, less those the best particle already carries.
   site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,
                estimate_.map, estimate_.landmark_count, &scan_.recall);

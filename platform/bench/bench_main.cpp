@@ -2,7 +2,7 @@
 // machine from header-only dependencies (POLESLAM_CORE_ONLY). `poleslam bench` is the same
 // measurement behind the full CLI.
 //
-//   poleslam-bench [--particles N[,N...]] [--mode thesis|fastslam1] [--threads T[,T...]]
+//   poleslam-bench [--particles N[,N...]] [--mode thesis|fastslam1|fastslam2] [--threads T[,T...]]
 //                  [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] [--steps S] [--seed S]
 //                  [--stages]
 // Prints one JSON object per configuration, then a table. --stages (CUDA backend): median GPU
@@ -38,7 +38,7 @@ bool parse_list(const char* s, std::vector<long>* out) {
 
 int usage() {
   std::fprintf(stderr,
-               "usage: poleslam-bench [--particles N[,N..]] [--mode thesis|fastslam1] "
+               "usage: poleslam-bench [--particles N[,N..]] [--mode thesis|fastslam1|fastslam2] "
                "[--threads T[,T..]] [--backend cpu|cuda] [--cpu-isa auto|baseline|avx2] "
                "[--steps S] [--seed S] [--stages]\n");
   return 2;
@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(a, "--threads") == 0 && v && parse_list(v, &threads)) {
       ++i;
     } else if (std::strcmp(a, "--mode") == 0 && v &&
-               (std::strcmp(v, "thesis") == 0 || std::strcmp(v, "fastslam1") == 0)) {
+               (std::strcmp(v, "thesis") == 0 || std::strcmp(v, "fastslam1") == 0 ||
+                std::strcmp(v, "fastslam2") == 0)) {
       mode = v;
       ++i;
     } else if (std::strcmp(a, "--backend") == 0 && v) {
@@ -101,7 +102,9 @@ int main(int argc, char** argv) {
         return 77;  // "skipped" for scripts: the backend is not available here
       }
       estimator::FilterConfig c;
-      c.mode = mode == "thesis" ? estimator::Mode::kThesis : estimator::Mode::kFastSlam1;
+      c.mode = mode == "thesis"      ? estimator::Mode::kThesis
+               : mode == "fastslam2" ? estimator::Mode::kFastSlam2
+                                     : estimator::Mode::kFastSlam1;
       c.particles = static_cast<int32_t>(m);
       c.threads = static_cast<int32_t>(t);
       c.seed = static_cast<uint64_t>(seed);

@@ -336,7 +336,7 @@ void FilterOptions::add_to(CLI::App* app, const std::string& seed_help) {
   app->add_option("--param", params,
                   "set a filter setting NAME=VALUE (repeatable; wins over --config; names: "
                   "poleslam config)");
-  app->add_option("--mode", mode, "thesis | fastslam1 (setting mode)");
+  app->add_option("--mode", mode, "thesis | fastslam1 | fastslam2 (setting mode)");
   app->add_option("--particles", particles, "particle count (setting particles)");
   app->add_option("--seed", seed, seed_help);
   app->add_option("--threads", threads, "CPU worker threads (setting threads)");

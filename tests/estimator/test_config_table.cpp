@@ -182,8 +182,8 @@ TEST_CASE("NaN, infinity, garbage and out-of-range values are refused, naming th
   CHECK(set_error(&c, "confirm_seen", "129").find("[1, 128]") != std::string::npos);
   CHECK(set_error(&c, "seed", "-1").find("not an unsigned integer") != std::string::npos);
   CHECK(set_error(&c, "seed", "99999999999999999999").find("2^64") != std::string::npos);
-  e = set_error(&c, "mode", "fastslam2");
-  CHECK(e.find("thesis | fastslam1") != std::string::npos);
+  e = set_error(&c, "mode", "fastslam3");
+  CHECK(e.find("thesis | fastslam1 | fastslam2") != std::string::npos);
   e = set_error(&c, "map_full_policy", "evict");
   CHECK(e.find("drop | replace_tentative | replace_stale") != std::string::npos);
   // Nothing was stored by the failed calls.

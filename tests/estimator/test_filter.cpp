@@ -24,7 +24,10 @@ FilterConfig base_config(Mode mode, int particles, int threads, uint64_t seed) {
   c.seed = seed;
   c.geometry.wheel_radius_m = 0.10f;
   c.geometry.track_width_m = 0.53f;
+  // The synthetic world's wheels slip 1 % per step, proportional to the rotation: the
+  // proportional model at twice that, no random walk (the sensor sigmas are twice its noise too).
   c.motion.wheel_rel_sigma = 0.02f;
+  c.motion.wheel_rw_sigma = 0.0f;
   c.sensor.sigma_range_m = 0.02f;
   c.sensor.sigma_bearing_rad = 0.008f;
   return c;

@@ -92,6 +92,7 @@ TEST_CASE("zero noise gives the deterministic motion exactly") {
   MotionNoise n;
   n.wheel_rel_sigma = 0.0f;
   n.wheel_abs_sigma_rad = 0.0f;
+  n.wheel_rw_sigma = 0.0f;
   Particle p{};
   particle_reset(&p, Pose2{1.0f, 2.0f, 0.3f});
   particle_predict_wheels(&p, 1.0f, 1.5f, g, n, Mode::kFastSlam1,

@@ -247,9 +247,9 @@ TEST_CASE("out-of-range values fail naming the range, in options and files alike
   o = run("sim --particles 0");
   CHECK(o.exit_code == 2);
   CHECK(has(o.output, "--particles 0: particles: 0 is out of range, valid: [1, 4194304]"));
-  o = run("replay /dev/null --mode fastslam2");
+  o = run("replay /dev/null --mode fastslam3");
   CHECK(o.exit_code == 2);
-  CHECK(has(o.output, "thesis | fastslam1"));
+  CHECK(has(o.output, "thesis | fastslam1 | fastslam2"));
   const std::string log = temp_file("range.log", "param,fov_rad,7\n");
   o = run("replay " + log);
   CHECK(o.exit_code == 1);

@@ -14,6 +14,8 @@ namespace poleslam::estimator {
 enum class Mode : uint8_t {
   kThesis = 0,     ///< the 2013 thesis algorithm, faithful to its text (docs/thesis_mode.md)
   kFastSlam1 = 1,  ///< FastSLAM 1.0 with per-landmark EKFs (docs/fastslam1.md)
+  kFastSlam2 =
+      2,  ///< FastSLAM 2.0: the pose drawn from motion and observations (docs/fastslam2.md)
 };
 
 /// What a particle does with a new landmark when all kMaxLandmarks slots are taken. Slots
@@ -33,12 +35,14 @@ struct RobotGeometry {
 };
 
 struct MotionNoise {
-  /// Thesis section 3.2: each wheel's rotation gets N(0, sigma) * rotation added. The thesis's
-  /// robot used 0.05 (SIGMA_LW/RW); 0.04 fits encoders with ~1 % slip per tick (the simulator's),
-  /// chosen by sweeping 0.02-0.05 over seeds 1-5 of the default world (docs/fastslam1.md).
-  float wheel_rel_sigma = 0.04f;
-  /// Additive sigma per input (rad), so a robot turning on the spot or creeping still spreads.
-  float wheel_abs_sigma_rad = 0.002f;
+  /// Wheel inputs: each wheel rotation increment phi gets N(0, sigma^2) added, with
+  /// sigma^2 = wheel_rw_sigma^2 |phi| + (wheel_rel_sigma phi)^2 + wheel_abs_sigma_rad^2
+  /// (motion_model.hpp, wheel_sigma). The random walk (rad per sqrt(rad) of wheel rotation) is slip
+  /// new in every increment, the same spread per metre at any input rate; the proportional part is
+  /// a calibration error (the thesis's model: 0.05); the floor is per input.
+  float wheel_rw_sigma = 0.005f;
+  float wheel_rel_sigma = 0.005f;
+  float wheel_abs_sigma_rad = 0.0005f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
   float twist_v_rel = 0.05f;
   float twist_v_abs_mps = 0.01f;

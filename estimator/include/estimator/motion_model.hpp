@@ -61,12 +61,24 @@ PS_HD_INLINE Pose2 motion_thesis(const Pose2& p, float ds_m, float dtheta_rad) {
   return out;
 }
 
-/// Noisy wheel rotations: each wheel gets N(0,1) * (rel * |rotation| + abs) added. The thesis
-/// multiplied by the signed rotation; the magnitude is the same distribution (N is symmetric).
+/// The sd of a wheel rotation increment phi (MotionNoise): sqrt(rw^2 |phi| + (rel phi)^2 + abs^2).
+/// The first term is a random walk (slip that is new in every increment: its variance grows with
+/// the rotation, so the spread per metre is the same whether increments are summed between scans
+/// or applied one by one); the second is proportional (a calibration error, or the thesis's
+/// model); the third is a floor per increment.
+PS_HD_INLINE float wheel_sigma(float phi, const MotionNoise& n) {
+  const float a = fabsf(phi);
+  return sqrtf(n.wheel_rw_sigma * n.wheel_rw_sigma * a +
+               n.wheel_rel_sigma * n.wheel_rel_sigma * a * a +
+               n.wheel_abs_sigma_rad * n.wheel_abs_sigma_rad);
+}
+
+/// Noisy wheel rotations: each wheel gets N(0,1) * wheel_sigma(rotation) added. (The thesis
+/// multiplied its sigma by the signed rotation; the magnitude is the same distribution.)
 PS_HD_INLINE void perturb_wheels(float left_rad, float right_rad, const MotionNoise& n,
                                  float n_left, float n_right, float* left_out, float* right_out) {
-  *left_out = left_rad + n_left * (n.wheel_rel_sigma * fabsf(left_rad) + n.wheel_abs_sigma_rad);
-  *right_out = right_rad + n_right * (n.wheel_rel_sigma * fabsf(right_rad) + n.wheel_abs_sigma_rad);
+  *left_out = left_rad + n_left * wheel_sigma(left_rad, n);
+  *right_out = right_rad + n_right * wheel_sigma(right_rad, n);
 }
 
 /// Noisy twist: sigma_v = a_v |v| + b_v and sigma_w = a_w |w| + c |v| + b_w, drawn once per

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "estimator/filter.hpp"
+#include "estimator/motion_cov.hpp"
 #include "estimator/noise_adapt.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
@@ -102,7 +103,8 @@ class ParticleFilterCpu final : public Filter {
   ScanContext scan_{};
   SiteMap site_;
   NoiseAdapter noise_;
-  SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
+  MotionCovariance motion_cov_;  ///< FastSLAM 2.0: the motion since the last update
+  SensorPose recall_sensor_{};   ///< the best particle's scanner after the latest update
   WorkerPool pool_;
   Estimate estimate_{};
   FilterStats stats_{};

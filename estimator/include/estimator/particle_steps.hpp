@@ -69,6 +69,35 @@ PS_HD_INLINE void particle_predict_twist(Particle* p, float v_mps, float w_radps
   particle_apply_twist(p, v_mps, w_radps, dt_s, noise, mode, particle_motion_noise(key));
 }
 
+/// out = L z for the lower Cholesky factor L of the packed symmetric positive-semidefinite c
+/// (directions without spread get none; no square root of a negative number).
+PS_HD_INLINE void sym3_chol_apply(const float* c, const float* z, float* out) {
+  const float l00 = c[0] > 0.0f ? sqrtf(c[0]) : 0.0f;
+  const float l10 = l00 > 0.0f ? c[1] / l00 : 0.0f;
+  const float l20 = l00 > 0.0f ? c[2] / l00 : 0.0f;
+  const float d1 = c[3] - l10 * l10;
+  const float l11 = d1 > 0.0f ? sqrtf(d1) : 0.0f;
+  const float l21 = l11 > 0.0f ? (c[4] - l20 * l10) / l11 : 0.0f;
+  const float d2 = c[5] - l20 * l20 - l21 * l21;
+  const float l22 = d2 > 0.0f ? sqrtf(d2) : 0.0f;
+  out[0] = l00 * z[0];
+  out[1] = l10 * z[0] + l11 * z[1];
+  out[2] = l20 * z[0] + l21 * z[1] + l22 * z[2];
+}
+
+/// FastSLAM 2.0 after a long stretch without an update: the particle's pose takes a draw z from
+/// the motion prior q_robot (MotionCovariance, robot frame) now.
+PS_HD_INLINE void particle_diffuse(Particle* p, const float* q_robot, const NormalQuad& z) {
+  float e[3];
+  sym3_chol_apply(q_robot, z.n, e);
+  float s;
+  float c;
+  ps_sincos(p->pose.theta_rad, &s, &c);
+  p->pose.x_m += c * e[0] - s * e[1];
+  p->pose.y_m += s * e[0] + c * e[1];
+  p->pose.theta_rad = wrap_angle(p->pose.theta_rad + e[2]);
+}
+
 /// Initial particle: `pose` spread by the configured sigmas.
 PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, float sigma_th,
                                 const RngKey& key) {
@@ -186,15 +215,41 @@ struct PairEval {
   Mat2 h;
 };
 
+/// FastSLAM 2.0's motion prior as the pair evaluation needs it: its covariance Q in the world
+/// frame (packed xx xy xt yy yt tt) and d(scanner position)/d(heading).
+struct PoseTerm {
+  float q[6];
+  float dsx, dsy;
+};
+
+/// J Q J^T for the pose Jacobian J of a pair with landmark Jacobian h (pose_info_add's J).
+PS_HD_INLINE Sym2 pose_term_cov(const Mat2& h, const PoseTerm& pt) {
+  const float jr[3] = {-h.m00, -h.m01, -(h.m00 * pt.dsx + h.m01 * pt.dsy)};
+  const float jb[3] = {-h.m10, -h.m11, -(h.m10 * pt.dsx + h.m11 * pt.dsy) - 1.0f};
+  const float* q = pt.q;
+  // Q jr and Q jb
+  const float qr0 = q[0] * jr[0] + q[1] * jr[1] + q[2] * jr[2];
+  const float qr1 = q[1] * jr[0] + q[3] * jr[1] + q[4] * jr[2];
+  const float qr2 = q[2] * jr[0] + q[4] * jr[1] + q[5] * jr[2];
+  const float qb0 = q[0] * jb[0] + q[1] * jb[1] + q[2] * jb[2];
+  const float qb1 = q[1] * jb[0] + q[3] * jb[1] + q[4] * jb[2];
+  const float qb2 = q[2] * jb[0] + q[4] * jb[1] + q[5] * jb[2];
+  return Sym2{jr[0] * qr0 + jr[1] * qr1 + jr[2] * qr2, jr[0] * qb0 + jr[1] * qb1 + jr[2] * qb2,
+              jb[0] * qb0 + jb[1] * qb1 + jb[2] * qb2};
+}
+
 /// Predicted range and bearing, Jacobian (world frame), innovation covariance S = H P H^T + R,
 /// its inverse and determinant, innovation, Mahalanobis distance and EKF step of one pair: the
 /// landmark at (lrx, lry) in the scanner frame and (wx, wy) from the scanner in the world frame
 /// with covariance pk, the observation at range zr along the unit vector (ux, uy) of the scanner
 /// frame. kExact: the bearing from atan2; otherwise from a series where that is exact (state 1)
-/// or not at all (state 2: evaluate again with kExact).
-template <bool kExact>
+/// or not at all (state 2: evaluate again with kExact). kPose (FastSLAM 2.0): the distance and
+/// determinant are those of S + J Q J^T, the observation's spread with the motion prior's pose
+/// uncertainty (`pose`); s stays S, and no EKF step is computed (it is made at the drawn pose).
+template <bool kExact, bool kPose = false>
 PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, const Sym2& pk,
-                                    float zr, float ux, float uy, float sr2, float sb2) {
+                                    float zr, float ux, float uy, float sr2, float sb2,
+                                    const PoseTerm* pose = nullptr) {
   const float q = lrx * lrx + lry * lry;
   const float r = sqrtf(q);
   const float inv_r = 1.0f / r;
@@ -225,25 +280,40 @@ PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, co
     nb = series * static_cast<float>(small);
   }
   const float nr = zr - r;
-  const int32_t usable = (q > 1e-12f) & (d > 0.0f);
   PairEval e;
-  e.state = usable * (2 - small);
-  e.d2 = quad(si, nr, nb);
-  e.det = d;
   e.nr = nr;
   e.nb = nb;
   e.s = sm;
   e.h = h;
+  if (kPose) {
+    const Sym2 jq = pose_term_cov(h, *pose);
+    const Sym2 sf{sm.a + jq.a, sm.b + jq.b, sm.c + jq.c};
+    const float df = det(sf);
+    const float invf = 1.0f / df;
+    const Sym2 sfi{sf.c * invf, -sf.b * invf, sf.a * invf};
+    e.state = ((q > 1e-12f) & (d > 0.0f) & (df > 0.0f)) * (2 - small);
+    e.d2 = quad(sfi, nr, nb);
+    e.det = df;
+    e.dmx = 0.0f;
+    e.dmy = 0.0f;
+    e.post = pk;
+    return e;
+  }
+  const int32_t usable = (q > 1e-12f) & (d > 0.0f);
+  e.state = usable * (2 - small);
+  e.d2 = quad(si, nr, nb);
+  e.det = d;
   e.post = ekf_posterior(pk, h, sm, si, nr, nb, &e.dmx, &e.dmy);
   return e;
 }
 
 /// pair_evaluate of table entry i.
-template <bool kExact>
-PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2) {
-  const PairEval e = pair_evaluate<kExact>(t->rx[i], t->ry[i], t->wx[i], t->wy[i],
-                                           Sym2{t->pa[i], t->pb[i], t->pc[i]}, t->zr[i], t->ux[i],
-                                           t->uy[i], sr2, sb2);
+template <bool kExact, bool kPose>
+PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2,
+                                     const PoseTerm* pose) {
+  const PairEval e = pair_evaluate<kExact, kPose>(t->rx[i], t->ry[i], t->wx[i], t->wy[i],
+                                                  Sym2{t->pa[i], t->pb[i], t->pc[i]}, t->zr[i],
+                                                  t->ux[i], t->uy[i], sr2, sb2, pose);
   t->state[i] = e.state;
   t->d2[i] = e.d2;
   t->det[i] = e.det;
@@ -264,7 +334,8 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float s
 }
 
 /// Evaluates the waiting entries [gated, count).
-PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2) {
+template <bool kPose>
+PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2, const PoseTerm* pose) {
   // Whole groups of four, so the host compiler's vector loop leaves no scalar remainder. The
   // padding rows get a harmless landmark 1 m ahead (no inf, NaN or subnormal to slow the lanes).
   const int32_t end = t->gated + ((t->count - t->gated + 3) & ~3);
@@ -280,10 +351,10 @@ PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2) {
     t->ux[i] = 1.0f;
     t->uy[i] = 0.0f;
   }
-  for (int32_t i = t->gated; i < end; ++i) pair_table_predict<false>(t, i, sr2, sb2);
+  for (int32_t i = t->gated; i < end; ++i) pair_table_predict<false, kPose>(t, i, sr2, sb2, pose);
   // The rare entries outside the series' range: exact bearing, then their distance.
   for (int32_t i = t->gated; i < t->count; ++i) {
-    if (t->state[i] == 2) pair_table_predict<true>(t, i, sr2, sb2);
+    if (t->state[i] == 2) pair_table_predict<true, kPose>(t, i, sr2, sb2, pose);
   }
 }
 
@@ -373,6 +444,7 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
 /// G = sum J_c^T J_c / S_cc, so that sum (nu - J_c delta)^2 / S_cc = c - 2 g.delta + delta^T G
 /// delta. Symmetric 3x3 matrices are stored as (00, 01, 02, 11, 12, 22).
 struct PoseInfo {
+  float q;  ///< sum of nu^T S^-1 nu
   float a[6], b[3];
   float cr, gr[3], g2r[6];
   float cb, gb[3], g2b[6];
@@ -382,6 +454,7 @@ PS_HD_INLINE void pose_info_clear(PoseInfo* pi) {
   for (int32_t i = 0; i < 6; ++i) pi->a[i] = pi->g2r[i] = pi->g2b[i] = 0.0f;
   for (int32_t i = 0; i < 3; ++i) pi->b[i] = pi->gr[i] = pi->gb[i] = 0.0f;
   pi->cr = pi->cb = 0.0f;
+  pi->q = 0.0f;
 }
 
 /// Adds u u^T * w to the packed symmetric m.
@@ -416,6 +489,7 @@ PS_HD_INLINE void pose_info_add(PoseInfo* pi, float nr, float nb, const Sym2& s,
   // b += J^T S^-1 nu
   const float wr = si.a * nr + si.b * nb;
   const float wb = si.b * nr + si.c * nb;
+  pi->q += nr * wr + nb * wb;
   for (int32_t i = 0; i < 3; ++i) pi->b[i] += jr[i] * wr + jb[i] * wb;
   const float ir = s.a > 0.0f ? 1.0f / s.a : 0.0f;
   const float ib = s.c > 0.0f ? 1.0f / s.c : 0.0f;
@@ -483,6 +557,76 @@ PS_HD_INLINE void pose_info_residuals(const PoseInfo& pi, int32_t matches,
   st->innov_bearing2 = rb > 0.0f ? rb : 0.0f;
 }
 
+/// FastSLAM 2.0's proposal for a particle's pose offset from its prior mean: the motion prior
+/// N(0, Q) (world frame) combined with the matches' information A and pull b (PoseInfo, at the
+/// prior mean). Sigma = (Q^-1 + A)^-1 = (I + Q A)^-1 Q (no inverse of Q, which is singular when
+/// the robot stands still), mean = Sigma b; log det(I + Q A) and b^T Sigma b go into the weight.
+struct Proposal {
+  float cov[6];  ///< Sigma, packed xx xy xt yy yt tt
+  float mean[3];
+  float log_det_m;
+  float b_sigma_b;
+};
+
+PS_HD_INLINE Proposal fs2_proposal(const float* q, const PoseInfo& pi) {
+  const float qm[3][3] = {{q[0], q[1], q[2]}, {q[1], q[3], q[4]}, {q[2], q[4], q[5]}};
+  const float am[3][3] = {
+      {pi.a[0], pi.a[1], pi.a[2]}, {pi.a[1], pi.a[3], pi.a[4]}, {pi.a[2], pi.a[4], pi.a[5]}};
+  float m[3][3];
+  for (int32_t i = 0; i < 3; ++i) {
+    for (int32_t j = 0; j < 3; ++j) {
+      m[i][j] =
+          (i == j ? 1.0f : 0.0f) + qm[i][0] * am[0][j] + qm[i][1] * am[1][j] + qm[i][2] * am[2][j];
+    }
+  }
+  // M^-1 from the cofactors. det M >= 1 in exact arithmetic (Q, A positive semidefinite).
+  const float c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+  const float c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+  const float c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+  const float dm = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+  Proposal pr;
+  if (!(dm > 0.0f)) {  // numerically broken: the prior alone
+    for (int32_t i = 0; i < 6; ++i) pr.cov[i] = q[i];
+    pr.mean[0] = pr.mean[1] = pr.mean[2] = 0.0f;
+    pr.log_det_m = 0.0f;
+    pr.b_sigma_b = 0.0f;
+    return pr;
+  }
+  const float id = 1.0f / dm;
+  const float inv[3][3] = {{c00 * id, (m[0][2] * m[2][1] - m[0][1] * m[2][2]) * id,
+                            (m[0][1] * m[1][2] - m[0][2] * m[1][1]) * id},
+                           {c01 * id, (m[0][0] * m[2][2] - m[0][2] * m[2][0]) * id,
+                            (m[0][2] * m[1][0] - m[0][0] * m[1][2]) * id},
+                           {c02 * id, (m[0][1] * m[2][0] - m[0][0] * m[2][1]) * id,
+                            (m[0][0] * m[1][1] - m[0][1] * m[1][0]) * id}};
+  float sg[3][3];
+  for (int32_t i = 0; i < 3; ++i) {
+    for (int32_t j = 0; j < 3; ++j) {
+      sg[i][j] = inv[i][0] * qm[0][j] + inv[i][1] * qm[1][j] + inv[i][2] * qm[2][j];
+    }
+  }
+  pr.cov[0] = sg[0][0];
+  pr.cov[1] = 0.5f * (sg[0][1] + sg[1][0]);
+  pr.cov[2] = 0.5f * (sg[0][2] + sg[2][0]);
+  pr.cov[3] = sg[1][1];
+  pr.cov[4] = 0.5f * (sg[1][2] + sg[2][1]);
+  pr.cov[5] = sg[2][2];
+  const float* c = pr.cov;
+  pr.mean[0] = c[0] * pi.b[0] + c[1] * pi.b[1] + c[2] * pi.b[2];
+  pr.mean[1] = c[1] * pi.b[0] + c[3] * pi.b[1] + c[4] * pi.b[2];
+  pr.mean[2] = c[2] * pi.b[0] + c[4] * pi.b[1] + c[5] * pi.b[2];
+  pr.b_sigma_b = pi.b[0] * pr.mean[0] + pi.b[1] * pr.mean[1] + pi.b[2] * pr.mean[2];
+  pr.log_det_m = ps_log(dm);
+  return pr;
+}
+
+/// The offset drawn from the proposal: mean + L z (L the Cholesky factor of Sigma; directions in
+/// which Sigma has no spread, for instance no motion at all, get none).
+PS_HD_INLINE void fs2_draw(const Proposal& pr, const NormalQuad& z, float* delta) {
+  sym3_chol_apply(pr.cov, z.n, delta);
+  for (int32_t i = 0; i < 3; ++i) delta[i] += pr.mean[i];
+}
+
 /// Bit r: recall entry r is in the particle's map.
 using RecallMask = uint64_t;
 static_assert(kMaxRecall <= 64, "recall entries are a 64-bit mask");
@@ -546,14 +690,38 @@ PS_HD_INLINE int32_t recall_best(const SensorPose& sp, const ScanContext& sc, in
 ///
 /// c, s: cos and sin of the particle's heading (the CPU backend computes them for many
 /// particles in one vectorised loop; fastslam1_update_particle below computes its own).
-PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_robot,
-                                            const ScanContext& sc, const UpdateParams& u,
-                                            ParticleUpdateStats* st) {
-  // Everything below is relative to the scanner, where the observations were taken.
-  const SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
-  const Pose2 pose{sp.x_m, sp.y_m, 0.0f};  // heading only through (c, s)
-  const float c = sp.c;
-  const float s = sp.s;
+template <bool kFs2>
+PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_robot,
+                                           const ScanContext& sc, const UpdateParams& u,
+                                           uint32_t index, ParticleUpdateStats* st) {
+  // Everything below is relative to the scanner, where the observations were taken. (FastSLAM
+  // 2.0 moves the particle once its pose is drawn: then these are set again.)
+  SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
+  Pose2 pose{sp.x_m, sp.y_m, 0.0f};  // heading only through (c, s)
+  float c = sp.c;
+  float s = sp.s;
+  // d(scanner position)/d(robot heading): R'(theta) m.
+  const float dsx = -s_robot * u.mount_x_m - c_robot * u.mount_y_m;
+  const float dsy = c_robot * u.mount_x_m - s_robot * u.mount_y_m;
+  // FastSLAM 2.0: the motion prior in the world frame, Q_w = T Q_r T^T, T = diag(R(theta), 1).
+  PoseTerm prior{};
+  if (kFs2) {
+    const float* q = sc.motion_cov;
+    const float a00 =
+        c_robot * c_robot * q[0] - 2.0f * c_robot * s_robot * q[1] + s_robot * s_robot * q[3];
+    const float a01 =
+        c_robot * s_robot * (q[0] - q[3]) + (c_robot * c_robot - s_robot * s_robot) * q[1];
+    const float a11 =
+        s_robot * s_robot * q[0] + 2.0f * c_robot * s_robot * q[1] + c_robot * c_robot * q[3];
+    prior.q[0] = a00;
+    prior.q[1] = a01;
+    prior.q[2] = c_robot * q[2] - s_robot * q[4];
+    prior.q[3] = a11;
+    prior.q[4] = s_robot * q[2] + c_robot * q[4];
+    prior.q[5] = q[5];
+    prior.dsx = dsx;
+    prior.dsy = dsy;
+  }
   const float sr2 = u.sigma_range_m * u.sigma_range_m;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
@@ -628,12 +796,12 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
       const float oy = ry[k] - sc.cy_m[j];
       pt.e2[i] = ox * ox + oy * oy;
       if (pt.count == kPairSlots) {
-        pair_table_evaluate(&pt, sr2, sb2);
+        pair_table_evaluate<kFs2>(&pt, sr2, sb2, &prior);
         pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
       }
     }
   }
-  pair_table_evaluate(&pt, sr2, sb2);
+  pair_table_evaluate<kFs2>(&pt, sr2, sb2, &prior);
   pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
   const int32_t pairs = pt.gated;
 
@@ -679,32 +847,87 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   int32_t matches = 0;
   PoseInfo info;
   pose_info_clear(&info);
-  // d(scanner position)/d(robot heading): R'(theta) m.
-  const float dsx = -s_robot * u.mount_x_m - c_robot * u.mount_y_m;
-  const float dsy = c_robot * u.mount_x_m - s_robot * u.mount_y_m;
-  for (int32_t j = 0; j < sc.count; ++j) {
-    if (assigned[j] < 0) continue;
-    const int32_t e = assigned[j];
-    const int32_t k = pt.k[e];
-    d2_sum += pt.d2[e];
-    det_prod *= static_cast<double>(pt.det[e]);
-    pose_info_add(&info, pt.nr[e], pt.nb[e], Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
-                  Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]}, dsx, dsy);
-    ++matches;
-    p->lx[k] += pt.dmx[e];
-    p->ly[k] += pt.dmy[e];
-    p->pxx[k] = pt.qa[e];
-    p->pxy[k] = pt.qb[e];
-    p->pyy[k] = pt.qc[e];
-    p->seen[k] += 1;
-    p->misses[k] = 0;
-    p->last_seen[k] = sc.scan_index;
-  }
-  pose_info_residuals(info, matches, st);
-  if (matches > 0) {
-    // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
-    log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -
-             0.5f * static_cast<float>(ps_log_d(det_prod));
+  if (kFs2) {
+    // The matches' information about the pose at the prior mean (S without the pose term), then
+    // the proposal, the weight and the draw; the landmarks are updated from the drawn pose.
+    for (int32_t j = 0; j < sc.count; ++j) {
+      if (assigned[j] < 0) continue;
+      const int32_t e = assigned[j];
+      const Sym2 sl{pt.sa[e], pt.sb[e], pt.sc[e]};
+      det_prod *= static_cast<double>(det(sl));
+      pose_info_add(&info, pt.nr[e], pt.nb[e], sl, Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]},
+                    dsx, dsy);
+      ++matches;
+    }
+    const Proposal prop = fs2_proposal(prior.q, info);
+    if (matches > 0) {
+      // log N(nu; 0, S_blockdiag + J Q J^T) of all matches together (Woodbury and the
+      // determinant lemma: -0.5 (q - b^T Sigma b) - 0.5 log det S - 0.5 log det(I + Q A)).
+      log_w += -0.5f * (info.q - prop.b_sigma_b) -
+               1.8378770664093453f * static_cast<float>(matches) -
+               0.5f * static_cast<float>(ps_log_d(det_prod)) - 0.5f * prop.log_det_m;
+    }
+    const NormalQuad z =
+        rng_normals4(RngKey{sc.rng_seed, sc.rng_step, index, RngStream::kProposal}, 0);
+    float delta[3];
+    fs2_draw(prop, z, delta);
+    Pose2 drawn;
+    drawn.x_m = p->pose.x_m + delta[0];
+    drawn.y_m = p->pose.y_m + delta[1];
+    drawn.theta_rad = wrap_angle(p->pose.theta_rad + delta[2]);
+    p->pose = drawn;
+    float sn;
+    float cs;
+    ps_sincos(drawn.theta_rad, &sn, &cs);
+    sp = sensor_pose(drawn, cs, sn, u);
+    pose = Pose2{sp.x_m, sp.y_m, 0.0f};
+    c = sp.c;
+    s = sp.s;
+    for (int32_t j = 0; j < sc.count; ++j) {
+      if (assigned[j] < 0) continue;
+      const int32_t k = pt.k[assigned[j]];
+      const float wx = p->lx[k] - pose.x_m;
+      const float wy = p->ly[k] - pose.y_m;
+      const PairEval ev = pair_evaluate<true>(c * wx + s * wy, -s * wx + c * wy, wx, wy,
+                                              Sym2{p->pxx[k], p->pxy[k], p->pyy[k]}, sc.range_m[j],
+                                              sc.ux[j], sc.uy[j], sr2, sb2);
+      if (ev.state != 0) {
+        p->lx[k] += ev.dmx;
+        p->ly[k] += ev.dmy;
+        p->pxx[k] = ev.post.a;
+        p->pxy[k] = ev.post.b;
+        p->pyy[k] = ev.post.c;
+      }
+      p->seen[k] += 1;
+      p->misses[k] = 0;
+      p->last_seen[k] = sc.scan_index;
+    }
+    pose_info_residuals(info, matches, st);
+  } else {
+    for (int32_t j = 0; j < sc.count; ++j) {
+      if (assigned[j] < 0) continue;
+      const int32_t e = assigned[j];
+      const int32_t k = pt.k[e];
+      d2_sum += pt.d2[e];
+      det_prod *= static_cast<double>(pt.det[e]);
+      pose_info_add(&info, pt.nr[e], pt.nb[e], Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
+                    Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]}, dsx, dsy);
+      ++matches;
+      p->lx[k] += pt.dmx[e];
+      p->ly[k] += pt.dmy[e];
+      p->pxx[k] = pt.qa[e];
+      p->pxy[k] = pt.qb[e];
+      p->pyy[k] = pt.qc[e];
+      p->seen[k] += 1;
+      p->misses[k] = 0;
+      p->last_seen[k] = sc.scan_index;
+    }
+    pose_info_residuals(info, matches, st);
+    if (matches > 0) {
+      // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
+      log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -
+               0.5f * static_cast<float>(ps_log_d(det_prod));
+    }
   }
 
   // Expected but not seen: count a miss; remove landmarks that keep failing to appear.
@@ -796,12 +1019,35 @@ PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c_robot, float s_
   p->log_w = log_w;
 }
 
+/// FastSLAM 1.0's update of one particle whose heading has cosine c and sine s.
+PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
+                                            const UpdateParams& u, ParticleUpdateStats* st) {
+  fastslam_update_oriented<false>(p, c, s, sc, u, 0u, st);
+}
+
+/// FastSLAM 2.0's update of particle `index` (its pose draw is keyed by sc.rng_seed, rng_step and
+/// the index) whose heading has cosine c and sine s.
+PS_HD_INLINE void fastslam2_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
+                                            const UpdateParams& u, uint32_t index,
+                                            ParticleUpdateStats* st) {
+  fastslam_update_oriented<true>(p, c, s, sc, u, index, st);
+}
+
 PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
   float s;
   float c;
   ps_sincos(p->pose.theta_rad, &s, &c);
   fastslam1_update_oriented(p, c, s, sc, u, st);
+}
+
+PS_HD_INLINE void fastslam2_update_particle(Particle* p, const ScanContext& sc,
+                                            const UpdateParams& u, uint32_t index,
+                                            ParticleUpdateStats* st) {
+  float s;
+  float c;
+  ps_sincos(p->pose.theta_rad, &s, &c);
+  fastslam2_update_oriented(p, c, s, sc, u, index, st);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ enum class RngStream : uint32_t {
   kInit = 1,
   kMotion = 2,
   kResample = 3,
+  kProposal = 4,  ///< FastSLAM 2.0's pose draw at an update
 };
 
 struct RngKey {

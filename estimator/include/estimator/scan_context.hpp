@@ -35,6 +35,11 @@ struct ScanContext {
   float uy[kMaxObservations];
   int32_t known_id[kMaxObservations];
   RecallList recall;
+  // FastSLAM 2.0: the motion prior's covariance since the last update in the robot frame
+  // (MotionCovariance, packed xx xy xt yy yt tt) and the key of the pose draws.
+  float motion_cov[6];
+  uint64_t rng_seed;
+  uint64_t rng_step;
 };
 
 /// Constants of the measurement step, flattened from FilterConfig (passed by value to kernels).

@@ -37,6 +37,9 @@ static inline void update_range_body(Mode mode, Particle* particles, int32_t b, 
       stats[cb + i] = ParticleUpdateStats{};
       if (mode == Mode::kThesis) {
         thesis_update_oriented(p, cs[i], sn[i], sc, u, &stats[cb + i]);
+      } else if (mode == Mode::kFastSlam2) {
+        fastslam2_update_oriented(p, cs[i], sn[i], sc, u, static_cast<uint32_t>(cb + i),
+                                  &stats[cb + i]);
       } else {
         fastslam1_update_oriented(p, cs[i], sn[i], sc, u, &stats[cb + i]);
       }
