@@ -29,9 +29,85 @@ constexpr int kTicketUpdate = 1;
 constexpr int kTicketWeights = 2;
 constexpr int kTicketResample = 3;
 
-static_assert(sizeof(Particle) % 4 == 0, "particles are copied as 32-bit words");
-constexpr int kParticleWords = static_cast<int>(sizeof(Particle) / 4);
-constexpr int kLogWWord = static_cast<int>(offsetof(Particle, log_w) / 4);
+// ---------------------------------------------------------------------------------------------
+// The particle store: word w of particle i at words[w * pitch + i] (filter_kernels.hpp)
+// ---------------------------------------------------------------------------------------------
+
+constexpr int word_of(size_t byte_offset) {
+  return static_cast<int>(byte_offset / 4);
+}
+constexpr int kWordX = word_of(offsetof(Particle, pose) + offsetof(Pose2, x_m));
+constexpr int kWordY = word_of(offsetof(Particle, pose) + offsetof(Pose2, y_m));
+constexpr int kWordTheta = word_of(offsetof(Particle, pose) + offsetof(Pose2, theta_rad));
+constexpr int kWordLogW = word_of(offsetof(Particle, log_w));
+constexpr int kWordN = word_of(offsetof(Particle, n));
+constexpr int kWordPxx = word_of(offsetof(Particle, pxx));
+constexpr int kWordSeen = word_of(offsetof(Particle, seen));
+constexpr int kWordMisses = word_of(offsetof(Particle, misses));
+constexpr int kWordLastSeen = word_of(offsetof(Particle, last_seen));
+static_assert(kWordPxx + 3 * estimator::kMaxLandmarks == kWordSeen &&
+                  kWordSeen + estimator::kMaxLandmarks == kWordMisses &&
+                  kWordMisses + estimator::kMaxLandmarks == kWordLastSeen,
+              "the words thesis mode skips are two runs: the covariances and the misses");
+
+/// Calls f(w) for every word the mode uses, in increasing order. Thesis mode never writes a
+/// landmark covariance or a miss count (particle_set_landmark sets them 0, nothing else touches
+/// them), so those words stay 0 on the device and are neither loaded nor stored.
+template <Mode kMode, typename F>
+__device__ __forceinline__ void for_used_words(F f) {
+  if (kMode == Mode::kThesis) {
+    for (int w = 0; w < kWordPxx; ++w) f(w);
+    for (int w = kWordSeen; w < kWordMisses; ++w) f(w);
+    for (int w = kWordLastSeen; w < kParticleWords; ++w) f(w);
+  } else {
+    for (int w = 0; w < kParticleWords; ++w) f(w);
+  }
+}
+
+/// The words a mode does not use, set 0 in a particle copy (so the copy is the CPU's particle).
+template <Mode kMode>
+__device__ __forceinline__ void zero_unused_words(uint32_t* p) {
+  if (kMode == Mode::kThesis) {
+    for (int w = kWordPxx; w < kWordSeen; ++w) p[w] = 0u;
+    for (int w = kWordMisses; w < kWordLastSeen; ++w) p[w] = 0u;
+  }
+}
+
+__device__ __forceinline__ uint32_t* word_ptr(const DeviceBuffers& b, int w, int32_t i) {
+  return b.words + static_cast<int64_t>(w) * b.pitch + i;
+}
+
+__device__ __forceinline__ Pose2 load_pose(const DeviceBuffers& b, int32_t i) {
+  return Pose2{__uint_as_float(*word_ptr(b, kWordX, i)), __uint_as_float(*word_ptr(b, kWordY, i)),
+               __uint_as_float(*word_ptr(b, kWordTheta, i))};
+}
+
+__device__ __forceinline__ void store_pose(const DeviceBuffers& b, int32_t i, const Pose2& p) {
+  *word_ptr(b, kWordX, i) = __float_as_uint(p.x_m);
+  *word_ptr(b, kWordY, i) = __float_as_uint(p.y_m);
+  *word_ptr(b, kWordTheta, i) = __float_as_uint(p.theta_rad);
+}
+
+__device__ __forceinline__ float load_log_w(const DeviceBuffers& b, int32_t i) {
+  return __uint_as_float(*word_ptr(b, kWordLogW, i));
+}
+
+__device__ __forceinline__ void store_log_w(const DeviceBuffers& b, int32_t i, float lw) {
+  *word_ptr(b, kWordLogW, i) = __float_as_uint(lw);
+}
+
+/// Particle i into p (the words of a Particle; local or shared memory).
+template <Mode kMode>
+__device__ __forceinline__ void load_particle(const DeviceBuffers& b, int32_t i, uint32_t* p) {
+  for_used_words<kMode>([&](int w) { p[w] = *word_ptr(b, w, i); });
+  zero_unused_words<kMode>(p);
+}
+
+template <Mode kMode>
+__device__ __forceinline__ void store_particle(const DeviceBuffers& b, int32_t i,
+                                               const uint32_t* p) {
+  for_used_words<kMode>([&](int w) { *word_ptr(b, w, i) = p[w]; });
+}
 
 // ---------------------------------------------------------------------------------------------
 // Deterministic block reductions (fixed shuffle trees; blockDim.x is a multiple of 32)
@@ -165,12 +241,17 @@ __global__ void __launch_bounds__(kThreads)
   const double w0 = 1.0 / static_cast<double>(b.m);
   double v[12] = {};
   if (i < b.m) {
-    Particle* p = &b.cur[i];
-    estimator::particle_init(p, start, sigma_xy, sigma_th,
+    // particle_reset writes the pose, log weight and count only (stale landmark slots stay, as
+    // on the CPU backend).
+    Particle p;
+    estimator::particle_init(&p, start, sigma_xy, sigma_th,
                              RngKey{seed, 0, static_cast<uint32_t>(i), RngStream::kInit});
+    store_pose(b, i, p.pose);
+    store_log_w(b, i, p.log_w);
+    *word_ptr(b, kWordN, i) = static_cast<uint32_t>(p.n);
     b.e[i] = 1.0;
     b.ancestor[i] = i;
-    accumulate(v, w0, p->pose, ref);
+    accumulate(v, w0, p.pose, ref);
   }
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
     finalize_pose(v, 1.0, ref, b.out);
@@ -220,11 +301,13 @@ __global__ void __launch_bounds__(kThreads)
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   double v[12] = {};
   if (i < b.m) {
-    Particle* p = &b.cur[i];
+    Particle p;  // the motion touches the pose only
+    p.pose = load_pose(b, i);
     for (int32_t k = 0; k < n; ++k) {
-      apply_motion(p, motion[k], g, noise, mode, seed, static_cast<uint32_t>(i));
+      apply_motion(&p, motion[k], g, noise, mode, seed, static_cast<uint32_t>(i));
     }
-    if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p->pose, ref);
+    store_pose(b, i, p.pose);
+    if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p.pose, ref);
   }
   if (!kEstimate) return;
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
@@ -242,9 +325,10 @@ struct MaxItem {
   int32_t idx;
   uint32_t drops;
   uint32_t evictions;
+  uint32_t recalls;
 };
 
-constexpr MaxItem kNoMax{-INFINITY, INT_MAX, 0u, 0u};
+constexpr MaxItem kNoMax{-INFINITY, INT_MAX, 0u, 0u, 0u};
 
 /// Max log weight, lowest index on ties; a NaN never wins (the CPU backend's scan from -inf with
 /// strict comparisons). Commutative and associative, so any combining order gives the CPU's
@@ -254,6 +338,7 @@ __device__ __forceinline__ MaxItem combine(const MaxItem& a, const MaxItem& b) {
   MaxItem r = take_b ? b : a;
   r.drops = a.drops + b.drops;
   r.evictions = a.evictions + b.evictions;
+  r.recalls = a.recalls + b.recalls;
   return r;
 }
 
@@ -263,6 +348,7 @@ __device__ __forceinline__ MaxItem shfl_down(const MaxItem& x, int off) {
   r.idx = __shfl_down_sync(kFull, x.idx, off);
   r.drops = __shfl_down_sync(kFull, x.drops, off);
   r.evictions = __shfl_down_sync(kFull, x.evictions, off);
+  r.recalls = __shfl_down_sync(kFull, x.recalls, off);
   return r;
 }
 
@@ -284,12 +370,12 @@ __device__ MaxItem block_max(MaxItem x) {
 
 /// The step's pending motions (b.in, none in an update-only step) and the measurement update of
 /// each particle: one particle's update depends only on its own motion, so the two share a kernel
-/// and the pose is read and written once.
+/// and the particle is read and written once (each word coalesced across the warp).
 ///
-/// kStaged: the block's particles are copied into shared memory with coalesced 32-bit loads,
-/// updated there (the per-particle function only sees a Particle*), and copied back. Without
-/// it each thread works on its 740-byte particle in global memory, so a warp's accesses touch
-/// 32 cache lines 740 bytes apart.
+/// The per-particle functions take a Particle*, so the particle is copied out of the store first:
+/// kStaged, into shared memory (kStagedThreads particles per block, 52 KiB, which bounds the
+/// block count per multiprocessor); otherwise into the thread's local memory (interleaved per
+/// thread, so a warp's accesses to the same field are coalesced too).
 template <Mode kMode, bool kStaged>
 __global__ void __launch_bounds__(kThreads)
     k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
@@ -304,22 +390,16 @@ __global__ void __launch_bounds__(kThreads)
   for (int w = threadIdx.x; w < static_cast<int>(sizeof(sc_words) / 4); w += blockDim.x) {
     sc_words[w] = reinterpret_cast<const uint32_t*>(&b.in->sc)[w];
   }
+  __syncthreads();
   const estimator::ScanContext& sc = *reinterpret_cast<const estimator::ScanContext*>(sc_words);
-  if (!kStaged) __syncthreads();  // the staged variant's copy below synchronises
-  const int32_t first = static_cast<int32_t>(blockIdx.x * blockDim.x);
-  const int32_t i = first + static_cast<int32_t>(threadIdx.x);
-  const int32_t in_block = min(static_cast<int32_t>(blockDim.x), b.m - first);
-  uint32_t* gwords = reinterpret_cast<uint32_t*>(b.cur + first);
-  Particle* p = &b.cur[i];
-  if (kStaged) {
-    for (int32_t w = threadIdx.x; w < in_block * kParticleWords; w += blockDim.x) {
-      stage[w] = gwords[w];
-    }
-    __syncthreads();
-    p = reinterpret_cast<Particle*>(stage) + threadIdx.x;
-  }
+  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  Particle local;
+  uint32_t* pw =
+      kStaged ? stage + threadIdx.x * kParticleWords : reinterpret_cast<uint32_t*>(&local);
+  Particle* p = reinterpret_cast<Particle*>(pw);
   MaxItem it = kNoMax;
   if (i < b.m) {
+    load_particle<kMode>(b, i, pw);
     for (int32_t k = 0; k < n_motion; ++k) {
       apply_motion(p, b.in->motion[k], g, noise, kMode, seed, static_cast<uint32_t>(i));
     }
@@ -334,23 +414,20 @@ __global__ void __launch_bounds__(kThreads)
       estimator::fastslam1_update_particle(p, sc, us, &ps);
     }
     b.pstats[i] = ps;
-    it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions};
-  }
-  if (kStaged) {
-    __syncthreads();
-    for (int32_t w = threadIdx.x; w < in_block * kParticleWords; w += blockDim.x) {
-      gwords[w] = stage[w];
-    }
+    it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions, ps.recalled};
+    store_particle<kMode>(b, i, pw);
   }
   it = block_max(it);
-  if (threadIdx.x == 0) b.maxp[blockIdx.x] = MaxPartial{it.v, it.idx, it.drops, it.evictions};
+  if (threadIdx.x == 0) {
+    b.maxp[blockIdx.x] = MaxPartial{it.v, it.idx, it.drops, it.evictions, it.recalls};
+  }
   unsigned int* ticket = &b.state->tickets[kTicketUpdate];
   if (!last_block_done(ticket)) return;
   MaxItem acc = kNoMax;
   for (unsigned int k = threadIdx.x; k < gridDim.x; k += blockDim.x) {
     const MaxPartial* q = &b.maxp[k];
     const MaxItem x{__ldcg(&q->max_lw), __ldcg(&q->argmax), __ldcg(&q->drops),
-                    __ldcg(&q->evictions)};
+                    __ldcg(&q->evictions), __ldcg(&q->recalls)};
     acc = combine(acc, x);
   }
   acc = block_max(acc);
@@ -364,6 +441,7 @@ __global__ void __launch_bounds__(kThreads)
     b.state->best = bad ? 0 : acc.idx;
     b.out->drops = acc.drops;
     b.out->evictions = acc.evictions;
+    b.out->recalls = acc.recalls;
   }
 }
 
@@ -464,20 +542,19 @@ __global__ void __launch_bounds__(kThreads)
   const bool restart = b.state->nonfinite != 0;
   const float max_lw = b.state->max_lw;
   const int32_t best = b.state->best;
-  const Pose2 ref = b.cur[best].pose;  // poses do not change in this kernel
+  const Pose2 ref = load_pose(b, best);  // poses do not change in this kernel
   const int32_t frac_bits = estimator::weight_fixed_bits(b.m);
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   double v[12] = {};
   uint64_t q = 0;
   if (i < b.m) {
-    Particle* p = &b.cur[i];
     // Log weights stay relative to the best particle so they never drift out of range.
-    const float lw = (restart ? 0.0f : p->log_w) - max_lw;
-    p->log_w = lw;
+    const float lw = (restart ? 0.0f : load_log_w(b, i)) - max_lw;
+    store_log_w(b, i, lw);
     const double e = estimator::relative_weight(lw);
     q = estimator::weight_to_fixed(e, frac_bits);
     b.e[i] = e;
-    accumulate(v, e, p->pose, ref);
+    accumulate(v, e, load_pose(b, i), ref);
   }
   uint64_t block_q = 0;
   const uint64_t c = block_inclusive_scan(q, warp_tot, &block_q);
@@ -515,8 +592,12 @@ __global__ void __launch_bounds__(kThreads)
   out->nonfinite = restart ? 1 : 0;
   const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
   out->resampled = rs;
-  // The best particle's confirmed landmarks are the published map.
-  out->landmark_count = estimator::particle_confirmed_map(b.cur[best], confirm_seen, out->map);
+  // The best particle's confirmed landmarks are the published map (from a copy of the particle:
+  // all words, so no mode's unused words matter here).
+  Particle bp;
+  load_particle<Mode::kFastSlam1>(b, best, reinterpret_cast<uint32_t*>(&bp));
+  out->landmark_count = estimator::particle_confirmed_map(bp, confirm_seen, out->map);
+  // For the host's site map and noise adaptation, from the best particle as the CPU backend.
   out->best_pose = ref;
   out->best_stats = b.pstats[best];
   b.state->scale = s;
@@ -605,43 +686,43 @@ __global__ void __launch_bounds__(kThreads) k_counts(DeviceBuffers b) {
 }
 
 /// The copy plan executed: empty slot i, the h-th empty slot, takes the source of the h-th extra
-/// copy (the first s whose inclusive extra-copy count exceeds h). A warp copies its slots one
-/// after the other, each as coalesced 32-bit words. Then every log weight is 0, every weight 1/m,
-/// and the copy counts are 0 again for the next resampling.
+/// copy (the first s whose inclusive extra-copy count exceeds h), copied word by word by its own
+/// thread (the words are independent loads, all in flight together; the empty slots of a warp and
+/// their sources, consecutive in rank, lie close together). Then every log weight is 0 (no copy
+/// reads one), every weight 1/m, and the copy counts are 0 again for the next resampling.
+template <Mode kMode>
 __global__ void __launch_bounds__(kThreads) k_fill(DeviceBuffers b) {
   if (!b.state->resample) return;
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
-  const int lane = static_cast<int>(threadIdx.x & 31);
-  const bool hole = i < b.m && b.count[i] == 0;
-  int32_t src = i;
-  if (hole) {
+  if (i >= b.m) return;
+  if (b.count[i] == 0) {
     const uint64_t plan = __ldcg(&b.plan_off[blockIdx.x]) + b.plan_loc[i];
     const uint64_t rank = (plan >> 32) - 1;  // empty slots before this one
-    src = estimator::cdf_search(BlockedSum{b.plan_loc, b.plan_off, 0xffffffffu, 0}, b.m, rank);
+    const int32_t src =
+        estimator::cdf_search(BlockedSum{b.plan_loc, b.plan_off, 0xffffffffu, 0}, b.m, rank);
     b.ancestor[i] = src;
+    for_used_words<kMode>([&](int w) {
+      if (w != kWordLogW) *word_ptr(b, w, i) = __ldcg(word_ptr(b, w, src));
+    });
   }
-  unsigned int holes = __ballot_sync(kFull, hole);
-  while (holes != 0u) {
-    const int h = __ffs(holes) - 1;
-    holes &= holes - 1u;
-    const int32_t s = __shfl_sync(kFull, src, h);
-    const int32_t d = static_cast<int32_t>(blockIdx.x * blockDim.x) + (threadIdx.x & ~31u) + h;
-    const uint32_t* from = reinterpret_cast<const uint32_t*>(&b.cur[s]);
-    uint32_t* to = reinterpret_cast<uint32_t*>(&b.cur[d]);
-    // The source's log weight word is never read: its own thread resets it meanwhile.
-    for (int w = lane; w < kParticleWords; w += 32) to[w] = w == kLogWWord ? 0u : __ldcg(&from[w]);
-  }
-  __syncwarp();
-  if (i >= b.m) return;
-  if (!hole) b.cur[i].log_w = 0.0f;
+  store_log_w(b, i, 0.0f);
   b.e[i] = 1.0;
   b.count[i] = 0;
   if (i == 0) {
     b.state->scale = 1.0 / static_cast<double>(b.m);
-    // A best particle that lost its slot is reported as slot 0 (k_counts): the next estimate's
-    // reference heading is then that slot's (copied) pose.
-    if (b.state->best_moved) b.state->best_pose = b.cur[0].pose;
+    // A best particle that lost its slot is reported as slot 0 (k_counts): the next motion
+    // estimate's reference is then slot 0's pose (which this thread has just copied, if any).
+    if (b.state->best_moved) b.state->best_pose = load_pose(b, 0);
   }
+}
+
+/// The store as estimator::Particle records (downloads).
+__global__ void __launch_bounds__(kThreads)
+    k_to_records(DeviceBuffers b, Particle* out, int32_t count) {
+  const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  if (i >= count) return;
+  uint32_t* o = reinterpret_cast<uint32_t*>(out + i);
+  for (int w = 0; w < kParticleWords; ++w) o[w] = *word_ptr(b, w, i);
 }
 
 inline unsigned int blocks_for(int64_t items, int64_t per_block) {
@@ -649,6 +730,12 @@ inline unsigned int blocks_for(int64_t items, int64_t per_block) {
 }
 
 }  // namespace
+
+cudaError_t enqueue_records(const DeviceBuffers& b, Particle* out, int32_t count,
+                            cudaStream_t stream) {
+  k_to_records<<<blocks_for(count, kThreads), kThreads, 0, stream>>>(b, out, count);
+  return cudaGetLastError();
+}
 
 cudaError_t enqueue_init(const DeviceBuffers& b, const Pose2& start, float sigma_xy,
                          float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream) {
@@ -672,7 +759,7 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   const unsigned int grid = blocks_for(b.m, kThreads);
   const int32_t with = motions ? 1 : 0;
   if (b.update_threads == 0) {
-    const size_t shmem = sizeof(Particle) * kStagedThreads;
+    const size_t shmem = sizeof(uint32_t) * kParticleWords * kStagedThreads;
     k_update<kMode, true><<<blocks_for(b.m, kStagedThreads), kStagedThreads, shmem, stream>>>(
         b, st.params, st.geometry, st.noise, st.seed, with);
   } else {
@@ -694,7 +781,7 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   k_counts<kMode == Mode::kFastSlam1><<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
   if (err != cudaSuccess) return err;
-  k_fill<<<grid, kThreads, 0, stream>>>(b);
+  k_fill<kMode><<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
   if (err == cudaSuccess && marks != nullptr) err = record(marks[4], stream);
   return err;
@@ -704,8 +791,8 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 
 cudaError_t prepare_kernels() {
   // The staged update keeps kStagedThreads particles in shared memory: more than the 48 KiB a
-  // block may use without opting in (820-byte particles since the landmarks carry a uid).
-  const int bytes = static_cast<int>(sizeof(Particle) * kStagedThreads);
+  // block may use without opting in.
+  const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kStagedThreads);
   cudaError_t err = cudaFuncSetAttribute(k_update<Mode::kThesis, true>,
                                          cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
   if (err != cudaSuccess) return err;

@@ -23,13 +23,18 @@
 
 namespace poleslam::cuda_backend {
 
+/// 32-bit words of an estimator::Particle: the device stores particles as one array per word.
+static_assert(sizeof(estimator::Particle) % 4 == 0, "particles are stored as 32-bit words");
+constexpr int kParticleWords = static_cast<int>(sizeof(estimator::Particle) / 4);
+
 /// Threads per block of the per-particle kernels (and so particles per block partial and per
 /// block of the scans).
 constexpr int32_t kThreads = 256;
 /// Threads per block of the staged update kernel (its particles in shared memory: 64 x 820 B =
-/// 52 KiB, above the 48 KiB a block gets without opting in: prepare_kernels()), and the smallest
-/// block of any update variant (sizes the update's block partials).
+/// 52 KiB, above the 48 KiB a block gets without opting in: prepare_kernels()).
 constexpr int32_t kStagedThreads = 64;
+/// The smallest block of any update variant (sizes the update's block partials).
+constexpr int32_t kMinUpdateThreads = 32;
 
 /// Weighted moments of the particle cloud about a reference pose (x_ref, y_ref, theta_ref).
 /// With weights a_i and scale s (w_i = s a_i): W = sum a, W2 = sum a^2, first moments of
@@ -47,6 +52,7 @@ struct MaxPartial {
   int32_t argmax;
   uint32_t drops;
   uint32_t evictions;
+  uint32_t recalls;
 };
 
 /// Block partial of the fixed-point weights: their sum (also the block's CDF total) and the sum
@@ -81,6 +87,7 @@ struct StepOut {
   int32_t nonfinite;
   uint32_t drops;
   uint32_t evictions;
+  uint32_t recalls;  ///< site landmarks restored into particles (all particles)
   int32_t landmark_count;
   estimator::MapLandmark map[estimator::kMaxLandmarks];
   estimator::Pose2 best_pose;  ///< pose of `best` (the site map's merge reads it, bit for bit)
@@ -112,18 +119,26 @@ struct StepIn {
 };
 
 /// Device pointers of one filter (all allocated by init()).
+///
+/// The particles are a struct of arrays by 32-bit word of estimator::Particle: word w of particle
+/// i is words[w * pitch + i], pitch = m rounded up to 32 (128-byte rows). So every access a warp
+/// makes to one field of its 32 particles is one coalesced 128-byte transaction (a particle-major
+/// record is 820 bytes: the same field of 32 particles lies in 32 cache lines), kernels that need
+/// only the pose and weight read 16 bytes per particle, and thesis mode skips the 80 words it
+/// never uses. Resampling copies word by word in place.
 struct DeviceBuffers {
-  estimator::Particle* cur;  ///< the particles (resampling copies in place)
-  double* e;                 ///< relative weights exp(log_w - max), m
-  uint64_t* cdf_loc;         ///< fixed-point weights' inclusive prefix sums within each block, m
-  uint64_t* cdf_off;         ///< exclusive prefix sums of the block totals, blocks
-  int32_t* count;            ///< copies per particle of a resampling (0 between resamplings), m
-  uint64_t* plan_loc;        ///< per block inclusive scans of (hole << 32 | extra copies), m
-  uint64_t* plan_off;        ///< their exclusive block offsets, blocks
-  int32_t* ancestor;         ///< source slot of every particle at the latest resampling, m
-  Moments* moments;          ///< ceil(m / kThreads)
-  FixedPartial* fixed;       ///< ceil(m / kThreads)
-  MaxPartial* maxp;          ///< ceil(m / kStagedThreads) (the update kernel's blocks, at most)
+  uint32_t* words;  ///< the particles, kParticleWords x pitch
+  int64_t pitch;
+  double* e;            ///< relative weights exp(log_w - max), m
+  uint64_t* cdf_loc;    ///< fixed-point weights' inclusive prefix sums within each block, m
+  uint64_t* cdf_off;    ///< exclusive prefix sums of the block totals, blocks
+  int32_t* count;       ///< copies per particle of a resampling (0 between resamplings), m
+  uint64_t* plan_loc;   ///< per block inclusive scans of (hole << 32 | extra copies), m
+  uint64_t* plan_off;   ///< their exclusive block offsets, blocks
+  int32_t* ancestor;    ///< source slot of every particle at the latest resampling, m
+  Moments* moments;     ///< ceil(m / kThreads)
+  FixedPartial* fixed;  ///< ceil(m / kThreads)
+  MaxPartial* maxp;     ///< ceil(m / kMinUpdateThreads) (the update kernel's blocks, at most)
   estimator::ParticleUpdateStats* pstats;  ///< per particle, of the latest update
   DevState* state;
   StepOut* out;
@@ -144,6 +159,11 @@ struct StepStatic {
   int32_t confirm_seen;
   uint64_t seed;
 };
+
+/// The first `count` particles as estimator::Particle records into device memory `out`
+/// (downloads).
+cudaError_t enqueue_records(const DeviceBuffers& b, estimator::Particle* out, int32_t count,
+                            cudaStream_t stream);
 
 /// particle_init for every particle (key {seed, 0, i, kInit}), weights 1/m, estimate, then the
 /// device-to-host copy of StepOut into `host_out` (pinned). Plain launches (init and reset only).

@@ -50,6 +50,7 @@ struct ParticleFilterCuda::Device {
   bool graph_timed = false;  // captured with the stage events
   // Stage timing: start, after the motions, the update kernel, the weights, resampling.
   cudaEvent_t ev[5] = {};
+  estimator::Particle* records = nullptr;  // download_particles' record copy (first download)
 };
 
 namespace {
@@ -104,9 +105,9 @@ void ParticleFilterCuda::release() {
     if (g) cudaGraphExecDestroy(g);
     g = nullptr;
   }
-  void* ptrs[] = {b.cur,      b.e,        b.cdf_loc,  b.cdf_off, b.count,
-                  b.plan_loc, b.plan_off, b.ancestor, b.moments, b.fixed,
-                  b.maxp,     b.state,    b.out,      b.in,      b.pstats};
+  void* ptrs[] = {b.words,    b.e,        b.cdf_loc, b.cdf_off,    b.count, b.plan_loc,
+                  b.plan_off, b.ancestor, b.moments, b.fixed,      b.maxp,  b.state,
+                  b.out,      b.in,       b.pstats,  dev_->records};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
@@ -141,14 +142,16 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   const int32_t m = config.particles;
   b.m = m;
   const size_t blocks = static_cast<size_t>((m + kThreads - 1) / kThreads);
-  const size_t staged_blocks = static_cast<size_t>((m + kStagedThreads - 1) / kStagedThreads);
+  const size_t update_blocks = static_cast<size_t>((m + kMinUpdateThreads - 1) / kMinUpdateThreads);
+  b.pitch = (static_cast<int64_t>(m) + 31) / 32 * 32;
   // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
-  // POLESLAM_CUDA_UPDATE=staged (default) | direct (256 threads per block) | direct128 | direct64.
+  // POLESLAM_CUDA_UPDATE=staged (default) | local (256 threads per block) | local128 | local64 |
+  // local32.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
   b.update_threads = 0;
-  if (variant != nullptr && std::strncmp(variant, "direct", 6) == 0) {
-    const int t = std::atoi(variant + 6);
-    b.update_threads = t == 64 || t == 128 ? t : kThreads;
+  if (variant != nullptr && std::strncmp(variant, "local", 5) == 0) {
+    const int t = std::atoi(variant + 5);
+    b.update_threads = t == kMinUpdateThreads || t == 64 || t == 128 ? t : kThreads;
   }
   StepStatic& st = dev_->st;
   st.mode = config.mode;
@@ -182,7 +185,8 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
     bool pinned;
   };
   const Alloc allocs[] = {
-      {reinterpret_cast<void**>(&b.cur), sizeof(estimator::Particle) * m, false},
+      {reinterpret_cast<void**>(&b.words), sizeof(uint32_t) * kParticleWords * size_t(b.pitch),
+       false},
       {reinterpret_cast<void**>(&b.e), sizeof(double) * m, false},
       {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m, false},
       {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks, false},
@@ -192,7 +196,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
       {reinterpret_cast<void**>(&b.ancestor), sizeof(int32_t) * m, false},
       {reinterpret_cast<void**>(&b.fixed), sizeof(FixedPartial) * blocks, false},
       {reinterpret_cast<void**>(&b.moments), sizeof(Moments) * blocks, false},
-      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * staged_blocks, false},
+      {reinterpret_cast<void**>(&b.maxp), sizeof(MaxPartial) * update_blocks, false},
       {reinterpret_cast<void**>(&b.pstats), sizeof(estimator::ParticleUpdateStats) * m, false},
       {reinterpret_cast<void**>(&b.state), sizeof(DevState), false},
       {reinterpret_cast<void**>(&b.out), sizeof(StepOut), false},
@@ -215,7 +219,8 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   // Zeroed like the CPU backend's value-initialised buffers: unused landmark slots are 0, so
   // particle bytes are reproducible; the tickets start at 0; the copy counts are 0 between
   // resamplings (k_fill restores it).
-  PS_CUDA_CHECK(cudaMemsetAsync(b.cur, 0, sizeof(estimator::Particle) * m, dev_->stream));
+  PS_CUDA_CHECK(cudaMemsetAsync(b.words, 0, sizeof(uint32_t) * kParticleWords * size_t(b.pitch),
+                                dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.count, 0, sizeof(int32_t) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.state, 0, sizeof(DevState), dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.out, 0, sizeof(StepOut), dev_->stream));
@@ -399,8 +404,8 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   for (int32_t k = 0; k < n; ++k) estimate_.map[k] = o.map[k];
   stats_.map_full_drops += o.drops;
   stats_.map_full_evictions += o.evictions;
-  // The site map merges the best particle's map from its own pose (as the CPU backend). Not yet
-  // summed on the device: stats_.site_recalls.
+  stats_.site_recalls += o.recalls;
+  // The site map merges the best particle's map from its own pose (as the CPU backend).
   {
     float sn;
     float cs;
@@ -454,8 +459,15 @@ Status ParticleFilterCuda::check_download(const void* out, int32_t count) const 
 Status ParticleFilterCuda::download_particles(estimator::Particle* out, int32_t count) const {
   const Status s = check_download(out, count);
   if (s != Status::kOk) return s;
-  PS_CUDA_CHECK(cudaMemcpy(out, dev_->b.cur, sizeof(estimator::Particle) * size_t(count),
-                           cudaMemcpyDeviceToHost));
+  // Diagnostics only, never a step: the record buffer is allocated at the first download.
+  if (dev_->records == nullptr) {
+    PS_CUDA_CHECK(cudaMalloc(reinterpret_cast<void**>(&dev_->records),
+                             sizeof(estimator::Particle) * size_t(config_.particles)));
+  }
+  PS_CUDA_CHECK(enqueue_records(dev_->b, dev_->records, count, dev_->stream));
+  PS_CUDA_CHECK(cudaMemcpyAsync(out, dev_->records, sizeof(estimator::Particle) * size_t(count),
+                                cudaMemcpyDeviceToHost, dev_->stream));
+  PS_CUDA_CHECK(cudaStreamSynchronize(dev_->stream));
   return Status::kOk;
 }
 

@@ -51,11 +51,11 @@ for mode in fastslam1 thesis; do
   echo "bench cuda $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
 done
 # The update kernel's variants (POLESLAM_CUDA_UPDATE) at the large counts.
-for variant in ${QUICK_VARIANTS:-direct direct128 direct64}; do
+for variant in ${QUICK_VARIANTS:-local local128 local64 local32}; do
   for mode in fastslam1 thesis; do
     echo "## cuda update=$variant mode=$mode" >>"$BL"
-    POLESLAM_CUDA_UPDATE=$variant timeout 200 "$B/poleslam-bench" --backend cuda \
-      --particles "${QUICK_VARIANT_PARTICLES:-65536,1048576}" --mode "$mode" >>"$BL" 2>&1
+    POLESLAM_CUDA_UPDATE=$variant timeout 200 "$B/poleslam-bench" --backend cuda --steps 150 \
+      --particles "${QUICK_VARIANT_PARTICLES:-1024,65536,1048576}" --mode "$mode" >>"$BL" 2>&1
     echo "bench cuda $variant $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
   done
 done
@@ -69,17 +69,16 @@ case " $SKIP " in *" ncu "*) ;; *)
   # Kernel durations at 65,536 and 1,048,576 particles after the warm-up lap (252 steps).
   # QUICK_KERNELS: kernels per step "fastslam1 thesis" (skip the warm-up lap's, time 6 steps).
   set -- ${QUICK_KERNELS:-4 5}
-  for run in "65536 fastslam1" "1048576 fastslam1" "1048576 thesis"; do
-    for m in ${run% *}; do
-      mode=${run#* }
-      k=$1
-      [ "$mode" = thesis ] && k=$2
-      echo "## ncu $m $mode" >>"$OUT/ncu.txt"
-      timeout 120 ncu --metrics gpu__time_duration.sum --launch-skip $((253 * k)) \
-        --launch-count $((6 * k)) "$B/poleslam-bench" --backend cuda --particles "$m" --steps 20 \
-        --mode "$mode" >>"$OUT/ncu.txt" 2>&1
-      echo "ncu $m $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
-    done
+  # QUICK_NCU: particles:mode[:update variant] entries.
+  for run in ${QUICK_NCU:-1024:fastslam1 65536:fastslam1 1048576:fastslam1 1048576:thesis}; do
+    IFS=: read -r m mode variant <<<"$run"
+    k=$1
+    [ "$mode" = thesis ] && k=$2
+    echo "## ncu $m $mode ${variant:-staged}" >>"$OUT/ncu.txt"
+    POLESLAM_CUDA_UPDATE=${variant:-staged} timeout 120 ncu --metrics gpu__time_duration.sum \
+      --launch-skip $((253 * k)) --launch-count $((6 * k)) "$B/poleslam-bench" --backend cuda \
+      --particles "$m" --steps 20 --mode "$mode" >>"$OUT/ncu.txt" 2>&1
+    echo "ncu $m $mode ${variant:-staged} rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
   done ;;
 esac
 

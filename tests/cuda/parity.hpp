@@ -98,11 +98,13 @@ struct Parity {
     return first_particle.empty() && first_ancestor.empty() && first_estimate.empty();
   }
   void print(const char* what) const {
-    MESSAGE(what << ": " << steps << " steps, " << resamples << " resamplings; particles "
-                 << (first_particle.empty() ? "equal" : first_particle) << "; ancestors "
-                 << (first_ancestor.empty() ? "equal" : first_ancestor) << "; estimates "
-                 << (first_estimate.empty() ? "equal" : first_estimate) << "; max |mean| " << mean_m
-                 << " m, |heading| " << heading_rad << " rad, cov rel " << cov_rel);
+    MESSAGE(
+        std::string(what) << ": " << steps << " steps, " << resamples << " resamplings; particles "
+                          << (first_particle.empty() ? "equal" : first_particle) << "; ancestors "
+                          << (first_ancestor.empty() ? "equal" : first_ancestor) << "; estimates "
+                          << (first_estimate.empty() ? "equal" : first_estimate) << "; max |mean| "
+                          << mean_m << " m, |heading| " << heading_rad << " rad, cov rel "
+                          << cov_rel);
   }
 };
 

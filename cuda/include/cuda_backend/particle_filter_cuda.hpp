@@ -7,20 +7,19 @@
 // (seed, step, particle, stream) and resampling rules, so the same particle gets the same noise
 // on either backend. Design, kernels per step and tolerances: docs/cuda_backend.md.
 //
-// Memory: init() allocates every device buffer (the particles, resampled in place; weights and
-// their fixed-point CDF, the copy plan, block partials, state) and the pinned host buffer the
-// estimate comes back through, on one CUDA stream it creates. A step allocates nothing.
-// Steps: each kind of step (motions only, update, motions + update) is a CUDA graph captured at
-// init(): the inputs go up in one copy from a pinned buffer, the estimate, resampling decision and
-// map come back in one copy to another, and the host waits once. predict() only validates and
-// queues its input (up to 16): the next update() applies the queued motions and the update in one
-// graph replay and one synchronisation; estimate() (and the downloads) apply queued motions first
-// if there are any (then it waits for the GPU).
-// Errors: every CUDA call is checked; a failure returns Status::kBackendError, last_error()
-// names the call, file and line, and the filter stays failed (every later step returns
-// kBackendError) until init() succeeds again. No exceptions.
-// Threading: one thread drives a filter (as for every Filter); different filters may be used
-// from different threads.
+// Memory: init() allocates every device buffer (the particles as one array per 32-bit word,
+// resampled in place; weights and their fixed-point CDF, the copy plan, block partials, state) and
+// the pinned host buffer the estimate comes back through, on one CUDA stream it creates. A step
+// allocates nothing. Steps: each kind of step (motions only, update, motions + update) is a CUDA
+// graph captured at init(): the inputs go up in one copy from a pinned buffer, the estimate,
+// resampling decision and map come back in one copy to another, and the host waits once. predict()
+// only validates and queues its input (up to 16): the next update() applies the queued motions and
+// the update in one graph replay and one synchronisation; estimate() (and the downloads) apply
+// queued motions first if there are any (then it waits for the GPU). Errors: every CUDA call is
+// checked; a failure returns Status::kBackendError, last_error() names the call, file and line, and
+// the filter stays failed (every later step returns kBackendError) until init() succeeds again. No
+// exceptions. Threading: one thread drives a filter (as for every Filter); different filters may be
+// used from different threads.
 #pragma once
 
 #include <cstdint>
@@ -72,8 +71,9 @@ class ParticleFilterCuda final : public estimator::Filter {
   const char* last_error() const { return last_error_; }
 
   /// Diagnostics and tests: copies the first `count` particles / normalised weights to the
-  /// host (waits for the GPU). @return kOk, kNotInitialized, kInvalidArgument (count out of
-  /// range, null out) or kBackendError.
+  /// host (waits for the GPU). The first download_particles() allocates a device buffer of
+  /// `particles` records (never a step). @return kOk, kNotInitialized, kInvalidArgument (count out
+  /// of range, null out) or kBackendError.
   estimator::Status download_particles(estimator::Particle* out, int32_t count) const;
   estimator::Status download_weights(double* out, int32_t count) const;
   /// Source slot of each of the first `count` particles at the latest resampling (itself for a
