@@ -162,6 +162,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   }
   st.params = estimator::make_update_params(config);
   noise_.configure(config.fastslam, config.mode);
+  odometry_.configure(config.odometry);
   if (site_.init(config.mode == estimator::Mode::kThesis ? 0 : config.site.capacity) !=
       Status::kOk) {
     return Status::kOutOfMemory;
@@ -308,6 +309,7 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   estimate_.neff = config_.particles;
   site_.clear();
   noise_.reset();
+  odometry_.reset();
   float sn;
   float cs;
   estimator::ps_sincos(start.theta_rad, &sn, &cs);
@@ -338,7 +340,10 @@ Status ParticleFilterCuda::predict(const estimator::WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  return add_motion(in.stamp_us, 0, in.left_rad, in.right_rad, 0.0f);
+  float left = 0.0f;
+  float right = 0.0f;
+  odometry_.correct_wheels(in.left_rad, in.right_rad, config_.geometry, &left, &right);
+  return add_motion(in.stamp_us, 0, left, right, 0.0f);
 }
 
 Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
@@ -349,7 +354,10 @@ Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  return add_motion(in.stamp_us, 1, in.v_mps, in.omega_radps, in.dt_s);
+  float v = 0.0f;
+  float w = 0.0f;
+  odometry_.correct_twist(in.v_mps, in.omega_radps, in.dt_s, &v, &w);
+  return add_motion(in.stamp_us, 1, v, w, in.dt_s);
 }
 
 Status ParticleFilterCuda::update(const estimator::Scan& scan) {
@@ -409,6 +417,9 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
                 config_.fastslam.same_pole_m, scan_index_);
   }
   noise_.observe(o.best_stats);
+  odometry_.observe(o.best_pose);
+  estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
+  estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
   estimate_.noise_scale_range = noise_.range_scale();
   estimate_.noise_scale_bearing = noise_.bearing_scale();
   if (o.resampled) stats_.resamples++;

@@ -102,6 +102,7 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   config_ = config;
   params_ = make_update_params(config);
   noise_.configure(config.fastslam, config.mode);
+  odometry_.configure(config.odometry);
   const int32_t m = config.particles;
   block_count_ = (m + kBlock - 1) / kBlock;
   // Value-initialised: unused landmark slots are zero, so particle bytes are reproducible.
@@ -159,6 +160,7 @@ Status ParticleFilterCpu::reset(const Pose2& pose) {
   site_.clear();
   noise_.reset();
   motion_cov_.reset();
+  odometry_.reset();
   float sn;
   float cs;
   ps_sincos(start.theta_rad, &sn, &cs);
@@ -225,12 +227,13 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  if (config_.mode == Mode::kFastSlam2) {
-    motion_cov_.add_wheels(in.left_rad, in.right_rad, config_.geometry, config_.motion);
-  }
+  float left = 0.0f;
+  float right = 0.0f;
+  odometry_.correct_wheels(in.left_rad, in.right_rad, config_.geometry, &left, &right);
+  const MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  if (config_.mode == Mode::kFastSlam2) motion_cov_.add_wheels(left, right, config_.geometry, noise);
   return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
-    particle_apply_wheels(p, in.left_rad, in.right_rad, config_.geometry, config_.motion,
-                          config_.mode, q);
+    particle_apply_wheels(p, left, right, config_.geometry, noise, config_.mode, q);
   });
 }
 
@@ -241,11 +244,13 @@ Status ParticleFilterCpu::predict(const TwistInput& in) {
     stats_.rejected_inputs++;
     return Status::kInvalidArgument;
   }
-  if (config_.mode == Mode::kFastSlam2) {
-    motion_cov_.add_twist(in.v_mps, in.omega_radps, in.dt_s, config_.motion);
-  }
+  float v = 0.0f;
+  float w = 0.0f;
+  odometry_.correct_twist(in.v_mps, in.omega_radps, in.dt_s, &v, &w);
+  const MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  if (config_.mode == Mode::kFastSlam2) motion_cov_.add_twist(v, w, in.dt_s, noise);
   return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
-    particle_apply_twist(p, in.v_mps, in.omega_radps, in.dt_s, config_.motion, config_.mode, q);
+    particle_apply_twist(p, v, w, in.dt_s, noise, config_.mode, q);
   });
 }
 
@@ -365,6 +370,9 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   publish_map();
   update_site_map();
   noise_.observe(pstats_[best]);
+  odometry_.observe(particles_[best].pose);
+  estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
+  estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
   estimate_.noise_scale_range = noise_.range_scale();
   estimate_.noise_scale_bearing = noise_.bearing_scale();
 

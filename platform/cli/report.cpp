@@ -174,6 +174,8 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
   j["site_recalls"] = fs.site_recalls;
   j["noise_scale_range"] = filter.estimate().noise_scale_range;
   j["noise_scale_bearing"] = filter.estimate().noise_scale_bearing;
+  j["odometry_distance_scale"] = filter.estimate().odometry_distance_scale;
+  j["odometry_turn_scale"] = filter.estimate().odometry_turn_scale;
   j["site_map_poles"] = filter.site_map().count();
   j["counters"] = counters_json(runner, filter, log);
   nlohmann::json settings_json;

@@ -28,6 +28,7 @@
 
 #include "estimator/filter.hpp"
 #include "estimator/noise_adapt.hpp"
+#include "estimator/odometry_calibration.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
 #include "estimator/sensor_pose.hpp"
@@ -112,6 +113,7 @@ class ParticleFilterCuda final : public estimator::Filter {
   estimator::FilterStats stats_{};
   estimator::SiteMap site_;
   estimator::NoiseAdapter noise_;
+  estimator::OdometryCalibrator odometry_;
   estimator::SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   mutable char last_error_[256] = {};
   bool stage_timing_ = false;

@@ -51,6 +51,17 @@ struct MotionNoise {
   float twist_w_abs_radps = 0.005f;
 };
 
+/// Online odometry calibration (odometry_calibration.hpp): the distance and rotation scale errors
+/// of the inputs, learnt from the estimate and applied to the inputs.
+struct OdometryCalibrationParams {
+  bool enabled = true;
+  float max_rel = 0.05f;   ///< the factors stay within 1 +- this
+  float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
+  /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
+  /// shrinking with the travel (OdometryCalibrator::uncertainty_rel).
+  float prior_rel = 0.02f;
+};
+
 /// The scanner: where it sits on the robot and what it sees. Observations (types.hpp) are measured
 /// from the scanner origin S, bearing from S's x axis; range limits and the field of view are the
 /// scanner's own, so visibility ("expected in view", "out of range") is judged from S, not from
@@ -121,6 +132,7 @@ struct FilterConfig {
   float initial_sigma_theta_rad = 0.0f;
   RobotGeometry geometry;
   MotionNoise motion;
+  OdometryCalibrationParams odometry;
   SensorModel sensor;
   ThesisParams thesis;
   FastSlamParams fastslam;

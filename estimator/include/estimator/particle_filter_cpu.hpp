@@ -13,6 +13,7 @@
 #include "estimator/filter.hpp"
 #include "estimator/motion_cov.hpp"
 #include "estimator/noise_adapt.hpp"
+#include "estimator/odometry_calibration.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
 #include "estimator/sensor_pose.hpp"
@@ -104,6 +105,7 @@ class ParticleFilterCpu final : public Filter {
   SiteMap site_;
   NoiseAdapter noise_;
   MotionCovariance motion_cov_;  ///< FastSLAM 2.0: the motion since the last update
+  OdometryCalibrator odometry_;
   SensorPose recall_sensor_{};   ///< the best particle's scanner after the latest update
   WorkerPool pool_;
   Estimate estimate_{};

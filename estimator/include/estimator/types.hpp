@@ -71,6 +71,10 @@ struct Estimate {
   /// (noise_adapt.hpp; 1 = as configured). Well above 1: the configuration understates the noise.
   float noise_scale_range = 1.0f;
   float noise_scale_bearing = 1.0f;
+  /// Factors the inputs' distance and rotation are multiplied by (odometry_calibration.hpp; 1 =
+  /// as measured): the odometry's scale errors as the filter has learnt them.
+  float odometry_distance_scale = 1.0f;
+  float odometry_turn_scale = 1.0f;
   int32_t landmark_count = 0;      ///< landmarks in the best particle's map
   MapLandmark map[kMaxLandmarks];  ///< first landmark_count entries valid
 };
