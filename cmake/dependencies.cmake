@@ -6,7 +6,6 @@ if(POLESLAM_DEPS_ROOT)
   set(doctest_DIR ${POLESLAM_DEPS_ROOT}/usr/lib/cmake/doctest)
 endif()
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h
   HINTS ${POLESLAM_DEPS_ROOT}/usr/include REQUIRED)
 add_library(poleslam_random123 INTERFACE)
@@ -14,6 +13,8 @@ target_include_directories(poleslam_random123 SYSTEM INTERFACE ${RANDOM123_INCLU
 
 if(POLESLAM_BUILD_TESTS)
   find_package(doctest REQUIRED)
+  # Only tests use Eigen (an oracle for the closed-form EKF); no library links it.
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
 find_package(Threads REQUIRED)
 

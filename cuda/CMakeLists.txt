@@ -4,11 +4,14 @@
 add_library(poleslam_cuda STATIC
   src/filter_kernels.cu
   src/particle_filter_cuda.cpp)
-target_include_directories(poleslam_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(poleslam_cuda PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(poleslam_cuda PUBLIC poleslam_estimator CUDA::cudart PRIVATE poleslam_warnings)
+# The public header is plain C++: the CUDA runtime is a link-only dependency.
+target_link_libraries(poleslam_cuda PUBLIC poleslam_estimator
+  PRIVATE CUDA::cudart $<BUILD_INTERFACE:poleslam_warnings>)
 # -fmad=false: no fused multiply-add contraction, as the host builds use -ffp-contract=off, so the
 # per-particle maths rounds exactly as on the CPU backend (bit parity, tests/cuda/parity.hpp).
 target_compile_options(poleslam_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
 set_target_properties(poleslam_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF
   POSITION_INDEPENDENT_CODE ON)
+poleslam_install_room(TARGET poleslam_cuda NAME cuda HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,15 +1,17 @@
 # estimator: the deterministic fixed-memory filter. No OS, no hal, no exceptions.
 file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(poleslam_estimator STATIC ${_src} src/isa/update_baseline.cpp)
-target_include_directories(poleslam_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(poleslam_estimator PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_definitions(poleslam_estimator PUBLIC
   POLESLAM_MAX_LANDMARKS=${POLESLAM_MAX_LANDMARKS}
   POLESLAM_MAX_OBSERVATIONS=${POLESLAM_MAX_OBSERVATIONS})
 # The public interface carries only what the public headers include (Random123); Eigen is a test
 # oracle (tests/estimator), not a dependency of the filter, so it does not reach cuda/'s nvcc flags.
+# Installed, the headers' Random123 comes from PoleSLAMConfig.cmake's PoleSLAM::random123.
 target_link_libraries(poleslam_estimator
-  PUBLIC poleslam_random123
-  PRIVATE poleslam_warnings Threads::Threads)
+  PUBLIC $<BUILD_INTERFACE:poleslam_random123> $<INSTALL_INTERFACE:PoleSLAM::random123>
+  PRIVATE $<BUILD_INTERFACE:poleslam_warnings> Threads::Threads)
 # The per-particle loops are written to vectorise; -O3 lets GCC do it (no fast-math: results
 # stay IEEE and deterministic).
 target_compile_options(poleslam_estimator PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
@@ -31,3 +33,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
   target_sources(poleslam_estimator PRIVATE $<TARGET_OBJECTS:poleslam_estimator_avx2>)
   target_compile_definitions(poleslam_estimator PRIVATE POLESLAM_HAVE_AVX2_KERNELS=1)
 endif()
+
+poleslam_install_room(TARGET poleslam_estimator NAME estimator
+  HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -12,3 +12,4 @@ foreach(_lib poleslam_estimator poleslam_hal poleslam_sim poleslam_logio polesla
     target_link_libraries(poleslam PRIVATE ${_lib})
   endif()
 endforeach()
+install(TARGETS poleslam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
