@@ -5,6 +5,7 @@
 #   hal <- platform           (platform implements hal over Linux)
 #   estimator <- cuda         (cuda runs estimator's __host__ __device__ maths)
 #   everything <- platform/cli, platform/daemon (composition roots)
+#   units <- everyone        (angle constants and wrap_angle, header-only)
 # estimator depends on nothing but its own headers (and header-only Eigen/Random123).
 cmake_minimum_required(VERSION 3.25)
 project(poleslam VERSION 0.1.0 LANGUAGES C CXX)
@@ -46,6 +47,7 @@ if(POLESLAM_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+add_subdirectory(units)
 add_subdirectory(estimator)
 if(POLESLAM_HAVE_CUDA AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cuda/CMakeLists.txt)
   add_subdirectory(cuda)

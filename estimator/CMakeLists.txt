@@ -6,11 +6,13 @@ target_include_directories(poleslam_estimator PUBLIC
 target_compile_definitions(poleslam_estimator PUBLIC
   POLESLAM_MAX_LANDMARKS=${POLESLAM_MAX_LANDMARKS}
   POLESLAM_MAX_OBSERVATIONS=${POLESLAM_MAX_OBSERVATIONS})
-# The public interface carries only what the public headers include (Random123); Eigen is a test
-# oracle (tests/estimator), not a dependency of the filter, so it does not reach cuda/'s nvcc flags.
-# Installed, the headers' Random123 comes from PoleSLAMConfig.cmake's PoleSLAM::random123.
+# The public interface carries only what the public headers include (units/ in angle.hpp and
+# hd.hpp, Random123 in rng.hpp); Eigen is a test oracle (tests/estimator), not a dependency of
+# the filter, so it does not reach cuda/'s nvcc flags. Installed, the headers' Random123 comes
+# from PoleSLAMConfig.cmake's PoleSLAM::random123.
 target_link_libraries(poleslam_estimator
-  PUBLIC $<BUILD_INTERFACE:poleslam_random123> $<INSTALL_INTERFACE:PoleSLAM::random123>
+  PUBLIC poleslam_units
+    $<BUILD_INTERFACE:poleslam_random123> $<INSTALL_INTERFACE:PoleSLAM::random123>
   PRIVATE $<BUILD_INTERFACE:poleslam_warnings> Threads::Threads)
 # The per-particle loops are written to vectorise; -O3 lets GCC do it (no fast-math: results
 # stay IEEE and deterministic).
@@ -27,7 +29,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
     POLESLAM_MAX_LANDMARKS=${POLESLAM_MAX_LANDMARKS}
     POLESLAM_MAX_OBSERVATIONS=${POLESLAM_MAX_OBSERVATIONS}
     POLESLAM_HAVE_AVX2_KERNELS=1)
-  target_link_libraries(poleslam_estimator_avx2 PRIVATE poleslam_warnings poleslam_random123)
+  target_link_libraries(poleslam_estimator_avx2 PRIVATE poleslam_warnings poleslam_units
+    poleslam_random123)
   target_compile_options(poleslam_estimator_avx2 PRIVATE -mavx2
     $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
   target_sources(poleslam_estimator PRIVATE $<TARGET_OBJECTS:poleslam_estimator_avx2>)

@@ -10,6 +10,7 @@
 
 #include "estimator/capacity.hpp"
 #include "estimator/types.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::bench {
 
@@ -28,7 +29,7 @@ struct Scenario {
 inline Scenario make_ring_scenario(int32_t timed_steps, int32_t observations = 8,
                                    int32_t landmarks = 20, uint64_t seed = 1) {
   Scenario sc;
-  const double kPi = 3.14159265358979323846;
+  using units::kPi;
   const double ring_r = 5.0, path_r = 2.0, speed = 0.5, dt = 0.1;
   const double wheel_r = 0.10, track = 0.53;
   const double omega = speed / path_r;

@@ -32,6 +32,7 @@
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "sim/simulator.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::cli {
 namespace {
@@ -50,13 +51,7 @@ uint64_t mono_us() {
   return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
 }
 
-constexpr double kPi = 3.14159265358979323846;
-
-double wrap_angle(double a) {
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a <= 0.0) a += 2.0 * kPi;
-  return a - kPi;
-}
+using units::wrap_angle;
 
 enum class Source { kFilter, kOdometry, kTruth };
 

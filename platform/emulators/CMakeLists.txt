@@ -3,8 +3,8 @@
 file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(poleslam_emulators STATIC ${_src})
 target_include_directories(poleslam_emulators PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(poleslam_emulators PUBLIC poleslam_hal poleslam_platform_linux Threads::Threads
-  PRIVATE poleslam_warnings)
+target_link_libraries(poleslam_emulators PUBLIC poleslam_hal poleslam_units poleslam_platform_linux
+  Threads::Threads PRIVATE poleslam_warnings)
 # Protocol parts the emulators speak (added by the driver rooms when present).
 foreach(_lib poleslam_sick)
   if(TARGET ${_lib})

@@ -11,5 +11,5 @@ add_library(poleslam_sim STATIC src/simulator.cpp src/world_yaml.cpp)
 target_include_directories(poleslam_sim
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(poleslam_sim PUBLIC poleslam_hal PRIVATE yaml-cpp poleslam_random123
-  poleslam_warnings)
+target_link_libraries(poleslam_sim PUBLIC poleslam_hal poleslam_units
+  PRIVATE yaml-cpp poleslam_random123 poleslam_warnings)

@@ -6,6 +6,7 @@
 #include "estimator/particle_filter_cpu.hpp"
 #include "estimator/particle_steps.hpp"
 #include "estimator/step_setup.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
@@ -352,9 +353,9 @@ TEST_CASE("thesis mode: weight follows the arccos/range Gaussian of the text") {
   const double sa = f.cfg.thesis.weight_sigma_bearing_rad;
   const double sr = f.cfg.thesis.weight_sigma_range_m;
   const double da = std::acos(std::cos(0.0) * std::cos(0.05) + std::sin(0.0) * std::sin(0.05));
-  const double expected =
-      std::log(std::exp(-0.5 * (da / sa) * (da / sa)) / (sa * std::sqrt(2 * M_PI)) *
-               std::exp(-0.5 * (0.2 / sr) * (0.2 / sr)) / (sr * std::sqrt(2 * M_PI)));
+  const double expected = std::log(
+      std::exp(-0.5 * (da / sa) * (da / sa)) / (sa * std::sqrt(2 * poleslam::units::kPi)) *
+      std::exp(-0.5 * (0.2 / sr) * (0.2 / sr)) / (sr * std::sqrt(2 * poleslam::units::kPi)));
   CHECK(f.p.log_w == doctest::Approx(expected).epsilon(1e-4));
 }
 

@@ -7,6 +7,7 @@
 
 #include "estimator/fast_math.hpp"
 #include "estimator/rng.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
@@ -62,7 +63,7 @@ TEST_CASE("ps_sincos_turns is within 2.5e-7 of sin and cos of 2 pi u on [0, 1]")
     float s;
     float c;
     ps_sincos_turns(u, &s, &c);
-    const double a = 6.283185307179586 * static_cast<double>(u);
+    const double a = poleslam::units::kTwoPi * static_cast<double>(u);
     worst = std::fmax(worst, std::fmax(std::fabs(s - std::sin(a)), std::fabs(c - std::cos(a))));
   }
   INFO("worst " << worst);

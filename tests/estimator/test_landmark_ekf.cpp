@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "estimator/landmark_ekf.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
@@ -29,11 +30,13 @@ TEST_CASE("H_lm matches a central-difference numerical Jacobian") {
       predict_d(p.x_m, p.y_m, p.theta_rad, l[0] + eps, l[1], &rp, &bp);
       predict_d(p.x_m, p.y_m, p.theta_rad, l[0] - eps, l[1], &rm, &bm);
       CHECK(h.m00 == doctest::Approx((rp - rm) / (2 * eps)).epsilon(1e-4));
-      CHECK(h.m10 == doctest::Approx(std::remainder(bp - bm, 2 * M_PI) / (2 * eps)).epsilon(1e-4));
+      CHECK(h.m10 == doctest::Approx(std::remainder(bp - bm, 2 * poleslam::units::kPi) / (2 * eps))
+                         .epsilon(1e-4));
       predict_d(p.x_m, p.y_m, p.theta_rad, l[0], l[1] + eps, &rp, &bp);
       predict_d(p.x_m, p.y_m, p.theta_rad, l[0], l[1] - eps, &rm, &bm);
       CHECK(h.m01 == doctest::Approx((rp - rm) / (2 * eps)).epsilon(1e-4));
-      CHECK(h.m11 == doctest::Approx(std::remainder(bp - bm, 2 * M_PI) / (2 * eps)).epsilon(1e-4));
+      CHECK(h.m11 == doctest::Approx(std::remainder(bp - bm, 2 * poleslam::units::kPi) / (2 * eps))
+                         .epsilon(1e-4));
       double rr, bb;
       predict_d(p.x_m, p.y_m, p.theta_rad, l[0], l[1], &rr, &bb);
       CHECK(r == doctest::Approx(rr).epsilon(1e-6));
@@ -106,7 +109,8 @@ TEST_CASE("log likelihood is the bivariate normal density") {
   const float v0 = 0.1f, v1 = -0.05f;
   const float d2 = quad(si, v0, v1);
   const double detv = 0.02 * 0.01 - 0.003 * 0.003;
-  const double expected = std::log(std::exp(-0.5 * d2) / (2 * M_PI * std::sqrt(detv)));
+  const double expected =
+      std::log(std::exp(-0.5 * d2) / (2 * poleslam::units::kPi * std::sqrt(detv)));
   CHECK(gaussian_log_likelihood(d2, det(s)) == doctest::Approx(expected).epsilon(1e-5));
   CHECK_FALSE(inverse(Sym2{1.0f, 1.0f, 1.0f}, &si));  // singular
 }

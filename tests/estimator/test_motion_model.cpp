@@ -5,6 +5,7 @@
 
 #include "estimator/motion_model.hpp"
 #include "estimator/particle_steps.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
@@ -40,7 +41,7 @@ TEST_CASE("straight line and turning on the spot") {
   const Pose2 b = motion_arc(Pose2{1.0f, 1.0f, 3.0f}, 0.0f, 0.5f);
   CHECK(b.x_m == doctest::Approx(1.0));
   CHECK(b.y_m == doctest::Approx(1.0));
-  CHECK(b.theta_rad == doctest::Approx(3.5 - 2 * M_PI).epsilon(1e-6));  // wrapped
+  CHECK(b.theta_rad == doctest::Approx(3.5 - 2 * poleslam::units::kPi).epsilon(1e-6));  // wrapped
 }
 
 TEST_CASE("wheel rotations to distance and heading (thesis 3.2)") {

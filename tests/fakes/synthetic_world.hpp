@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "estimator/types.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::test {
 
@@ -24,7 +25,7 @@ class TestRng {
   double normal() {
     const double u1 = uniform();
     const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(units::kTwoPi * u2);
   }
 
  private:
@@ -80,7 +81,7 @@ struct SyntheticWorld {
         const double r = std::hypot(dx, dy);
         double b = std::atan2(dy, dx) - th;
         b = std::atan2(std::sin(b), std::cos(b));
-        if (r > max_range_m || r < 0.2 || std::fabs(b) > 1.5707963) continue;
+        if (r > max_range_m || r < 0.2 || std::fabs(b) > units::kHalfPi) continue;
         if (s.scan.count >= estimator::kMaxObservations) break;
         estimator::Observation& o = s.scan.obs[s.scan.count++];
         o.range_m = static_cast<float>(r + sigma_range_m * rng.normal());

@@ -1,6 +1,7 @@
-# Header self-sufficiency ("syntax check"): every public hal and estimator header compiles alone,
+# Header self-sufficiency ("syntax check"): every public hal, units and estimator header compiles alone,
 # so no header relies on what its includer happened to include first.
 file(GLOB _hdrs ${PROJECT_SOURCE_DIR}/hal/include/hal/*.hpp
+                ${PROJECT_SOURCE_DIR}/units/include/units/*.hpp
                 ${PROJECT_SOURCE_DIR}/estimator/include/estimator/*.hpp)
 set(_srcs)
 foreach(_h IN LISTS _hdrs)

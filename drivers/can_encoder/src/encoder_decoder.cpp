@@ -3,13 +3,14 @@
 #include <cmath>
 #include <cstring>
 
+#include "units/angle.hpp"
+
 namespace poleslam::drivers::can_encoder {
 
 using hal::CanFrame;
 using hal::Status;
 
 namespace {
-constexpr double kTwoPi = 6.283185307179586476925286766559;
 
 bool is_known_nmt(uint8_t s) {
   return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
@@ -113,7 +114,7 @@ EncoderDecoder::EncoderDecoder(const Config& config) : config_(config) {
     if (wc[s]->sequence_byte + 1 > dlc) dlc = wc[s]->sequence_byte + 1;
     w.min_dlc = static_cast<uint8_t>(dlc);
     if (config_ok_) {
-      w.rad_per_count = static_cast<double>(wc[s]->direction) * kTwoPi /
+      w.rad_per_count = static_cast<double>(wc[s]->direction) * units::kTwoPi /
                         (wc[s]->counts_per_rev * wc[s]->gear_ratio);
     }
   }

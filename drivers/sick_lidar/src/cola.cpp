@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "units/angle.hpp"
+
 namespace poleslam::drivers::sick {
 
 using hal::Status;
@@ -519,11 +521,10 @@ Status decode_body(R& r, const ColaDecodeOptions& opt, LmdScanData* m, hal::Scan
   const ColaChannel& d = dist < static_cast<int>(LmdScanData::kMaxChannels)
                              ? m->channels16[dist]
                              : m->channels8[dist - LmdScanData::kMaxChannels];
-  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   out->beam_count = d.count;
   out->start_angle_rad =
-      static_cast<float>((d.start_angle / 10000.0 + opt.angle_offset_deg) * kDegToRad);
-  out->step_rad = static_cast<float>(d.angular_step / 10000.0 * kDegToRad);
+      static_cast<float>((d.start_angle / 10000.0 + opt.angle_offset_deg) * units::kDegToRad);
+  out->step_rad = static_cast<float>(d.angular_step / 10000.0 * units::kDegToRad);
   out->scan_frequency_hz = static_cast<float>(m->scan_frequency / 100.0);
   out->scan_counter = m->scan_counter;
   out->telegram_counter = m->telegram_counter;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "units/angle.hpp"
+
 namespace poleslam::drivers::sick {
 
 using hal::Status;
@@ -169,12 +171,11 @@ Status decode_lms2xx_scan(const uint8_t* data, size_t len, const Lms2xxDecodeOpt
         break;
     }
   }
-  constexpr float kDegToRad = 3.14159265358979323846f / 180.0f;
   const float step_deg = count > 1 ? field_deg / static_cast<float>(count - 1) : 0.0f;
   // SICK 0 deg is the scanner's right; the middle beam looks forward (x).
   const float start_deg = -0.5f * field_deg + 0.25f * static_cast<float>(partial_index);
-  out->start_angle_rad = start_deg * kDegToRad;
-  out->step_rad = step_deg * kDegToRad;
+  out->start_angle_rad = start_deg * units::kDegToRadF;
+  out->step_rad = step_deg * units::kDegToRadF;
   out->beam_count = static_cast<uint16_t>(count);
   out->has_rssi = opt.upper_bits == Lms2xxUpperBits::kReflectorLevels;
   const float unit_m = unit == 0 ? 0.01f : 0.001f;

@@ -8,6 +8,7 @@
 
 #include "estimator/status.hpp"
 #include "estimator/types.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::estimator {
 
@@ -67,7 +68,7 @@ struct SensorModel {
   float sigma_bearing_rad = 0.003f;
   float max_range_m = 8.0f;  ///< from the scanner: landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
-  float fov_rad = 3.14159265f;  ///< full field of view, centred on the scanner's x axis
+  float fov_rad = units::kPiF;  ///< full field of view, centred on the scanner's x axis
   /// Landmarks within this margin of the range limit or field edge are not "expected": a
   /// sighting there is not reliable enough to count a miss against the landmark.
   float view_margin_m = 0.5f;

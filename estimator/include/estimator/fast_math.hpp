@@ -24,6 +24,7 @@
 #include <cstring>
 
 #include "estimator/hd.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::estimator {
 
@@ -113,7 +114,7 @@ PS_HD_INLINE void ps_sincos_turns(float u, float* s, float* c) {
   const float f = u - 0.25f * static_cast<float>(q);  // [-1/8, 1/8], exact
   float ks;
   float kc;
-  sincos_kernel(6.28318530717958647692f * f, &ks, &kc);
+  sincos_kernel(units::kTwoPiF * f, &ks, &kc);
   sincos_quadrant(q, ks, kc, s, c);
 }
 

@@ -1,16 +1,5 @@
-// estimator/hd.hpp: one macro makes per-particle maths callable from CPU loops and CUDA kernels.
+// estimator/hd.hpp: PS_HD / PS_HD_INLINE for the per-particle maths. The macros live in
+// units/hd.hpp, shared with units/angle.hpp (wrap_angle runs in the same kernels).
 #pragma once
 
-#if defined(__CUDACC__)
-#define PS_HD __host__ __device__
-#define PS_HD_INLINE __host__ __device__ __forceinline__
-#elif defined(POLESLAM_HD_LOCAL)
-// A host translation unit built for a wider instruction set (estimator/src/isa/): its copies
-// of the per-particle functions get internal linkage, so the linker can never hand them to
-// the baseline code (which must run on any x86-64) in place of the baseline copies.
-#define PS_HD
-#define PS_HD_INLINE static inline
-#else
-#define PS_HD
-#define PS_HD_INLINE inline
-#endif
+#include "units/hd.hpp"

@@ -1,6 +1,6 @@
 // estimator/src/isa/update_body.hpp: the loop bodies of every motion_noise_* and update_range_*
 // (one definition, included once by each instruction-set translation unit). Internal linkage on
-// purpose: see POLESLAM_HD_LOCAL in hd.hpp.
+// purpose: see POLESLAM_HD_LOCAL in units/hd.hpp.
 #pragma once
 
 #include "estimator/particle_steps.hpp"

@@ -2,13 +2,14 @@
 
 #include <cmath>
 
+#include "units/angle.hpp"
+
 namespace poleslam::emulators {
 
 using hal::CanFrame;
 using hal::Status;
 
 namespace {
-constexpr double kTwoPi = 6.283185307179586476925286766559;
 constexpr uint32_t kCobSync = 0x080;
 constexpr uint32_t kCobTpdo1 = 0x180;
 constexpr uint32_t kCobHeartbeat = 0x700;
@@ -37,8 +38,8 @@ bool CanEncoderEmulator::active(InjectedFault kind, int side) const {
 
 uint32_t CanEncoderEmulator::counts_for(int side, double angle_rad) const {
   const EmulatedDrive& d = side == 0 ? config_.left : config_.right;
-  const double counts =
-      static_cast<double>(d.direction) * angle_rad * d.counts_per_rev * d.gear_ratio / kTwoPi;
+  const double counts = static_cast<double>(d.direction) * angle_rad * d.counts_per_rev *
+                        d.gear_ratio / units::kTwoPi;
   // Two's complement wrap of a (possibly negative) count, then to the counter width.
   const int64_t c = static_cast<int64_t>(std::llround(counts));
   const uint32_t mask = d.position_bits >= 32 ? 0xFFFFFFFFu : ((1u << d.position_bits) - 1u);

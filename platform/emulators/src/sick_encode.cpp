@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "emulators/sick_emulators.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::emulators {
 
@@ -102,7 +103,6 @@ class AsciiWriter {
 
 template <typename W>
 size_t write_lmd(W& w, const char* type, const hal::ScanFrame& f, const LmdCounters& c) {
-  constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
   w.words(type);
   w.u16(1);            // VersionNumber
   w.u16(1);            // DeviceNumber
@@ -124,8 +124,8 @@ size_t write_lmd(W& w, const char* type, const hal::ScanFrame& f, const LmdCount
   const uint16_t count =
       f.beam_count > hal::ScanFrame::kMaxBeams ? hal::ScanFrame::kMaxBeams : f.beam_count;
   const int32_t start =
-      static_cast<int32_t>(std::lround((f.start_angle_rad * kRadToDeg + 90.0) * 10000.0));
-  const uint32_t step = static_cast<uint32_t>(std::lround(f.step_rad * kRadToDeg * 10000.0));
+      static_cast<int32_t>(std::lround((f.start_angle_rad * units::kRadToDeg + 90.0) * 10000.0));
+  const uint32_t step = static_cast<uint32_t>(std::lround(f.step_rad * units::kRadToDeg * 10000.0));
   w.u16(f.has_rssi ? 2 : 1);  // NumberChannels16Bit
   for (int ch = 0; ch < (f.has_rssi ? 2 : 1); ++ch) {
     w.name(ch == 0 ? "DIST1" : "RSSI1");

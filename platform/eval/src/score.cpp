@@ -6,18 +6,11 @@
 #include <limits>
 #include <tuple>
 
-namespace poleslam::eval {
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+#include "units/angle.hpp"
 
-double wrap_angle(double a) {
-  if (!std::isfinite(a)) return a;
-  a = std::fmod(a, 2.0 * kPi);
-  if (a <= -kPi) a += 2.0 * kPi;
-  if (a > kPi) a -= 2.0 * kPi;
-  return a;
-}
+namespace poleslam::eval {
+
+using units::wrap_angle;
 
 Point2 Rigid2::apply(Point2 p) const {
   const double c = std::cos(theta_rad), s = std::sin(theta_rad);

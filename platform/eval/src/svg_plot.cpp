@@ -10,6 +10,8 @@
 #include <limits>
 #include <sstream>
 
+#include "units/angle.hpp"
+
 namespace poleslam::eval {
 namespace {
 
@@ -149,8 +151,7 @@ std::string render_svg(const PlotData& d) {
       std::snprintf(b, sizeof b,
                     "<ellipse cx=\"%.2f\" cy=\"%.2f\" rx=\"%.3f\" ry=\"%.3f\" "
                     "transform=\"rotate(%.3f %.2f %.2f)\" stroke-opacity=\"0.6\"/>\n",
-                    cx, cy, std::max(rx, 0.5), std::max(ry, 0.5), -ang * 180.0 / 3.14159265358979,
-                    cx, cy);
+                    cx, cy, std::max(rx, 0.5), std::max(ry, 0.5), -ang * units::kRadToDeg, cx, cy);
       o << b;
     }
   }

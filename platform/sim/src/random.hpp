@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "units/angle.hpp"
+
 namespace poleslam::sim::detail {
 
 enum Stream : uint32_t {
@@ -43,7 +45,7 @@ class CounterRng {
     const auto r = raw(stream, tick, index);
     const double u1 = to_open01(r.v[0]);
     const double u2 = to_open01(r.v[1]);
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(units::kTwoPi * u2);
   }
 
  private:

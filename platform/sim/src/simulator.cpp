@@ -6,19 +6,14 @@
 #include <limits>
 
 #include "random.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
-
-double wrap_angle(double a) {
-  a = std::fmod(a, kTwoPi);
-  if (a <= -kPi) a += kTwoPi;
-  if (a > kPi) a -= kTwoPi;
-  return a;
-}
+using units::kPi;
+using units::kTwoPi;
+using units::wrap_angle;
 
 double clampd(double v, double lo, double hi) {
   return std::min(std::max(v, lo), hi);

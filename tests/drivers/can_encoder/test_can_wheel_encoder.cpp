@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "can_encoder/can_wheel_encoder.hpp"
+#include "units/angle.hpp"
 
 using poleslam::hal::CanBusState;
 using poleslam::hal::CanBusStats;
@@ -16,7 +17,7 @@ namespace ce = poleslam::drivers::can_encoder;
 
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586476925286766559;
+using poleslam::units::kTwoPi;
 
 class SimClock final : public poleslam::hal::Clock {
  public:

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "can_encoder/encoder_decoder.hpp"
+#include "units/angle.hpp"
 
 using poleslam::hal::CanFrame;
 using poleslam::hal::Status;
@@ -16,7 +17,7 @@ namespace ce = poleslam::drivers::can_encoder;
 
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586476925286766559;
+using poleslam::units::kTwoPi;
 // cpr 1000 x gear 10: one count = 2pi / 10000 rad at the wheel.
 constexpr double kRadPerCount = kTwoPi / 10000.0;
 

@@ -8,6 +8,7 @@
 
 #include "sick_fakes.hpp"
 #include "sick_lidar/lms2xx.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam;
 using namespace poleslam::drivers::sick;
@@ -198,8 +199,8 @@ TEST_CASE("lms2xx 0xB0 decoding: units, special values, reflector bits, angles")
   opt.upper_bits = Lms2xxUpperBits::kReflectorBit;
   REQUIRE(decode_lms2xx_scan(mm.data(), mm.size(), opt, &f) == hal::Status::kOk);
   CHECK(f.beam_count == 361);
-  CHECK(f.step_rad == doctest::Approx(0.5 * M_PI / 180.0).epsilon(1e-6));
-  CHECK(f.start_angle_rad == doctest::Approx(-M_PI / 2).epsilon(1e-6));
+  CHECK(f.step_rad == doctest::Approx(0.5 * poleslam::units::kPi / 180.0).epsilon(1e-6));
+  CHECK(f.start_angle_rad == doctest::Approx(-poleslam::units::kPi / 2).epsilon(1e-6));
   CHECK(f.flags[0] == hal::kBeamOverRange);
   CHECK(f.flags[1] == hal::kBeamDazzled);
   CHECK(f.flags[2] == hal::kBeamInvalid);
@@ -240,12 +241,12 @@ TEST_CASE("lms2xx 0xB0 decoding: units, special values, reflector bits, angles")
     std::vector<uint16_t> w(401, 1000);
     const auto d = b0_data(w, 1);
     REQUIRE(decode_lms2xx_scan(d.data(), d.size(), opt, &f) == hal::Status::kOk);
-    CHECK(f.start_angle_rad == doctest::Approx(-50.0 * M_PI / 180.0).epsilon(1e-6));
-    CHECK(f.step_rad == doctest::Approx(0.25 * M_PI / 180.0).epsilon(1e-6));
+    CHECK(f.start_angle_rad == doctest::Approx(-50.0 * poleslam::units::kPi / 180.0).epsilon(1e-6));
+    CHECK(f.step_rad == doctest::Approx(0.25 * poleslam::units::kPi / 180.0).epsilon(1e-6));
     std::vector<uint16_t> w2(181, 1000);
     const auto d2 = b0_data(w2, 1);
     REQUIRE(decode_lms2xx_scan(d2.data(), d2.size(), opt, &f) == hal::Status::kOk);
-    CHECK(f.step_rad == doctest::Approx(M_PI / 180.0).epsilon(1e-6));
+    CHECK(f.step_rad == doctest::Approx(poleslam::units::kPi / 180.0).epsilon(1e-6));
   }
   SUBCASE("malformed data") {
     CHECK(decode_lms2xx_scan(mm.data(), mm.size() - 1, opt, &f) == hal::Status::kMalformed);

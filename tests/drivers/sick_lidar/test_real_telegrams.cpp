@@ -11,13 +11,14 @@
 #include "sick_fakes.hpp"
 #include "sick_lidar/cola.hpp"
 #include "test_support.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam;
 using namespace poleslam::drivers::sick;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = poleslam::units::kDegToRad;
 
 std::vector<uint8_t> load(const char* name) {
   const std::vector<uint8_t> b =

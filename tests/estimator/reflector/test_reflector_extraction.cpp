@@ -7,12 +7,13 @@
 #include <vector>
 
 #include "estimator/reflector_extraction.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using poleslam::units::kPi;
 constexpr int kBeams = 361;
 constexpr float kStep = static_cast<float>(kPi / 360.0);  // 0.5 deg
 constexpr float kStart = static_cast<float>(-kPi / 2.0);

@@ -23,6 +23,7 @@
 #include "platform/posix_clock.hpp"
 #include "platform/udp_can_bus.hpp"
 #include "test_support.hpp"
+#include "units/angle.hpp"
 
 using poleslam::hal::CanFrame;
 using poleslam::hal::Status;
@@ -33,7 +34,7 @@ namespace em = poleslam::emulators;
 
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586476925286766559;
+using poleslam::units::kTwoPi;
 constexpr double kCpr = 4096.0;
 constexpr double kGear = 16.0;
 constexpr double kRadPerCount = kTwoPi / (kCpr * kGear);

@@ -10,11 +10,13 @@
 
 #include "eval/score.hpp"
 #include "eval/svg_plot.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::eval;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using poleslam::units::kPi;
+using poleslam::units::wrap_angle;
 
 std::vector<PosePair> circle_pairs(int n, double rot, double tx, double ty, double noise) {
   std::vector<PosePair> out;
@@ -32,14 +34,6 @@ std::vector<PosePair> circle_pairs(int n, double rot, double tx, double ty, doub
   return out;
 }
 }  // namespace
-
-TEST_CASE("wrap_angle") {
-  CHECK(wrap_angle(0.0) == 0.0);
-  CHECK(wrap_angle(kPi) == doctest::Approx(kPi));
-  CHECK(wrap_angle(-kPi) == doctest::Approx(kPi));
-  CHECK(wrap_angle(3 * kPi / 2) == doctest::Approx(-kPi / 2));
-  CHECK(wrap_angle(-7 * kPi / 2) == doctest::Approx(kPi / 2));
-}
 
 TEST_CASE("pose RMSE: a constant offset gives that offset; alignment removes it") {
   std::vector<PosePair> p;

@@ -7,13 +7,14 @@
 #include <string>
 
 #include "sim/simulator.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam;
 using namespace poleslam::sim;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using poleslam::units::kPi;
 
 /// A straight corridor world without noise: the robot drives +x from the origin.
 WorldConfig quiet_world() {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hal/scan_frame.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::emulators {
 
@@ -29,9 +30,9 @@ class SyntheticScanSource final : public ScanSource {
   };
   struct Config {
     uint16_t beam_count = 361;
-    float start_angle_rad = -1.5707963f;  ///< beam 0 (LMS2xx: the right, -90 deg)
-    float step_rad = 0.00872664626f;      ///< 0.5 deg
-    double wall_radius_m = 6.0;           ///< everything else is a wall this far away
+    float start_angle_rad = -units::kHalfPiF;   ///< beam 0 (LMS2xx: the right, -90 deg)
+    float step_rad = 0.5f * units::kDegToRadF;  ///< 0.5 deg
+    double wall_radius_m = 6.0;                 ///< everything else is a wall this far away
     std::vector<Pole> poles = {{2.0, 0.5, 0.05}, {3.0, -1.5, 0.05}, {1.5, 2.5, 0.05}};
     uint16_t rssi_wall = 300;
     uint16_t rssi_pole = 4000;

@@ -42,9 +42,6 @@ struct Rigid2 {
   TimedPose apply(const TimedPose& p) const;  ///< also rotates the heading
 };
 
-/// Wraps to (-pi, pi].
-double wrap_angle(double a);
-
 /// The rigid transform that maps `from` onto `to` in least squares (pairs by index; sizes must
 /// match). Fewer than 2 points: translation only (or identity when empty).
 Rigid2 align_rigid(const std::vector<Point2>& from, const std::vector<Point2>& to);

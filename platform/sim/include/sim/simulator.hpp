@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hal/scan_frame.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::sim {
 
@@ -64,8 +65,8 @@ struct LidarConfig {
   double mount_x_m = 0.20;  ///< scanner origin in the robot frame
   double mount_y_m = 0.0;
   double mount_yaw_rad = 0.0;
-  double fov_rad = 3.14159265358979;   ///< 180 deg, centred on the scanner's x axis
-  double step_rad = 0.00872664625997;  ///< 0.5 deg -> 361 beams
+  double fov_rad = units::kPi;               ///< 180 deg, centred on the scanner's x axis
+  double step_rad = 0.5 * units::kDegToRad;  ///< 0.5 deg -> 361 beams
   double max_range_m = 8.0;
   double resolution_m = 0.01;             ///< ranges are rounded to this
   double range_sigma_m = 0.01;            ///< Gaussian range noise before rounding
