@@ -2,7 +2,7 @@
 # POLESLAM_CORE_ONLY (GPU machine) builds only the estimator and cuda tests.
 set(_skip fuzz)
 if(POLESLAM_CORE_ONLY)
-  list(APPEND _skip drivers hal install integration platform)
+  list(APPEND _skip drivers fakes hal install integration platform)
 endif()
 if(NOT POLESLAM_HAVE_CUDA)
   list(APPEND _skip cuda)

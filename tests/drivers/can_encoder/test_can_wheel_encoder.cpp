@@ -1,86 +1,26 @@
-// CanWheelEncoder (hal::WheelEncoder adapter) over a scripted fake bus and a simulated clock.
+// CanWheelEncoder (hal::WheelEncoder adapter) over the scripted fake bus and clock (tests/fakes).
 #include <doctest/doctest.h>
 
 #include <cstddef>
-#include <deque>
 #include <vector>
 
 #include "can_encoder/can_wheel_encoder.hpp"
+#include "fakes/fake_clock.hpp"
+#include "fakes/scripted_can_bus.hpp"
 #include "units/angle.hpp"
 
 using poleslam::hal::CanBusState;
-using poleslam::hal::CanBusStats;
 using poleslam::hal::CanFrame;
 using poleslam::hal::Status;
 using poleslam::hal::WheelIncrement;
 namespace ce = poleslam::drivers::can_encoder;
+using poleslam::units::kTwoPi;
 
 namespace {
 
-using poleslam::units::kTwoPi;
-
-class SimClock final : public poleslam::hal::Clock {
- public:
-  uint64_t now_us() const override { return t_; }
-  uint64_t t_ = 1000000;
-};
-
-// Frames become receivable at their stamp; waiting advances the simulated clock. When `drives`
-// is on, every SYNC the encoder sends is answered by both drives (synchronous TPDOs).
-class ScriptedBus final : public poleslam::hal::CanBus {
- public:
-  explicit ScriptedBus(SimClock& clock) : clock_(clock) {}
-  Status send(const CanFrame& f, uint32_t) override {
-    if (fail_send != Status::kOk) return fail_send;
-    sent.push_back(f);
-    if (drives && f.raw_id() == 0x080) {
-      left_counts += 50;
-      right_counts -= 50;
-      if (!right_silent) push(tpdo(2, right_counts, clock_.t_ + 400));
-      push(tpdo(1, left_counts, clock_.t_ + 200));
-    }
-    return Status::kOk;
-  }
-  Status receive(CanFrame* out, uint32_t timeout_us) override {
-    if (fail_receive != Status::kOk) return fail_receive;
-    const uint64_t deadline = clock_.t_ + timeout_us;
-    if (!queue.empty() && queue.front().stamp_us <= deadline) {
-      if (queue.front().stamp_us > clock_.t_) clock_.t_ = queue.front().stamp_us;
-      *out = queue.front();
-      queue.pop_front();
-      return Status::kOk;
-    }
-    clock_.t_ = deadline;
-    return Status::kTimeout;
-  }
-  CanBusState state() const override { return bus_state; }
-  CanBusStats stats() const override { return {}; }
-
-  void push(const CanFrame& f) {
-    auto it = queue.begin();
-    while (it != queue.end() && it->stamp_us <= f.stamp_us) ++it;
-    queue.insert(it, f);
-  }
-  static CanFrame tpdo(uint8_t node, uint32_t counts, uint64_t t) {
-    CanFrame f;
-    f.id = 0x180 + node;
-    f.dlc = 4;
-    for (int i = 0; i < 4; ++i) f.data[i] = static_cast<uint8_t>(counts >> (8 * i));
-    f.stamp_us = t;
-    return f;
-  }
-
-  SimClock& clock_;
-  std::deque<CanFrame> queue;
-  std::vector<CanFrame> sent;
-  bool drives = false;
-  bool right_silent = false;
-  uint32_t left_counts = 0;
-  uint32_t right_counts = 0;
-  Status fail_send = Status::kOk;
-  Status fail_receive = Status::kOk;
-  CanBusState bus_state = CanBusState::kErrorActive;
-};
+using poleslam::test::FakeClock;
+using poleslam::test::ScriptedCanBus;
+using poleslam::test::tpdo_frame;
 
 ce::AdapterConfig adapter_config() {
   ce::AdapterConfig a;
@@ -101,11 +41,24 @@ struct SyncProducerRig {
     a.produce_sync_period_us = 20000;
     return a;
   }
-  SyncProducerRig() { bus.drives = true; }
+  // Both drives latch on every SYNC the adapter sends and answer with their TPDOs (+50 counts
+  // each, the right one mounted mirrored); right_silent mutes the right drive.
+  SyncProducerRig() {
+    bus.on_send = [this](const CanFrame& f) {
+      if (f.raw_id() != 0x080) return;
+      left_counts += 50;
+      right_counts -= 50;
+      if (!right_silent) bus.push(tpdo_frame(2, right_counts, clock.now_us() + 400));
+      bus.push(tpdo_frame(1, left_counts, clock.now_us() + 200));
+    };
+  }
 
-  SimClock clock;
-  ScriptedBus bus{clock};
+  FakeClock clock;
+  ScriptedCanBus bus{clock};
   ce::CanWheelEncoder enc{bus, clock, config()};
+  bool right_silent = false;
+  uint32_t left_counts = 0;
+  uint32_t right_counts = 0;
 };
 
 }  // namespace
@@ -145,7 +98,7 @@ TEST_CASE_FIXTURE(SyncProducerRig,
   for (int i = 0; i < 50 && ok < 3; ++i) ok += enc.poll(&w, 50000) == Status::kOk;
   REQUIRE(ok == 3);
   const uint64_t incs_before = enc.stats().increments;
-  bus.right_silent = true;
+  right_silent = true;
   Status s = Status::kOk;
   int polls = 0;
   while (s != Status::kStale && polls < 50) {
@@ -159,7 +112,7 @@ TEST_CASE_FIXTURE(SyncProducerRig,
   const uint64_t t0 = clock.now_us();
   CHECK(enc.poll(&w, 30000) == Status::kStale);
   CHECK(clock.now_us() - t0 >= 30000);
-  bus.right_silent = false;
+  right_silent = false;
   ok = 0;
   for (int i = 0; i < 50 && ok < 1; ++i) ok += enc.poll(&w, 50000) == Status::kOk;
   CHECK(ok == 1);
@@ -168,8 +121,8 @@ TEST_CASE_FIXTURE(SyncProducerRig,
 }
 
 TEST_CASE("adapter with SYNC from another node, and transport failures passed through") {
-  SimClock clock;
-  ScriptedBus bus(clock);
+  FakeClock clock;
+  ScriptedCanBus bus(clock);
   ce::AdapterConfig a = adapter_config();
   ce::CanWheelEncoder enc(bus, clock, a);
   REQUIRE(enc.init(nullptr) == Status::kOk);
@@ -178,10 +131,10 @@ TEST_CASE("adapter with SYNC from another node, and transport failures passed th
     s.id = 0x080;
     s.dlc = 1;
     s.data[0] = static_cast<uint8_t>(k + 1);
-    s.stamp_us = clock.t_ + 1000 + k * 20000;
+    s.stamp_us = clock.now_us() + 1000 + k * 20000;
     bus.push(s);
-    bus.push(ScriptedBus::tpdo(1, 100 * k, s.stamp_us + 100));
-    bus.push(ScriptedBus::tpdo(2, 0u - 100u * k, s.stamp_us + 200));
+    bus.push(tpdo_frame(1, 100 * k, s.stamp_us + 100));
+    bus.push(tpdo_frame(2, 0u - 100u * k, s.stamp_us + 200));
   }
   WheelIncrement w;
   CHECK(enc.poll(&w, 100000) == Status::kOk);
@@ -192,11 +145,11 @@ TEST_CASE("adapter with SYNC from another node, and transport failures passed th
   CanFrame err;
   err.id = CanFrame::kErrorFlag | 0x004;  // controller warning: counted, not fatal
   err.dlc = 8;
-  err.stamp_us = clock.t_ + 10;
+  err.stamp_us = clock.now_us() + 10;
   bus.push(err);
   CHECK(enc.poll(&w, 1000) == Status::kTimeout);
   err.id = CanFrame::kErrorFlag | 0x040;  // bus-off
-  err.stamp_us = clock.t_ + 10;
+  err.stamp_us = clock.now_us() + 10;
   bus.push(err);
   bus.bus_state = CanBusState::kBusOff;  // as the transport reports after that frame
   CHECK(enc.poll(&w, 1000) == Status::kBusOff);
@@ -224,6 +177,6 @@ TEST_CASE_FIXTURE(SyncProducerRig,
   CHECK(enc.sync_send_failures() >= 1);
   CHECK(enc.stats().sync_frames == 0);
   bus.fail_send = Status::kBusOff;
-  clock.t_ += 20000;
+  clock.advance(20000);
   CHECK(enc.poll(&w, 30000) == Status::kBusOff);
 }
