@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 HOST_PACKAGES=(g++-aarch64-linux-gnu)
-TARGET_PACKAGES=(libyaml-cpp-dev libyaml-cpp0.7 libmodbus-dev libmodbus5)
+TARGET_PACKAGES=(libyaml-cpp-dev libyaml-cpp0.7 libmodbus-dev libmodbus5 zlib1g-dev zlib1g)
 DEPS=.deps-aarch64
 
 SUDO=""
@@ -50,5 +50,12 @@ fi
 rm -rf "$DEPS"
 mkdir -p "$DEPS"
 for deb in "$dl"/*.deb; do dpkg -x "$deb" "$DEPS"; done
+# Absolute symlinks (libz.so -> /lib/aarch64-linux-gnu/libz.so.1...) point into the build host;
+# re-point them inside the unpacked tree.
+root="$(cd "$DEPS" && pwd)"
+while IFS= read -r -d '' link; do
+  target="$(readlink "$link")"
+  case "$target" in /*) ln -sfn "$root$target" "$link" ;; esac
+done < <(find "$DEPS" -type l -print0)
 echo "$want" > "$stamp"
 echo "install_cross_deps: unpacked ${TARGET_PACKAGES[*]} (arm64) into $DEPS"

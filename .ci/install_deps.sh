@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev doctest-dev librandom123-dev
-  libmodbus-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
+  libmodbus-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   mbpoll can-utils
   clang libclang-rt-14-dev
 )

@@ -1,0 +1,1 @@
+poleslam_add_test(NAME test_mapio SOURCES test_map_file.cpp LIBS poleslam_mapio poleslam_platform_linux)
