@@ -79,6 +79,18 @@ bool valid_cov(double xx, double xy, double yy) {
   return xx >= 0.0 && yy >= 0.0 && xy * xy <= xx * yy * (1.0 + 1e-6) + 1e-30;
 }
 
+/// A map's ids must be unique: the known ids when every pole has a distinct one (data sets with
+/// ids), else each pole's index.
+void unique_ids(std::vector<MapPole>* poles) {
+  std::set<int32_t> known;
+  for (const MapPole& p : *poles) {
+    if (p.id < 0 || !known.insert(p.id).second) {
+      for (size_t i = 0; i < poles->size(); ++i) (*poles)[i].id = static_cast<int32_t>(i);
+      return;
+    }
+  }
+}
+
 }  // namespace
 
 uint32_t map_crc32(const char* data, size_t len) {
@@ -109,7 +121,7 @@ PoleMap map_from_estimate(const estimator::Estimate& e, const char* source, cons
   for (int32_t i = 0; i < n; ++i) {
     const estimator::MapLandmark& l = e.map[i];
     MapPole p;
-    p.id = l.id >= 0 ? l.id : i;
+    p.id = l.id;
     p.x_m = l.x_m;
     p.y_m = l.y_m;
     p.cov_xx_m2 = l.cov_xx;
@@ -118,6 +130,31 @@ PoleMap map_from_estimate(const estimator::Estimate& e, const char* source, cons
     p.seen_count = l.seen_count;
     m.poles.push_back(p);
   }
+  unique_ids(&m.poles);
+  return m;
+}
+
+PoleMap map_from_filter(const estimator::Filter& filter, const char* source) {
+  const estimator::Estimate& e = filter.estimate();
+  const char* mode = filter.config().mode == estimator::Mode::kThesis ? "thesis" : "fastslam1";
+  PoleMap m = map_from_estimate(e, source, mode);
+  const estimator::SiteMap& site = filter.site_map();
+  if (site.count() == 0) return m;
+  m.poles.clear();
+  m.poles.reserve(static_cast<size_t>(site.count()));
+  for (int32_t i = 0; i < site.count(); ++i) {
+    const estimator::SiteLandmark& l = site.at(i);
+    MapPole p;
+    p.id = l.id;
+    p.x_m = l.x_m;
+    p.y_m = l.y_m;
+    p.cov_xx_m2 = l.cov_xx;
+    p.cov_xy_m2 = l.cov_xy;
+    p.cov_yy_m2 = l.cov_yy;
+    p.seen_count = l.seen_count;
+    m.poles.push_back(p);
+  }
+  unique_ids(&m.poles);
   return m;
 }
 

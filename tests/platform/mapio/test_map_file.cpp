@@ -9,6 +9,8 @@
 #include <cstring>
 #include <string>
 
+#include "estimator/particle_filter_cpu.hpp"
+#include "fakes/synthetic_world.hpp"
 #include "mapio/map_file.hpp"
 #include "platform/atomic_file.hpp"
 
@@ -85,21 +87,57 @@ TEST_CASE("a map of 100 poles round-trips exactly, pose and metadata included") 
   CHECK(encode(back) == text);  // and the text is stable
 }
 
-TEST_CASE("the map of an estimate: confirmed landmarks, ids or indices, the pose") {
+TEST_CASE("the map of an estimate: confirmed landmarks, unique ids, the pose") {
   estimator::Estimate e;
   e.stamp_us = 42;
   e.pose = {1.0f, 2.0f, -0.5f};
   e.landmark_count = 2;
   e.map[0] = {3.0f, 4.0f, 0.01f, 0.0f, 0.02f, 7, -1};
   e.map[1] = {5.0f, 6.0f, 0.0f, 0.0f, 0.0f, 9, 17};
-  const PoleMap m = mapio::map_from_estimate(e, "slam", "thesis");
+  PoleMap m = mapio::map_from_estimate(e, "slam", "thesis");
   REQUIRE(m.poles.size() == 2);
-  CHECK(m.poles[0].id == 0);  // no known id: its index
+  CHECK(m.poles[0].id == 0);  // not every pole has a known id: indices (ids must be unique)
+  CHECK(m.poles[1].id == 1);
+  e.map[0].id = 4;
+  m = mapio::map_from_estimate(e, "slam", "thesis");
+  CHECK(m.poles[0].id == 4);  // every pole has a distinct known id: kept
   CHECK(m.poles[1].id == 17);
+  e.map[0].id = 17;
+  m = mapio::map_from_estimate(e, "slam", "thesis");
+  CHECK(m.poles[0].id == 0);  // the same known id twice: indices again
+  CHECK(m.poles[1].id == 1);
   CHECK(m.poles[0].cov_yy_m2 == doctest::Approx(0.02));
   CHECK(m.pose.valid);
   CHECK(m.pose.theta_rad == -0.5);
   CHECK(m.mode == "thesis");
+}
+
+TEST_CASE("the map of a running filter is its site map, and it round-trips") {
+  // GIVEN a CPU filter that drove a lap of the synthetic world (7 poles)
+  const test::SyntheticWorld world;
+  estimator::FilterConfig cfg;
+  cfg.particles = 200;
+  cfg.geometry.wheel_radius_m = static_cast<float>(world.wheel_radius_m);
+  cfg.geometry.track_width_m = static_cast<float>(world.track_m);
+  estimator::ParticleFilterCpu f;
+  REQUIRE(f.init(cfg) == estimator::Status::kOk);
+  for (const test::SyntheticStep& s : world.generate(500, 3)) {
+    REQUIRE(f.predict(s.wheels) == estimator::Status::kOk);
+    REQUIRE(f.update(s.scan) == estimator::Status::kOk);
+  }
+  // WHEN its map is taken for saving
+  const PoleMap m = mapio::map_from_filter(f, "slam");
+  // THEN it holds the site map's poles (or the best particle's while that is empty)
+  const int32_t expect =
+      f.site_map().count() > 0 ? f.site_map().count() : f.estimate().landmark_count;
+  CHECK(static_cast<int32_t>(m.poles.size()) == expect);
+  CHECK(expect >= 5);
+  CHECK(m.mode == "fastslam1");
+  CHECK(m.pose.x_m == f.estimate().pose.x_m);
+  PoleMap back;
+  std::string err;
+  REQUIRE_MESSAGE(mapio::decode_map(encode(m), "f.map", &back, &err), err);
+  CHECK(back.poles.size() == m.poles.size());
 }
 
 TEST_CASE("every single-byte change of a map is detected") {

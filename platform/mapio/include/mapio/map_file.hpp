@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "estimator/filter.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::mapio {
@@ -58,6 +59,11 @@ struct PoleMap {
 /// The best particle's reported (confirmed) landmarks and the pose of one estimate.
 PoleMap map_from_estimate(const estimator::Estimate& estimate, const char* source,
                           const char* mode);
+
+/// What a saved map of a running filter holds: every pole it has confirmed (its site map, which
+/// may hold far more than a particle's slots), or the best particle's map while the site map is
+/// empty or off; the latest pose; mode from the filter's configuration.
+PoleMap map_from_filter(const estimator::Filter& filter, const char* source);
 
 /// The file's text. Numbers round-trip exactly (shortest form that reads back to the same
 /// double). Fails (false, *error) only for a map that cannot be written: a non-finite number, a
