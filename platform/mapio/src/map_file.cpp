@@ -359,23 +359,23 @@ bool save_map_file(const std::string& path, const PoleMap& map, std::string* err
   return true;
 }
 
-bool load_map_file(const std::string& path, PoleMap* map, std::string* error) {
+LoadStatus load_map_file(const std::string& path, PoleMap* map, std::string* error) {
   std::string text;
   int err = 0;
   const hal::Status s = platform::read_file(path, kMaxMapFileBytes, &text, &err);
   switch (s) {
     case hal::Status::kOk:
-      return decode_map(text, path, map, error);
+      return decode_map(text, path, map, error) ? LoadStatus::kOk : LoadStatus::kCorrupt;
     case hal::Status::kDisconnected:
       *error = "map file '" + path + "': no such file";
-      return false;
+      return LoadStatus::kMissing;
     case hal::Status::kOverflow:
       *error = "map file '" + path + "': larger than " + std::to_string(kMaxMapFileBytes >> 20) +
                " MiB (not a map)";
-      return false;
+      return LoadStatus::kIoError;
     default:
       *error = "map file '" + path + "': " + std::strerror(err);
-      return false;
+      return LoadStatus::kIoError;
   }
 }
 

@@ -234,14 +234,14 @@ TEST_CASE("map files are replaced atomically; errors name the file") {
   REQUIRE_MESSAGE(mapio::save_map_file(path, site_map(30), &err), err);
   REQUIRE_MESSAGE(mapio::save_map_file(path, site_map(40), &err), err);
   PoleMap back;
-  REQUIRE_MESSAGE(mapio::load_map_file(path, &back, &err), err);
+  REQUIRE_MESSAGE(mapio::load_map_file(path, &back, &err) == mapio::LoadStatus::kOk, err);
   CHECK(back.poles.size() == 40);
   CHECK(access((path + ".tmp").c_str(), F_OK) != 0);  // no temporary file left behind
 
   CHECK_FALSE(mapio::save_map_file(dir + "/no/such/folder/site.map", site_map(1), &err));
   CHECK(err.find("no/such/folder/site.map") != std::string::npos);
   CHECK(err.find("open") != std::string::npos);
-  CHECK_FALSE(mapio::load_map_file(dir + "/missing.map", &back, &err));
+  CHECK(mapio::load_map_file(dir + "/missing.map", &back, &err) == mapio::LoadStatus::kMissing);
   CHECK(err.find("missing.map': no such file") != std::string::npos);
 
   // A damaged file on disk is refused by load and stays as it was.
@@ -252,7 +252,7 @@ TEST_CASE("map files are replaced atomically; errors name the file") {
     std::fputc('9', f);
     std::fclose(f);
   }
-  CHECK_FALSE(mapio::load_map_file(path, &back, &err));
+  CHECK(mapio::load_map_file(path, &back, &err) == mapio::LoadStatus::kCorrupt);
   CHECK(err.find(path) != std::string::npos);
   std::remove(path.c_str());
   rmdir(dir.c_str());

@@ -76,8 +76,14 @@ bool decode_map(const std::string& text, const std::string& name, PoleMap* map, 
 
 /// encode_map + platform::write_file_atomically. Errors name the file and the failing call.
 bool save_map_file(const std::string& path, const PoleMap& map, std::string* error);
-/// platform::read_file + decode_map.
-bool load_map_file(const std::string& path, PoleMap* map, std::string* error);
+enum class LoadStatus : uint8_t {
+  kOk = 0,
+  kMissing,  ///< no such file
+  kIoError,  ///< it exists but cannot be read (permissions, a folder, too large)
+  kCorrupt,  ///< read, but not an intact map of a version this build reads
+};
+/// platform::read_file + decode_map. *error names the file (and the line) on failure.
+LoadStatus load_map_file(const std::string& path, PoleMap* map, std::string* error);
 
 /// CRC-32 (IEEE 802.3, zlib's crc32) of the bytes, as in the closing line.
 uint32_t map_crc32(const char* data, size_t len);

@@ -1,0 +1,315 @@
+#include "session.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+#include "backend_factory.hpp"
+#include "mapio/map_file.hpp"
+#include "pipeline/slam_runner.hpp"
+
+namespace poleslam::capi {
+
+namespace est = poleslam::estimator;
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t\r");
+  if (a == std::string::npos) return "";
+  const size_t b = s.find_last_not_of(" \t\r");
+  return s.substr(a, b - a + 1);
+}
+
+bool parse_int(const std::string& v, long long lo, long long hi, long long* out) {
+  char* end = nullptr;
+  const long long x = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || x < lo || x > hi) return false;
+  *out = x;
+  return true;
+}
+
+// One NAME=VALUE. The filter's names go through the same path as `--param`
+// (pipeline::apply_param); the few it does not know (mode, counts, backend) are handled here.
+// TODO(config table): route every filter name through estimator::set_setting once
+// estimator/config_table.hpp is on main (one table for --param, logs, YAML and this).
+bool apply_one(const std::string& name, const std::string& value, est::FilterConfig* cfg,
+               std::string* backend, std::string* error) {
+  long long n = 0;
+  if (name == "backend") {
+    if (value != "cpu" && value != "cuda") {
+      *error = "backend: '" + value + "' (expected cpu or cuda)";
+      return false;
+    }
+    *backend = value;
+    return true;
+  }
+  if (name == "mode") {
+    if (!pipeline::parse_mode(value, &cfg->mode)) {
+      *error = "mode: '" + value + "' (expected thesis or fastslam1)";
+      return false;
+    }
+    return true;
+  }
+  if (name == "particles" || name == "threads") {
+    const long long hi = name == "particles" ? est::kMaxParticles : 256;
+    if (!parse_int(value, 1, hi, &n)) {
+      *error = name + ": '" + value + "' (expected an integer in [1, " + std::to_string(hi) + "])";
+      return false;
+    }
+    (name == "particles" ? cfg->particles : cfg->threads) = static_cast<int32_t>(n);
+    return true;
+  }
+  if (name == "seed") {
+    char* end = nullptr;
+    const unsigned long long s = std::strtoull(value.c_str(), &end, 10);
+    if (value.empty() || value[0] == '-' || *end != '\0') {
+      *error = "seed: '" + value + "' (expected an unsigned integer)";
+      return false;
+    }
+    cfg->seed = s;
+    return true;
+  }
+  bool known = false;
+  if (!pipeline::apply_param(name, value, cfg, &known, error)) return false;
+  if (!known) {
+    *error = "unknown setting '" + name + "'";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int apply_settings_text(const char* text, est::FilterConfig* cfg, std::string* backend,
+                        std::string* error) {
+  if (text == nullptr) return POLESLAM_OK;
+  const std::string all(text);
+  size_t from = 0;
+  while (from <= all.size()) {
+    const size_t sep = all.find_first_of("\n;,", from);
+    const std::string item =
+        trim(all.substr(from, sep == std::string::npos ? std::string::npos : sep - from));
+    from = sep == std::string::npos ? all.size() + 1 : sep + 1;
+    if (item.empty() || item[0] == '#') continue;
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos) {
+      *error = "config: '" + item + "': expected NAME=VALUE";
+      return POLESLAM_E_CONFIG;
+    }
+    std::string why;
+    if (!apply_one(trim(item.substr(0, eq)), trim(item.substr(eq + 1)), cfg, backend, &why)) {
+      *error = "config: " + why;
+      return POLESLAM_E_CONFIG;
+    }
+  }
+  return POLESLAM_OK;
+}
+
+int Session::fail(int status, const std::string& why) const {
+  error_.assign(why);
+  return status;
+}
+
+int Session::from_estimator(est::Status s, const char* what) const {
+  switch (s) {
+    case est::Status::kOk:
+      return POLESLAM_OK;
+    case est::Status::kInvalidArgument:
+      error_.assign(what).append(": invalid value (NaN, infinite, or out of range)");
+      return POLESLAM_E_INVALID_ARGUMENT;
+    case est::Status::kNotInitialized:
+      error_.assign(what).append(": the filter is not initialised");
+      return POLESLAM_E_INVALID_ARGUMENT;
+    case est::Status::kCapacity:
+      error_.assign(what).append(": capacity exceeded, extra items dropped");
+      return POLESLAM_E_CAPACITY;
+    case est::Status::kOutOfMemory:
+      error_.assign(what).append(": out of memory");
+      return POLESLAM_E_OUT_OF_MEMORY;
+    case est::Status::kBackendError:
+      error_.assign(what).append(": the compute backend failed");
+      return POLESLAM_E_BACKEND;
+  }
+  return POLESLAM_E_BACKEND;
+}
+
+int Session::init(const char* config_text, const est::FilterConfig& base) {
+  error_.reserve(256);
+  est::FilterConfig cfg = base;
+  std::string backend = "cpu";
+  std::string why;
+  if (apply_settings_text(config_text, &cfg, &backend, &why) != POLESLAM_OK) {
+    return fail(POLESLAM_E_CONFIG, why);
+  }
+  const char* invalid = nullptr;
+  if (est::validate(cfg, &invalid) != est::Status::kOk) {
+    return fail(POLESLAM_E_CONFIG,
+                std::string("config: ") + (invalid != nullptr ? invalid : "invalid"));
+  }
+  std::unique_ptr<est::Filter> f = bench::make_filter(backend, &why);
+  if (!f) return fail(POLESLAM_E_BACKEND, "backend " + backend + ": " + why);
+  const int rc = from_estimator(f->init(cfg), "init");
+  if (rc != POLESLAM_OK) return rc;
+  filter_ = std::move(f);
+  error_.clear();
+  return POLESLAM_OK;
+}
+
+int Session::reset(double x_m, double y_m, double theta_rad) {
+  if (!std::isfinite(x_m) || !std::isfinite(y_m) || !std::isfinite(theta_rad)) {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "reset: the pose is not finite");
+  }
+  est::Pose2 p;
+  p.x_m = static_cast<float>(x_m);
+  p.y_m = static_cast<float>(y_m);
+  p.theta_rad = static_cast<float>(theta_rad);
+  return from_estimator(filter_->reset(p), "reset");
+}
+
+int Session::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
+  est::WheelInput in;
+  in.stamp_us = stamp_us;
+  in.left_rad = static_cast<float>(left_rad);
+  in.right_rad = static_cast<float>(right_rad);
+  return from_estimator(filter_->predict(in), "predict (wheels)");
+}
+
+int Session::predict_twist(uint64_t stamp_us, double v_mps, double omega_radps, double dt_s) {
+  est::TwistInput in;
+  in.stamp_us = stamp_us;
+  in.v_mps = static_cast<float>(v_mps);
+  in.omega_radps = static_cast<float>(omega_radps);
+  in.dt_s = static_cast<float>(dt_s);
+  return from_estimator(filter_->predict(in), "predict (twist)");
+}
+
+int Session::run_update(uint64_t stamp_us, int32_t dropped) {
+  scan_.stamp_us = stamp_us;
+  const int rc = from_estimator(filter_->update(scan_), "update");
+  if (rc != POLESLAM_OK || dropped == 0) return rc;
+  dropped_observations_ += static_cast<uint64_t>(dropped);
+  return fail(POLESLAM_E_CAPACITY, "update: more observations than a scan holds; extra dropped");
+}
+
+int Session::update(uint64_t stamp_us, const poleslam_observation* obs, int32_t count) {
+  if (count < 0 || (count > 0 && obs == nullptr)) {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "update: count < 0, or obs NULL with count > 0");
+  }
+  const int32_t n = count < est::kMaxObservations ? count : est::kMaxObservations;
+  scan_.count = n;
+  for (int32_t i = 0; i < n; ++i) {
+    scan_.obs[i].range_m = obs[i].range_m;
+    scan_.obs[i].bearing_rad = obs[i].bearing_rad;
+    scan_.obs[i].known_id = obs[i].known_id;
+  }
+  return run_update(stamp_us, count - n);
+}
+
+int Session::update_pairs(uint64_t stamp_us, const float* pairs, int32_t count, float range_scale) {
+  if (count < 0 || (count > 0 && pairs == nullptr)) {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "scan: nM < 0, or me NULL with nM > 0");
+  }
+  const int32_t n = count < est::kMaxObservations ? count : est::kMaxObservations;
+  scan_.count = n;
+  for (int32_t i = 0; i < n; ++i) {
+    scan_.obs[i].bearing_rad = pairs[2 * i];
+    scan_.obs[i].range_m = pairs[2 * i + 1] * range_scale;
+    scan_.obs[i].known_id = -1;
+  }
+  return run_update(stamp_us, count - n);
+}
+
+int Session::get_pose(double pose[3], double cov[9], uint64_t* stamp_us) const {
+  if (pose == nullptr) return fail(POLESLAM_E_INVALID_ARGUMENT, "get_pose: pose is NULL");
+  const est::Estimate& e = filter_->estimate();
+  pose[0] = e.pose.x_m;
+  pose[1] = e.pose.y_m;
+  pose[2] = e.pose.theta_rad;
+  if (cov != nullptr) {
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) cov[3 * r + c] = e.cov[r][c];
+    }
+  }
+  if (stamp_us != nullptr) *stamp_us = e.stamp_us;
+  return POLESLAM_OK;
+}
+
+namespace {
+void to_c(const est::SiteLandmark& l, poleslam_landmark* o) {
+  *o = {l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.seen_count, l.id};
+}
+void to_c(const est::MapLandmark& l, poleslam_landmark* o) {
+  *o = {l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.seen_count, l.id};
+}
+}  // namespace
+
+int Session::get_map(poleslam_landmark* out, int32_t capacity, int32_t* total) const {
+  if (capacity < 0 || (capacity > 0 && out == nullptr)) {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "get_map: capacity < 0, or out NULL");
+  }
+  // The site map holds every confirmed pole; while it is empty, the best particle's map.
+  const est::SiteMap& site = filter_->site_map();
+  const est::Estimate& e = filter_->estimate();
+  const int32_t n = site.count() > 0 ? site.count() : e.landmark_count;
+  for (int32_t i = 0; i < n && i < capacity; ++i) {
+    if (site.count() > 0) {
+      to_c(site.at(i), &out[i]);
+    } else {
+      to_c(e.map[i], &out[i]);
+    }
+  }
+  if (total != nullptr) *total = n;
+  if (capacity < n) return fail(POLESLAM_E_CAPACITY, "get_map: more poles than capacity");
+  return POLESLAM_OK;
+}
+
+int Session::get_stats(poleslam_stats* out) const {
+  if (out == nullptr) return fail(POLESLAM_E_INVALID_ARGUMENT, "get_stats: out is NULL");
+  const est::FilterStats& s = filter_->stats();
+  *out = {};
+  out->predictions = s.predictions;
+  out->updates = s.updates;
+  out->resamples = s.resamples;
+  out->rejected_inputs = s.rejected_inputs;
+  out->rejected_observations = s.rejected_observations;
+  out->dropped_observations = dropped_observations_;
+  out->map_full_drops = s.map_full_drops;
+  out->neff = filter_->estimate().neff;
+  int32_t total = 0;
+  (void)get_map(nullptr, 0, &total);
+  error_.clear();
+  out->landmark_count = total;
+  out->max_observations = est::kMaxObservations;
+  return POLESLAM_OK;
+}
+
+int Session::save_map(const char* path) const {
+  if (path == nullptr || *path == '\0') {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "save_map: no path");
+  }
+  std::string why;
+  if (!mapio::save_map_file(path, mapio::map_from_filter(*filter_, "slam"), &why)) {
+    return fail(POLESLAM_E_IO, why);
+  }
+  return POLESLAM_OK;
+}
+
+int Session::load_map(const char* path) {
+  if (path == nullptr || *path == '\0') {
+    return fail(POLESLAM_E_INVALID_ARGUMENT, "load_map: no path");
+  }
+  mapio::PoleMap map;
+  std::string why;
+  const mapio::LoadStatus ls = mapio::load_map_file(path, &map, &why);
+  if (ls != mapio::LoadStatus::kOk) {
+    return fail(ls == mapio::LoadStatus::kCorrupt ? POLESLAM_E_CORRUPT : POLESLAM_E_IO, why);
+  }
+  return fail(POLESLAM_E_UNSUPPORTED,
+              std::string("load_map: '") + path + "' is a valid map of " +
+                  std::to_string(map.poles.size()) +
+                  " poles, but localisation on a fixed map needs the estimator's localisation "
+                  "mode, which this build does not have");
+}
+
+}  // namespace poleslam::capi
