@@ -26,6 +26,9 @@ TEST_CASE("constants equal the literal values, in double and in float") {
   CHECK(kPiF == 3.14159265358979323846f);
   CHECK(kTwoPiF == 6.28318530717958647692f);
   CHECK(kHalfPiF == 1.57079632679489661923f);
+  CHECK(kQuarterPiF == 0.785398163397448309616f);
+  CHECK(kHalfPiF == 1.57079637f);  // the hi parts of fast_math.hpp's two-part pi constants
+  CHECK(kPiF == 3.14159274f);
   CHECK(kDegToRadF == 3.14159265358979323846f / 180.0f);
   CHECK(180.0 * kDegToRad == doctest::Approx(kPi).epsilon(1e-15));
   CHECK(kRadToDeg * kDegToRad == doctest::Approx(1.0).epsilon(1e-15));

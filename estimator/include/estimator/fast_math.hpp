@@ -160,9 +160,9 @@ PS_HD_INLINE float asin_kernel(float x) {
 /// angles (thesis weights take acos of cosines near 1).
 PS_HD_INLINE float ps_acos(float x) {
   // pi/2 and pi as a float plus the (negative) remainder.
-  constexpr float kPio2Hi = 1.57079637f;
+  constexpr float kPio2Hi = units::kHalfPiF;
   constexpr float kPio2Lo = -4.37113883e-08f;
-  constexpr float kPiHi = 3.14159274f;
+  constexpr float kPiHi = units::kPiF;
   constexpr float kPiLo = -8.74227766e-08f;
   if (fabsf(x) <= 0.5f) return kPio2Hi - (asin_kernel(x) - kPio2Lo);
   const float s = sqrtf(0.5f * (1.0f - fabsf(x)));  // 1 - |x| is exact here
@@ -188,9 +188,9 @@ PS_HD_INLINE float atan_kernel(float t) {
 /// of a zero y is not kept). The ratio of the smaller to the larger component is reduced once
 /// more by pi/4 when above tan(pi/8).
 PS_HD_INLINE float ps_atan2(float y, float x) {
-  constexpr float kPio2F = 1.57079637f;
-  constexpr float kPio4F = 0.785398185f;
-  constexpr float kPiF = 3.14159274f;
+  constexpr float kPio2F = units::kHalfPiF;
+  constexpr float kPio4F = units::kQuarterPiF;
+  constexpr float kPiF = units::kPiF;
   const float ax = fabsf(x);
   const float ay = fabsf(y);
   const float hi = ax > ay ? ax : ay;

@@ -15,12 +15,14 @@ namespace poleslam::units {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
 constexpr double kHalfPi = 0.5 * kPi;
+constexpr double kQuarterPi = 0.25 * kPi;
 constexpr double kDegToRad = kPi / 180.0;
 constexpr double kRadToDeg = 180.0 / kPi;
 
 constexpr float kPiF = static_cast<float>(kPi);
 constexpr float kTwoPiF = static_cast<float>(kTwoPi);
 constexpr float kHalfPiF = static_cast<float>(kHalfPi);
+constexpr float kQuarterPiF = static_cast<float>(kQuarterPi);
 constexpr float kDegToRadF = static_cast<float>(kDegToRad);
 
 /// Wraps to (-pi, pi]. Uses floor, not a while loop, so a huge input cannot spin (the thesis's
