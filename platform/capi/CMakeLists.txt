@@ -8,7 +8,7 @@ add_library(poleslam_capi_core STATIC src/session.cpp)
 target_include_directories(poleslam_capi_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(poleslam_capi_core PUBLIC poleslam_estimator poleslam_bench
-  PRIVATE poleslam_mapio poleslam_pipeline poleslam_warnings)
+  PRIVATE poleslam_mapio poleslam_warnings)
 
 set(_src_poleslam src/poleslam_c.cpp)
 set(_src_poleslam_thesis src/poleslam_thesis.cpp)
@@ -33,7 +33,6 @@ endforeach()
 install(FILES include/poleslam/poleslam.h include/poleslam/poleslam_thesis.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/poleslam)
 # Everything linked into the shared objects must be position independent.
-foreach(_dep poleslam_capi_core poleslam_mapio poleslam_pipeline poleslam_sim poleslam_eval
-             poleslam_bench poleslam_platform_linux)
+foreach(_dep poleslam_capi_core poleslam_mapio poleslam_bench poleslam_platform_linux)
   set_target_properties(${_dep} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()

@@ -5,8 +5,8 @@
 #include <cstring>
 
 #include "backend_factory.hpp"
+#include "estimator/config_table.hpp"
 #include "mapio/map_file.hpp"
-#include "pipeline/slam_runner.hpp"
 
 namespace poleslam::capi {
 
@@ -21,21 +21,11 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
-bool parse_int(const std::string& v, long long lo, long long hi, long long* out) {
-  char* end = nullptr;
-  const long long x = std::strtoll(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || x < lo || x > hi) return false;
-  *out = x;
-  return true;
-}
-
-// One NAME=VALUE. The filter's names go through the same path as `--param`
-// (pipeline::apply_param); the few it does not know (mode, counts, backend) are handled here.
-// TODO(config table): route every filter name through estimator::set_setting once
-// estimator/config_table.hpp is on main (one table for --param, logs, YAML and this).
+// One NAME=VALUE: `backend` is the C interface's own; every other name is a filter setting of
+// the one table (estimator/config_table.hpp) that --param, logs and YAML use, with its checks and
+// its "did you mean" for a misspelt name.
 bool apply_one(const std::string& name, const std::string& value, est::FilterConfig* cfg,
                std::string* backend, std::string* error) {
-  long long n = 0;
   if (name == "backend") {
     if (value != "cpu" && value != "cuda") {
       *error = "backend: '" + value + "' (expected cpu or cuda)";
@@ -44,36 +34,9 @@ bool apply_one(const std::string& name, const std::string& value, est::FilterCon
     *backend = value;
     return true;
   }
-  if (name == "mode") {
-    if (!pipeline::parse_mode(value, &cfg->mode)) {
-      *error = "mode: '" + value + "' (expected thesis or fastslam1)";
-      return false;
-    }
-    return true;
-  }
-  if (name == "particles" || name == "threads") {
-    const long long hi = name == "particles" ? est::kMaxParticles : 256;
-    if (!parse_int(value, 1, hi, &n)) {
-      *error = name + ": '" + value + "' (expected an integer in [1, " + std::to_string(hi) + "])";
-      return false;
-    }
-    (name == "particles" ? cfg->particles : cfg->threads) = static_cast<int32_t>(n);
-    return true;
-  }
-  if (name == "seed") {
-    char* end = nullptr;
-    const unsigned long long s = std::strtoull(value.c_str(), &end, 10);
-    if (value.empty() || value[0] == '-' || *end != '\0') {
-      *error = "seed: '" + value + "' (expected an unsigned integer)";
-      return false;
-    }
-    cfg->seed = s;
-    return true;
-  }
-  bool known = false;
-  if (!pipeline::apply_param(name, value, cfg, &known, error)) return false;
-  if (!known) {
-    *error = "unknown setting '" + name + "'";
+  est::SettingError why;
+  if (est::set_setting(cfg, name.c_str(), value.c_str(), &why) != est::Status::kOk) {
+    *error = why.text;
     return false;
   }
   return true;
@@ -142,10 +105,9 @@ int Session::init(const char* config_text, const est::FilterConfig& base) {
   if (apply_settings_text(config_text, &cfg, &backend, &why) != POLESLAM_OK) {
     return fail(POLESLAM_E_CONFIG, why);
   }
-  const char* invalid = nullptr;
-  if (est::validate(cfg, &invalid) != est::Status::kOk) {
-    return fail(POLESLAM_E_CONFIG,
-                std::string("config: ") + (invalid != nullptr ? invalid : "invalid"));
+  est::SettingError invalid;
+  if (est::validate_settings(cfg, &invalid) != est::Status::kOk) {
+    return fail(POLESLAM_E_CONFIG, std::string("config: ") + invalid.text);
   }
   std::unique_ptr<est::Filter> f = bench::make_filter(backend, &why);
   if (!f) return fail(POLESLAM_E_BACKEND, "backend " + backend + ": " + why);
