@@ -8,65 +8,40 @@
 
 namespace poleslam::pipeline {
 
-SlamRunner::SlamRunner(estimator::Filter* filter) : filter_(filter) {}
+SlamRunner::SlamRunner(estimator::Filter* filter, const runtime::RuntimeConfig& config)
+    : runtime_(filter, config, this) {}
 
 void SlamRunner::on_odom(uint64_t stamp_us, double left_rad, double right_rad) {
-  pending_left_ += left_rad;
-  pending_right_ += right_rad;
-  pending_odom_ = true;
-  pending_odom_stamp_ = stamp_us;
+  runtime_.on_wheels(stamp_us, left_rad, right_rad);
 }
 
 void SlamRunner::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
-  flush_motion(stamp_us);
-  have_twist_ = true;
-  twist_stamp_ = stamp_us;
-  twist_v_ = v_mps;
-  twist_w_ = omega_radps;
-}
-
-void SlamRunner::flush_motion(uint64_t until_us) {
-  if (pending_odom_) {
-    estimator::WheelInput in;
-    in.stamp_us = pending_odom_stamp_;
-    in.left_rad = static_cast<float>(pending_left_);
-    in.right_rad = static_cast<float>(pending_right_);
-    if (filter_->predict(in) == estimator::Status::kOk) {
-      counters_.motion_steps++;
-    } else {
-      counters_.rejected_inputs++;
-    }
-    pending_left_ = pending_right_ = 0.0;
-    pending_odom_ = false;
-  }
-  if (have_twist_ && until_us > twist_stamp_) {
-    estimator::TwistInput in;
-    in.stamp_us = until_us;
-    in.v_mps = static_cast<float>(twist_v_);
-    in.omega_radps = static_cast<float>(twist_w_);
-    in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
-    if (filter_->predict(in) == estimator::Status::kOk) {
-      counters_.motion_steps++;
-    } else {
-      counters_.rejected_inputs++;
-    }
-    twist_stamp_ = until_us;
-  }
+  runtime_.on_twist(stamp_us, v_mps, omega_radps);
 }
 
 void SlamRunner::on_scan(const estimator::Scan& scan, int32_t dropped_observations) {
-  if (dropped_observations > 0) {
-    if (counters_.overfull_scans++ == 0) counters_.first_overfull_us = scan.stamp_us;
-    counters_.dropped_observations += dropped_observations;
+  if (dropped_observations > 0 && runtime_.stats().overfull_scans == 0) {
+    counters_.first_overfull_us = scan.stamp_us;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  flush_motion(scan.stamp_us);
-  if (filter_->update(scan) != estimator::Status::kOk) counters_.rejected_inputs++;
+  runtime_.on_scan(scan, dropped_observations);
   const auto t1 = std::chrono::steady_clock::now();
   counters_.step_us_total += std::chrono::duration<double, std::micro>(t1 - t0).count();
-  counters_.scans++;
-  const estimator::Estimate& e = filter_->estimate();
-  estimates_.push_back(eval::TimedPose{scan.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+}
+
+void SlamRunner::on_published(const runtime::Published& p) {
+  const estimator::Estimate& e = *p.estimate;
+  estimates_.push_back(eval::TimedPose{p.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+}
+
+const RunnerCounters& SlamRunner::counters() const {
+  const runtime::RuntimeStats& s = runtime_.stats();
+  counters_.scans = static_cast<int64_t>(s.scans);
+  counters_.motion_steps = static_cast<int64_t>(s.motion_steps);
+  counters_.rejected_inputs = static_cast<int64_t>(s.rejected_motion + s.rejected_scans);
+  counters_.overfull_scans = static_cast<int64_t>(s.overfull_scans);
+  counters_.dropped_observations = static_cast<int64_t>(s.dropped_observations);
+  return counters_;
 }
 
 void SlamRunner::on_extracted_scan(const estimator::Scan& scan,
@@ -92,26 +67,7 @@ void SlamRunner::on_truth(uint64_t stamp_us, double x_m, double y_m, double thet
 }
 
 void SlamRunner::finish() {
-  flush_motion(have_twist_ ? twist_stamp_ : 0);
-}
-
-estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
-                               uint8_t* valid) {
-  estimator::RawScanView v;
-  const uint32_t n =
-      frame.beam_count <= hal::ScanFrame::kMaxBeams ? frame.beam_count : hal::ScanFrame::kMaxBeams;
-  for (uint32_t i = 0; i < n; ++i) {
-    valid[i] = (frame.flags[i] & hal::kBeamValid) != 0;
-    reflective[i] = valid[i] && (frame.flags[i] & hal::kBeamReflective) != 0;
-  }
-  v.beam_count = static_cast<int32_t>(n);
-  v.start_angle_rad = frame.start_angle_rad;
-  v.step_rad = frame.step_rad;
-  v.range_m = frame.range_m;
-  v.reflective = reflective;
-  v.valid = valid;
-  v.stamp_us = stamp_us;
-  return v;
+  runtime_.finish();
 }
 
 bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,

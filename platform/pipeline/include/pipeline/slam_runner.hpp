@@ -1,9 +1,10 @@
-// platform/pipeline/slam_runner.hpp: the one loop that turns timestamped inputs (odometry,
-// twist, scans, truth) into filter steps, for `poleslam sim`, `poleslam replay` and the daemon.
+// platform/pipeline/slam_runner.hpp: host-side recording around the shared estimation loop
+// (runtime::Runtime), for `poleslam sim`, `poleslam replay` and the evaluation tools: every scan
+// step's estimate and the truth are kept for scoring, wall time per scan step is summed.
 //
-// Odometry policy: wheel increments are summed between scans and applied as one motion step
-// right before the scan's update (the thesis's iteration: odometry + scan). A twist is held
-// from its record to the next motion record. Host code; single-threaded use.
+// The loop itself (motion policy, one step per scan, counters) is the runtime's; by default the
+// historical policy: wheel increments summed between scans and applied as one motion step right
+// before the scan's update. Host code (allocates while recording); single-threaded use.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include "estimator/reflector_extraction.hpp"
 #include "eval/score.hpp"
 #include "hal/scan_frame.hpp"
+#include "runtime/runtime.hpp"
 
 namespace poleslam::pipeline {
 
@@ -42,10 +44,10 @@ struct ExtractionCounters {
   void add(const estimator::ReflectorStats& s);
 };
 
-class SlamRunner {
+class SlamRunner : private runtime::Sink {
  public:
   /// `filter` must be initialised; it is borrowed for the runner's lifetime.
-  explicit SlamRunner(estimator::Filter* filter);
+  explicit SlamRunner(estimator::Filter* filter, const runtime::RuntimeConfig& config = {});
 
   void on_odom(uint64_t stamp_us, double left_rad, double right_rad);
   void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
@@ -62,31 +64,22 @@ class SlamRunner {
 
   const std::vector<eval::TimedPose>& estimates() const { return estimates_; }
   const std::vector<eval::TimedPose>& truths() const { return truths_; }
-  const RunnerCounters& counters() const { return counters_; }
+  const RunnerCounters& counters() const;
   const ExtractionCounters& extraction() const { return extraction_; }
+  const runtime::RuntimeStats& runtime_stats() const { return runtime_.stats(); }
 
  private:
-  void flush_motion(uint64_t until_us);
+  void on_published(const runtime::Published& p) override;
 
-  estimator::Filter* filter_;
-  double pending_left_ = 0.0;
-  double pending_right_ = 0.0;
-  bool pending_odom_ = false;
-  uint64_t pending_odom_stamp_ = 0;
-  bool have_twist_ = false;
-  uint64_t twist_stamp_ = 0;
-  double twist_v_ = 0.0;
-  double twist_w_ = 0.0;
+  runtime::Runtime runtime_;
   std::vector<eval::TimedPose> estimates_;
   std::vector<eval::TimedPose> truths_;
-  RunnerCounters counters_;
+  mutable RunnerCounters counters_;
   ExtractionCounters extraction_;
 };
 
-/// Borrowed RawScanView of a driver's or the simulator's ScanFrame. `reflective` and `valid`
-/// are scratch arrays of ScanFrame::kMaxBeams owned by the caller.
-estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
-                               uint8_t* valid);
+/// The runtime's (runtime/runtime.hpp).
+using runtime::view_of;
 
 /// Sets one filter setting by its name (docs/config.md, the table in estimator/config_table.hpp).
 /// @return true with *known = true if the name is a setting and the value valid; false with

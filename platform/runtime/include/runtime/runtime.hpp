@@ -1,0 +1,132 @@
+// platform/runtime/runtime.hpp: the one estimation loop of every entry point (sim, replay,
+// modbus-serve, the daemon): motion between scans, one filter step per scan, an odometry-only
+// step when scans stop (the thesis's withoutMeasurements), and publishing.
+//
+// Inputs arrive as calls (the caller owns devices, logs or the simulator): wheel increments,
+// twists, scans (extracted observations, or raw beams that go through reflector extraction here),
+// and ticks of the caller's clock. Outputs go to a Sink after every scan step and every
+// odometry-only step. Scoring, recording and simulation stay outside and plug in as sinks.
+//
+// Motion policy (RuntimeConfig::motion), to be chosen by measurement:
+//   kPerScan  - wheel increments are summed and predicted once, right before the scan's update
+//               (the thesis's iteration: odometry + scan; the historical behaviour);
+//   kPerInput - every wheel increment is predicted when it arrives.
+// A twist is held from its record to the next motion record or scan (it needs a dt), both ways.
+//
+// Memory: fixed after construction (no allocation in any call). Threading: one thread drives a
+// Runtime; the filter is borrowed and must outlive it. Bad inputs are refused by the filter and
+// counted here (RuntimeStats); nothing is dropped silently.
+#pragma once
+
+#include <cstdint>
+
+#include "estimator/filter.hpp"
+#include "estimator/reflector_extraction.hpp"
+#include "hal/scan_frame.hpp"
+
+namespace poleslam::runtime {
+
+enum class MotionPolicy : uint8_t { kPerScan = 0, kPerInput = 1 };
+
+/// "per_scan" / "per_input". @return false for anything else.
+bool parse_motion_policy(const char* text, MotionPolicy* out);
+const char* to_string(MotionPolicy p);
+
+struct RuntimeConfig {
+  MotionPolicy motion = MotionPolicy::kPerScan;
+  /// No scan for this long while motion is pending: an odometry-only step publishes it (0: never;
+  /// a log replay usually wants 0, a robot two or three scan periods).
+  uint32_t odometry_only_after_us = 0;
+  /// Raw scans (on_raw_scan) go through reflector extraction with this configuration.
+  estimator::ReflectorConfig extraction;
+};
+
+/// Counters of one Runtime (all monotonic).
+struct RuntimeStats {
+  uint64_t wheel_inputs = 0;
+  uint64_t twist_inputs = 0;
+  uint64_t motion_steps = 0;          ///< predict() calls the filter took
+  uint64_t scans = 0;                 ///< scan steps (update() calls)
+  uint64_t empty_scans = 0;           ///< scans that saw no pole
+  uint64_t odometry_only_steps = 0;   ///< motion published without a scan
+  uint64_t rejected_motion = 0;       ///< predict() refused (NaN, dt <= 0, ...)
+  uint64_t rejected_scans = 0;        ///< update() refused
+  uint64_t overfull_scans = 0;        ///< scans with more poles than kMaxObservations
+  uint64_t dropped_observations = 0;  ///< the poles those scans lost
+  uint64_t raw_scans = 0;             ///< raw scans extracted
+  uint64_t rejected_raw_scans = 0;    ///< raw scans extraction refused (malformed beams)
+  /// Reflector extraction's counters summed over the raw scans.
+  uint64_t clusters = 0, extracted = 0, rejected_width = 0, rejected_narrow = 0, rejected_edge = 0,
+           rejected_range = 0, invalid_beams = 0;
+};
+
+enum class StepKind : uint8_t { kScan = 0, kOdometryOnly = 1 };
+
+/// What a sink receives after a step. `estimate` is the filter's (valid until the next call).
+struct Published {
+  StepKind kind = StepKind::kScan;
+  uint64_t stamp_us = 0;  ///< the scan's stamp, or the motion's for an odometry-only step
+  bool filter_ok = true;  ///< the step's filter call succeeded
+  const estimator::Estimate* estimate = nullptr;
+};
+
+class Sink {
+ public:
+  virtual ~Sink() = default;
+  virtual void on_published(const Published& p) = 0;
+};
+
+class Runtime {
+ public:
+  /// `filter` must be initialised. `sink` may be null (nothing published).
+  Runtime(estimator::Filter* filter, const RuntimeConfig& config, Sink* sink = nullptr);
+
+  void on_wheels(uint64_t stamp_us, double left_rad, double right_rad);
+  void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
+  /// Pending motion, then the scan's update, then the sink. `dropped_observations`: poles the
+  /// scan lost upstream for capacity (counted).
+  void on_scan(const estimator::Scan& scan, int32_t dropped_observations = 0);
+  /// Reflector extraction (the scanner frame is kept: the filter applies the mount), then on_scan.
+  void on_raw_scan(const hal::ScanFrame& frame, uint64_t stamp_us);
+  /// The caller's clock: an odometry-only step when scans stopped (odometry_only_after_us).
+  void on_tick(uint64_t now_us);
+  /// Applies motion still pending at the end of the input (no publication).
+  void finish();
+
+  const RuntimeStats& stats() const { return stats_; }
+  const RuntimeConfig& config() const { return config_; }
+  estimator::Filter& filter() { return *filter_; }
+  void set_sink(Sink* sink) { sink_ = sink; }
+
+ private:
+  void flush_motion(uint64_t until_us);
+  void predict_wheels(uint64_t stamp_us, double left_rad, double right_rad);
+  void publish(StepKind kind, uint64_t stamp_us, bool ok);
+
+  estimator::Filter* filter_;
+  RuntimeConfig config_;
+  Sink* sink_;
+  RuntimeStats stats_;
+  double pending_left_ = 0.0;
+  double pending_right_ = 0.0;
+  bool pending_odom_ = false;
+  uint64_t pending_odom_stamp_ = 0;
+  bool have_twist_ = false;
+  uint64_t twist_stamp_ = 0;
+  double twist_v_ = 0.0;
+  double twist_w_ = 0.0;
+  bool motion_since_publish_ = false;  ///< predicted motion no sink has seen yet
+  uint64_t last_motion_us_ = 0;
+  uint64_t last_publish_us_ = 0;
+  bool have_published_ = false;
+  estimator::Scan scan_{};
+  uint8_t reflective_[hal::ScanFrame::kMaxBeams] = {};
+  uint8_t valid_[hal::ScanFrame::kMaxBeams] = {};
+};
+
+/// Borrowed RawScanView of a driver's or the simulator's ScanFrame. `reflective` and `valid`
+/// are scratch arrays of ScanFrame::kMaxBeams owned by the caller.
+estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
+                               uint8_t* valid);
+
+}  // namespace poleslam::runtime

@@ -1,0 +1,170 @@
+#include "runtime/runtime.hpp"
+
+#include <cstring>
+
+namespace poleslam::runtime {
+
+namespace est = poleslam::estimator;
+
+bool parse_motion_policy(const char* text, MotionPolicy* out) {
+  if (text == nullptr) return false;
+  if (std::strcmp(text, "per_scan") == 0) {
+    *out = MotionPolicy::kPerScan;
+    return true;
+  }
+  if (std::strcmp(text, "per_input") == 0) {
+    *out = MotionPolicy::kPerInput;
+    return true;
+  }
+  return false;
+}
+
+const char* to_string(MotionPolicy p) {
+  return p == MotionPolicy::kPerInput ? "per_input" : "per_scan";
+}
+
+Runtime::Runtime(est::Filter* filter, const RuntimeConfig& config, Sink* sink)
+    : filter_(filter), config_(config), sink_(sink) {}
+
+void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
+  est::WheelInput in;
+  in.stamp_us = stamp_us;
+  in.left_rad = static_cast<float>(left_rad);
+  in.right_rad = static_cast<float>(right_rad);
+  if (filter_->predict(in) == est::Status::kOk) {
+    ++stats_.motion_steps;
+    motion_since_publish_ = true;
+  } else {
+    ++stats_.rejected_motion;
+  }
+}
+
+void Runtime::on_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
+  ++stats_.wheel_inputs;
+  last_motion_us_ = stamp_us;
+  if (config_.motion == MotionPolicy::kPerInput) {
+    predict_wheels(stamp_us, left_rad, right_rad);
+    return;
+  }
+  pending_left_ += left_rad;
+  pending_right_ += right_rad;
+  pending_odom_ = true;
+  pending_odom_stamp_ = stamp_us;
+}
+
+void Runtime::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
+  ++stats_.twist_inputs;
+  flush_motion(stamp_us);
+  last_motion_us_ = stamp_us;
+  have_twist_ = true;
+  twist_stamp_ = stamp_us;
+  twist_v_ = v_mps;
+  twist_w_ = omega_radps;
+}
+
+void Runtime::flush_motion(uint64_t until_us) {
+  if (pending_odom_) {
+    predict_wheels(pending_odom_stamp_, pending_left_, pending_right_);
+    pending_left_ = pending_right_ = 0.0;
+    pending_odom_ = false;
+  }
+  if (have_twist_ && until_us > twist_stamp_) {
+    est::TwistInput in;
+    in.stamp_us = until_us;
+    in.v_mps = static_cast<float>(twist_v_);
+    in.omega_radps = static_cast<float>(twist_w_);
+    in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
+    if (filter_->predict(in) == est::Status::kOk) {
+      ++stats_.motion_steps;
+      motion_since_publish_ = true;
+    } else {
+      ++stats_.rejected_motion;
+    }
+    twist_stamp_ = until_us;
+  }
+}
+
+void Runtime::publish(StepKind kind, uint64_t stamp_us, bool ok) {
+  motion_since_publish_ = false;
+  last_publish_us_ = stamp_us;
+  have_published_ = true;
+  if (sink_ == nullptr) return;
+  Published p;
+  p.kind = kind;
+  p.stamp_us = stamp_us;
+  p.filter_ok = ok;
+  p.estimate = &filter_->estimate();
+  sink_->on_published(p);
+}
+
+void Runtime::on_scan(const est::Scan& scan, int32_t dropped_observations) {
+  if (dropped_observations > 0) {
+    ++stats_.overfull_scans;
+    stats_.dropped_observations += static_cast<uint64_t>(dropped_observations);
+  }
+  flush_motion(scan.stamp_us);
+  const bool ok = filter_->update(scan) == est::Status::kOk;
+  ++stats_.scans;
+  if (scan.count == 0) ++stats_.empty_scans;
+  if (!ok) ++stats_.rejected_scans;
+  publish(StepKind::kScan, scan.stamp_us, ok);
+}
+
+void Runtime::on_raw_scan(const hal::ScanFrame& frame, uint64_t stamp_us) {
+  ++stats_.raw_scans;
+  const est::RawScanView view = view_of(frame, stamp_us, reflective_, valid_);
+  est::ReflectorStats rs;
+  const est::Status s = est::extract_reflectors(view, config_.extraction, &scan_, &rs);
+  stats_.clusters += static_cast<uint64_t>(rs.clusters);
+  stats_.extracted += static_cast<uint64_t>(rs.accepted);
+  stats_.rejected_width += static_cast<uint64_t>(rs.rejected_width);
+  stats_.rejected_narrow += static_cast<uint64_t>(rs.rejected_narrow);
+  stats_.rejected_edge += static_cast<uint64_t>(rs.rejected_edge);
+  stats_.rejected_range += static_cast<uint64_t>(rs.rejected_range);
+  stats_.invalid_beams += static_cast<uint64_t>(rs.invalid_beams);
+  if (s != est::Status::kOk && s != est::Status::kCapacity) {
+    // A malformed frame is not evidence of anything: no update, and the motion stays pending.
+    ++stats_.rejected_raw_scans;
+    return;
+  }
+  scan_.stamp_us = stamp_us;
+  on_scan(scan_, rs.dropped_capacity);
+}
+
+void Runtime::on_tick(uint64_t now_us) {
+  if (config_.odometry_only_after_us == 0) return;
+  const bool motion =
+      pending_odom_ || motion_since_publish_ || (have_twist_ && now_us > twist_stamp_);
+  if (!motion) return;
+  const uint64_t since = have_published_ ? last_publish_us_ : 0;
+  if (now_us < since + config_.odometry_only_after_us) return;
+  // The thesis's withoutMeasurements: the motion so far becomes a published estimate.
+  flush_motion(have_twist_ ? now_us : last_motion_us_);
+  ++stats_.odometry_only_steps;
+  publish(StepKind::kOdometryOnly, now_us, true);
+}
+
+void Runtime::finish() {
+  flush_motion(have_twist_ ? twist_stamp_ : 0);
+}
+
+est::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,
+                         uint8_t* valid) {
+  est::RawScanView v;
+  const uint32_t n =
+      frame.beam_count <= hal::ScanFrame::kMaxBeams ? frame.beam_count : hal::ScanFrame::kMaxBeams;
+  for (uint32_t i = 0; i < n; ++i) {
+    valid[i] = (frame.flags[i] & hal::kBeamValid) != 0;
+    reflective[i] = valid[i] && (frame.flags[i] & hal::kBeamReflective) != 0;
+  }
+  v.beam_count = static_cast<int32_t>(n);
+  v.start_angle_rad = frame.start_angle_rad;
+  v.step_rad = frame.step_rad;
+  v.range_m = frame.range_m;
+  v.reflective = reflective;
+  v.valid = valid;
+  v.stamp_us = stamp_us;
+  return v;
+}
+
+}  // namespace poleslam::runtime

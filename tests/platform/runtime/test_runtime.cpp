@@ -1,0 +1,229 @@
+// runtime::Runtime: both motion policies, the odometry-only step, twist hold, raw scans through
+// extraction, every refusal counted; checked on a filter that records its calls.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "estimator/filter.hpp"
+#include "runtime/runtime.hpp"
+
+using namespace poleslam;
+using runtime::MotionPolicy;
+using runtime::Runtime;
+using runtime::RuntimeConfig;
+
+namespace {
+
+// Records every call; refuses a NaN motion or a scan whose first range is negative.
+class RecordingFilter final : public estimator::Filter {
+ public:
+  struct Call {
+    char kind;  // 'w' wheels, 't' twist, 'u' update
+    uint64_t stamp_us;
+    double a, b, c;
+  };
+  estimator::Status init(const estimator::FilterConfig& c) override {
+    config_ = c;
+    return estimator::Status::kOk;
+  }
+  estimator::Status reset(const estimator::Pose2&) override { return estimator::Status::kOk; }
+  estimator::Status predict(const estimator::WheelInput& in) override {
+    calls.push_back({'w', in.stamp_us, in.left_rad, in.right_rad, 0.0});
+    if (std::isnan(in.left_rad)) return estimator::Status::kInvalidArgument;
+    est_.stamp_us = in.stamp_us;
+    return estimator::Status::kOk;
+  }
+  estimator::Status predict(const estimator::TwistInput& in) override {
+    calls.push_back({'t', in.stamp_us, in.v_mps, in.omega_radps, in.dt_s});
+    est_.stamp_us = in.stamp_us;
+    return estimator::Status::kOk;
+  }
+  estimator::Status update(const estimator::Scan& s) override {
+    calls.push_back({'u', s.stamp_us, static_cast<double>(s.count),
+                     s.count > 0 ? s.obs[0].range_m : 0.0,
+                     s.count > 0 ? s.obs[0].bearing_rad : 0.0});
+    if (s.count > 0 && s.obs[0].range_m < 0.0f) return estimator::Status::kInvalidArgument;
+    est_.stamp_us = s.stamp_us;
+    return estimator::Status::kOk;
+  }
+  const estimator::Estimate& estimate() const override { return est_; }
+  const estimator::FilterStats& stats() const override { return stats_; }
+  const estimator::SiteMap& site_map() const override { return site_; }
+  const estimator::FilterConfig& config() const override { return config_; }
+  const char* backend_name() const override { return "recording"; }
+
+  std::vector<Call> calls;
+
+ private:
+  estimator::Estimate est_;
+  estimator::FilterStats stats_;
+  estimator::SiteMap site_;
+  estimator::FilterConfig config_;
+};
+
+struct Recorder final : runtime::Sink {
+  void on_published(const runtime::Published& p) override {
+    kinds.push_back(p.kind == runtime::StepKind::kScan ? 's' : 'o');
+    stamps.push_back(p.stamp_us);
+    ok.push_back(p.filter_ok);
+    REQUIRE(p.estimate != nullptr);
+  }
+  std::string kinds;
+  std::vector<uint64_t> stamps;
+  std::vector<bool> ok;
+};
+
+estimator::Scan scan_at(uint64_t t, int poles) {
+  estimator::Scan s;
+  s.stamp_us = t;
+  s.count = poles;
+  for (int i = 0; i < poles; ++i) s.obs[i] = {2.0f + i, 0.1f * i, -1};
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("per-scan policy: the wheel increments between scans become one motion step") {
+  RecordingFilter f;
+  Recorder rec;
+  Runtime rt(&f, RuntimeConfig{}, &rec);
+  rt.on_wheels(20000, 0.1, 0.2);
+  rt.on_wheels(40000, 0.1, 0.2);
+  rt.on_wheels(60000, 0.1, 0.2);
+  CHECK(f.calls.empty());  // nothing until the scan
+  rt.on_scan(scan_at(60000, 2));
+  REQUIRE(f.calls.size() == 2);
+  CHECK(f.calls[0].kind == 'w');
+  CHECK(f.calls[0].stamp_us == 60000);
+  CHECK(f.calls[0].a == doctest::Approx(0.3));
+  CHECK(f.calls[0].b == doctest::Approx(0.6));
+  CHECK(f.calls[1].kind == 'u');
+  CHECK(f.calls[1].a == 2.0);
+  CHECK(rec.kinds == "s");
+  CHECK(rt.stats().wheel_inputs == 3);
+  CHECK(rt.stats().motion_steps == 1);
+  CHECK(rt.stats().scans == 1);
+}
+
+TEST_CASE("per-input policy: every wheel increment is its own motion step") {
+  RecordingFilter f;
+  RuntimeConfig cfg;
+  cfg.motion = MotionPolicy::kPerInput;
+  Runtime rt(&f, cfg);
+  rt.on_wheels(20000, 0.1, 0.2);
+  rt.on_wheels(40000, 0.3, 0.4);
+  rt.on_scan(scan_at(40000, 0));
+  REQUIRE(f.calls.size() == 3);
+  CHECK(f.calls[0].kind == 'w');
+  CHECK(f.calls[0].stamp_us == 20000);
+  CHECK(f.calls[1].a == doctest::Approx(0.3));
+  CHECK(f.calls[2].kind == 'u');
+  CHECK(rt.stats().motion_steps == 2);
+  CHECK(rt.stats().empty_scans == 1);  // a scan that saw nothing is still a step
+  MotionPolicy p;
+  CHECK(runtime::parse_motion_policy("per_input", &p));
+  CHECK(p == MotionPolicy::kPerInput);
+  CHECK_FALSE(runtime::parse_motion_policy("sometimes", &p));
+}
+
+TEST_CASE(
+    "scans stop: an odometry-only step publishes the motion (the thesis's withoutMeasurements)") {
+  RecordingFilter f;
+  Recorder rec;
+  RuntimeConfig cfg;
+  cfg.odometry_only_after_us = 250000;
+  Runtime rt(&f, cfg, &rec);
+  rt.on_wheels(20000, 0.1, 0.1);
+  rt.on_scan(scan_at(100000, 1));
+  rt.on_wheels(120000, 0.2, 0.2);
+  rt.on_tick(300000);  // 200 ms since the scan: not yet
+  CHECK(rec.kinds == "s");
+  rt.on_tick(360000);  // 260 ms: the motion is published without a scan
+  CHECK(rec.kinds == "so");
+  CHECK(rec.stamps.back() == 360000);
+  CHECK(f.calls.back().kind == 'w');
+  CHECK(f.calls.back().a == doctest::Approx(0.2));
+  rt.on_tick(700000);  // no new motion: nothing to publish
+  CHECK(rec.kinds == "so");
+  rt.on_wheels(720000, 0.1, 0.1);
+  rt.on_tick(800000);  // only 440 ms since the last publication... but 250 ms have passed
+  CHECK(rec.kinds == "soo");
+  rt.on_scan(scan_at(900000, 1));
+  CHECK(rec.kinds == "soos");
+  CHECK(rt.stats().odometry_only_steps == 2);
+
+  RuntimeConfig off;  // 0: never (log replays)
+  Runtime quiet(&f, off, &rec);
+  quiet.on_wheels(1000000, 0.1, 0.1);
+  quiet.on_tick(9000000);
+  CHECK(rec.kinds == "soos");
+}
+
+TEST_CASE("a twist is held until the next motion record or scan") {
+  RecordingFilter f;
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_twist(1000000, 0.5, 0.1);
+  rt.on_twist(1050000, 0.4, 0.0);   // applies the first for 50 ms
+  rt.on_scan(scan_at(1100000, 0));  // applies the second for 50 ms, then the update
+  REQUIRE(f.calls.size() == 3);
+  CHECK(f.calls[0].kind == 't');
+  CHECK(f.calls[0].a == doctest::Approx(0.5));
+  CHECK(f.calls[0].c == doctest::Approx(0.05));
+  CHECK(f.calls[1].a == doctest::Approx(0.4));
+  CHECK(f.calls[1].stamp_us == 1100000);
+  CHECK(rt.stats().twist_inputs == 2);
+}
+
+TEST_CASE("refused inputs are counted and still published as failed steps") {
+  RecordingFilter f;
+  Recorder rec;
+  Runtime rt(&f, RuntimeConfig{}, &rec);
+  rt.on_wheels(20000, NAN, 0.0);
+  estimator::Scan bad = scan_at(40000, 1);
+  bad.obs[0].range_m = -1.0f;
+  rt.on_scan(bad, 3);
+  CHECK(rt.stats().rejected_motion == 1);
+  CHECK(rt.stats().rejected_scans == 1);
+  CHECK(rt.stats().overfull_scans == 1);
+  CHECK(rt.stats().dropped_observations == 3);
+  REQUIRE(rec.ok.size() == 1);
+  CHECK_FALSE(rec.ok[0]);
+}
+
+TEST_CASE(
+    "raw beams go through reflector extraction in the scanner frame; a bad frame is no scan") {
+  RecordingFilter f;
+  RuntimeConfig cfg;
+  Runtime rt(&f, cfg);
+  hal::ScanFrame frame{};
+  frame.beam_count = 181;
+  frame.start_angle_rad = -1.5707963f;
+  frame.step_rad = 0.0174532925f;  // 1 deg
+  for (int i = 0; i < frame.beam_count; ++i) {
+    frame.range_m[i] = 6.0f;
+    frame.flags[i] = hal::kBeamValid;
+  }
+  // A 5 cm pole 2 m straight ahead lights the middle beam.
+  frame.range_m[90] = 1.975f;
+  frame.flags[90] = hal::kBeamValid | hal::kBeamReflective;
+  rt.on_wheels(10000, 0.1, 0.1);
+  rt.on_raw_scan(frame, 20000);
+  REQUIRE(f.calls.size() == 2);
+  CHECK(f.calls[1].kind == 'u');
+  CHECK(f.calls[1].a == 1.0);
+  CHECK(f.calls[1].b == doctest::Approx(2.0).epsilon(0.01));  // range from the scanner
+  CHECK(std::fabs(f.calls[1].c) < 0.01);
+  CHECK(rt.stats().raw_scans == 1);
+  CHECK(rt.stats().extracted == 1);
+
+  frame.step_rad = 0.0f;  // malformed
+  rt.on_wheels(30000, 0.1, 0.1);
+  rt.on_raw_scan(frame, 40000);
+  CHECK(rt.stats().rejected_raw_scans == 1);
+  CHECK(f.calls.size() == 2);  // no update, and the motion is still pending
+  rt.finish();
+  CHECK(f.calls.size() == 3);
+  CHECK(f.calls.back().kind == 'w');
+}
