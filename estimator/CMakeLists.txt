@@ -33,6 +33,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
     poleslam_random123)
   target_compile_options(poleslam_estimator_avx2 PRIVATE -mavx2
     $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
+  # Position independent like the rest of the estimator (poleslam_install_room): its objects end
+  # up in the C ABI's shared libraries.
+  set_target_properties(poleslam_estimator_avx2 PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_sources(poleslam_estimator PRIVATE $<TARGET_OBJECTS:poleslam_estimator_avx2>)
   target_compile_definitions(poleslam_estimator PRIVATE POLESLAM_HAVE_AVX2_KERNELS=1)
 endif()

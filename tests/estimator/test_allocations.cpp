@@ -37,10 +37,5 @@ TEST_CASE("no allocation in 1,000 steps after init (both modes, 1 and 2 threads)
 }
 
 TEST_CASE("the counter itself works (so the zero above means something)") {
-  g_allocations = 0;
-  g_counting = true;
-  int* p = new int(3);
-  g_counting = false;
-  delete p;
-  CHECK(g_allocations.load() >= 1);
+  CHECK(counting_allocator_sees_new());
 }

@@ -66,3 +66,14 @@ extern "C" void* realloc(void* p, std::size_t n) {
   return __libc_realloc(p, n);
 }
 #endif
+
+/// The counter's own check (so a zero in an allocation test means something): one `new` while
+/// counting must be seen. @return true when it is.
+inline bool counting_allocator_sees_new() {
+  g_allocations = 0;
+  g_counting = true;
+  int* p = new int(3);
+  g_counting = false;
+  delete p;
+  return g_allocations.load() >= 1;
+}

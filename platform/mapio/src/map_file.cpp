@@ -91,6 +91,20 @@ void unique_ids(std::vector<MapPole>* poles) {
   }
 }
 
+/// A pole of the filter's map (estimator::MapLandmark or SiteLandmark: the same fields).
+template <typename Landmark>
+MapPole pole_of(const Landmark& l) {
+  MapPole p;
+  p.id = l.id;
+  p.x_m = l.x_m;
+  p.y_m = l.y_m;
+  p.cov_xx_m2 = l.cov_xx;
+  p.cov_xy_m2 = l.cov_xy;
+  p.cov_yy_m2 = l.cov_yy;
+  p.seen_count = l.seen_count;
+  return p;
+}
+
 }  // namespace
 
 uint32_t map_crc32(const char* data, size_t len) {
@@ -118,18 +132,7 @@ PoleMap map_from_estimate(const estimator::Estimate& e, const char* source, cons
                     : e.landmark_count > estimator::kMaxLandmarks ? estimator::kMaxLandmarks
                                                                   : e.landmark_count;
   m.poles.reserve(static_cast<size_t>(n));
-  for (int32_t i = 0; i < n; ++i) {
-    const estimator::MapLandmark& l = e.map[i];
-    MapPole p;
-    p.id = l.id;
-    p.x_m = l.x_m;
-    p.y_m = l.y_m;
-    p.cov_xx_m2 = l.cov_xx;
-    p.cov_xy_m2 = l.cov_xy;
-    p.cov_yy_m2 = l.cov_yy;
-    p.seen_count = l.seen_count;
-    m.poles.push_back(p);
-  }
+  for (int32_t i = 0; i < n; ++i) m.poles.push_back(pole_of(e.map[i]));
   unique_ids(&m.poles);
   return m;
 }
@@ -142,18 +145,7 @@ PoleMap map_from_filter(const estimator::Filter& filter, const char* source) {
   if (site.count() == 0) return m;
   m.poles.clear();
   m.poles.reserve(static_cast<size_t>(site.count()));
-  for (int32_t i = 0; i < site.count(); ++i) {
-    const estimator::SiteLandmark& l = site.at(i);
-    MapPole p;
-    p.id = l.id;
-    p.x_m = l.x_m;
-    p.y_m = l.y_m;
-    p.cov_xx_m2 = l.cov_xx;
-    p.cov_xy_m2 = l.cov_xy;
-    p.cov_yy_m2 = l.cov_yy;
-    p.seen_count = l.seen_count;
-    m.poles.push_back(p);
-  }
+  for (int32_t i = 0; i < site.count(); ++i) m.poles.push_back(pole_of(site.at(i)));
   unique_ids(&m.poles);
   return m;
 }
