@@ -12,6 +12,7 @@
 #include "estimator/particle_steps.hpp"
 #include "estimator/step_setup.hpp"
 #include "fakes/synthetic_world.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::estimator;
 
@@ -25,7 +26,7 @@ void frame_error(const double* ref, const double* p, double* e) {
   const double s = std::sin(ref[2]);
   e[0] = c * dx + s * dy;
   e[1] = -s * dx + c * dy;
-  e[2] = std::remainder(p[2] - ref[2], 2.0 * M_PI);
+  e[2] = std::remainder(p[2] - ref[2], 2.0 * poleslam::units::kPi);
 }
 
 void integrate_arc(double* pose, double ds, double dth) {
@@ -106,7 +107,7 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
     const double dx = lm[j][0] - truth[0];
     const double dy = lm[j][1] - truth[1];
     z[j][0] = std::hypot(dx, dy);
-    z[j][1] = std::remainder(std::atan2(dy, dx) - truth[2], 2.0 * M_PI);
+    z[j][1] = std::remainder(std::atan2(dy, dx) - truth[2], 2.0 * poleslam::units::kPi);
   }
   // WHEN the proposal is built from the pairs evaluated at the prior mean
   const float c = static_cast<float>(std::cos(mu0[2]));
@@ -154,7 +155,7 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
         double prior_q = 0.0;
         for (int i = 0; i < 3; ++i)
           for (int j = 0; j < 3; ++j) prior_q += e[i] * qi[i][j] * e[j];
-        double ll = -0.5 * prior_q - 1.5 * std::log(2 * M_PI) - 0.5 * std::log(d);
+        double ll = -0.5 * prior_q - 1.5 * std::log(2 * poleslam::units::kPi) - 0.5 * std::log(d);
         const double x = mu0[0] + e[0], y = mu0[1] + e[1], th = mu0[2] + e[2];
         for (int j = 0; j < 2; ++j) {
           const double dx = lm[j][0] - x, dy = lm[j][1] - y;
@@ -162,8 +163,9 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
           // S = H P H^T + R with P = lm_var I: H H^T = diag(1, 1 / r^2)
           const double s_rr = lm_var + sr2, s_bb = lm_var / r2 + sb2;
           const double nr = z[j][0] - r;
-          const double nb = std::remainder(z[j][1] - (std::atan2(dy, dx) - th), 2.0 * M_PI);
-          ll += -0.5 * (nr * nr / s_rr + nb * nb / s_bb) - std::log(2 * M_PI) -
+          const double nb =
+              std::remainder(z[j][1] - (std::atan2(dy, dx) - th), 2.0 * poleslam::units::kPi);
+          ll += -0.5 * (nr * nr / s_rr + nb * nb / s_bb) - std::log(2 * poleslam::units::kPi) -
                 0.5 * std::log(s_rr * s_bb);
         }
         const double w = std::exp(ll) * cell;

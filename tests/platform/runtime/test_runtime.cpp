@@ -8,6 +8,7 @@
 
 #include "estimator/filter.hpp"
 #include "runtime/runtime.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam;
 using runtime::MotionPolicy;
@@ -199,8 +200,8 @@ TEST_CASE(
   Runtime rt(&f, cfg);
   hal::ScanFrame frame{};
   frame.beam_count = 181;
-  frame.start_angle_rad = -1.5707963f;
-  frame.step_rad = 0.0174532925f;  // 1 deg
+  frame.start_angle_rad = -units::kHalfPiF;
+  frame.step_rad = units::kDegToRadF;  // 1 deg
   for (int i = 0; i < frame.beam_count; ++i) {
     frame.range_m[i] = 6.0f;
     frame.flags[i] = hal::kBeamValid;

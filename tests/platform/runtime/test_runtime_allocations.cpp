@@ -6,6 +6,7 @@
 #include "fakes/counting_allocator.hpp"
 #include "fakes/synthetic_world.hpp"
 #include "runtime/runtime.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam;
 
@@ -21,8 +22,8 @@ TEST_CASE("no allocation in 2,000 runtime steps") {
   const auto data = w.generate(1000, 11);  // before counting
   hal::ScanFrame frame{};                  // a raw scan with no pole
   frame.beam_count = 361;
-  frame.start_angle_rad = -1.5707963f;
-  frame.step_rad = 0.00872664626f;
+  frame.start_angle_rad = -units::kHalfPiF;
+  frame.step_rad = 0.5f * units::kDegToRadF;
   for (int i = 0; i < frame.beam_count; ++i) {
     frame.range_m[i] = 5.0f;
     frame.flags[i] = hal::kBeamValid;
