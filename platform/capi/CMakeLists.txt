@@ -26,7 +26,12 @@ foreach(_lib poleslam poleslam_thesis)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_options(${_t} PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/${_lib}.map
-    -Wl,-Bsymbolic -Wl,--no-undefined -Wl,--as-needed)
+    -Wl,-Bsymbolic -Wl,--as-needed)
+  # Every symbol resolved at link time; not with clang's sanitizers, whose runtime a shared
+  # object leaves to the executable (the fuzz preset).
+  if(NOT (POLESLAM_FUZZ OR (POLESLAM_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")))
+    target_link_options(${_t} PRIVATE -Wl,--no-undefined)
+  endif()
   set_target_properties(${_t} PROPERTIES EXPORT_NAME ${_lib})
   install(TARGETS ${_t} EXPORT PoleSLAMTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endforeach()
