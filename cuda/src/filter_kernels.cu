@@ -702,6 +702,17 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 
 }  // namespace
 
+cudaError_t prepare_kernels() {
+  // The staged update keeps kStagedThreads particles in shared memory: more than the 48 KiB a
+  // block may use without opting in (820-byte particles since the landmarks carry a uid).
+  const int bytes = static_cast<int>(sizeof(Particle) * kStagedThreads);
+  cudaError_t err = cudaFuncSetAttribute(k_update<Mode::kThesis, true>,
+                                         cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  if (err != cudaSuccess) return err;
+  return cudaFuncSetAttribute(k_update<Mode::kFastSlam1, true>,
+                              cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+}
+
 cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool predict, bool update,
                          const StepIn* host_in, StepOut* host_out, cudaStream_t stream,
                          const cudaEvent_t* marks) {

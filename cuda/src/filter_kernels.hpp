@@ -26,9 +26,9 @@ namespace poleslam::cuda_backend {
 /// Threads per block of the per-particle kernels (and so particles per block partial and per
 /// block of the scans).
 constexpr int32_t kThreads = 256;
-/// Threads per block of the staged update kernel (its particles in shared memory:
-/// 64 x 740 B = 46 KiB, under the 48 KiB a block gets without opting in), and the smallest block
-/// of any update variant (sizes the update's block partials).
+/// Threads per block of the staged update kernel (its particles in shared memory: 64 x 820 B =
+/// 52 KiB, above the 48 KiB a block gets without opting in: prepare_kernels()), and the smallest
+/// block of any update variant (sizes the update's block partials).
 constexpr int32_t kStagedThreads = 64;
 
 /// Weighted moments of the particle cloud about a reference pose (x_ref, y_ref, theta_ref).
@@ -149,6 +149,9 @@ struct StepStatic {
 /// device-to-host copy of StepOut into `host_out` (pinned). Plain launches (init and reset only).
 cudaError_t enqueue_init(const DeviceBuffers& b, const estimator::Pose2& start, float sigma_xy,
                          float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream);
+
+/// Kernel attributes set once before any launch (the staged update kernel's shared memory).
+cudaError_t prepare_kernels();
 
 /// One step, on `stream` (the host captures it into a CUDA graph once and replays it): copy of
 /// *host_in to the device, the pending motions (`predict`: keys {seed, motion step, i, kMotion};

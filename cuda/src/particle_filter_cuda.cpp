@@ -172,6 +172,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
                           : static_cast<double>(config.fastslam.resample_neff_ratio);
   st.confirm_seen = config.fastslam.confirm_seen;
   st.seed = config.seed;
+  PS_CUDA_CHECK(prepare_kernels());
   PS_CUDA_CHECK(cudaStreamCreateWithFlags(&dev_->stream, cudaStreamNonBlocking));
   for (cudaEvent_t& e : dev_->ev) PS_CUDA_CHECK(cudaEventCreate(&e));
 
