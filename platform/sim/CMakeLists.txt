@@ -7,9 +7,10 @@ file(READ ${_yaml} POLESLAM_LAB_HALL_YAML)
 set(_gen ${CMAKE_CURRENT_BINARY_DIR}/generated/sim/worlds_embedded.hpp)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/worlds_embedded.hpp.in ${_gen} @ONLY)
 
-add_library(poleslam_sim STATIC src/simulator.cpp src/world_yaml.cpp)
+add_library(poleslam_sim STATIC src/simulator.cpp src/world_yaml.cpp src/yaml_fields.cpp
+  src/feature_simulator.cpp)
 target_include_directories(poleslam_sim
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(poleslam_sim PUBLIC poleslam_hal PRIVATE yaml-cpp poleslam_random123
+target_link_libraries(poleslam_sim PUBLIC poleslam_hal yaml-cpp PRIVATE poleslam_random123
   poleslam_warnings)

@@ -15,6 +15,13 @@ enum Stream : uint32_t {
   kStreamRange = 2,
   kStreamFalseReflective = 3,
   kStreamDropout = 4,
+  // The feature simulator (feature_simulator.cpp): its own streams, so that one seed does not
+  // give it the beam simulator's slip draws.
+  kStreamFeatureSlip = 16,
+  kStreamFeatureMiss = 17,
+  kStreamFeatureRange = 18,
+  kStreamFeatureBearing = 19,
+  kStreamFeatureClutter = 20,
 };
 
 class CounterRng {

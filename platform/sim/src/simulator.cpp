@@ -139,6 +139,17 @@ bool validate_world(const WorldConfig& w, std::string* error) {
   if (!(l.false_reflective_prob >= 0.0 && l.false_reflective_prob <= 1.0))
     return fail("lidar.false_reflective_prob: [0, 1]");
   if (!(l.dropout_prob >= 0.0 && l.dropout_prob <= 1.0)) return fail("lidar.dropout_prob: [0, 1]");
+  const FeatureSensorConfig& f = w.features;
+  if (!(f.sigma_range_m >= 0.0) || !fin(f.sigma_range_m)) return fail("features.sigma_range_m");
+  if (!(f.sigma_bearing_rad >= 0.0) || !(f.sigma_bearing_rad < 1.0))
+    return fail("features.sigma_bearing_rad: [0, 1) rad");
+  if (!(f.miss_prob >= 0.0 && f.miss_prob <= 1.0)) return fail("features.miss_prob: [0, 1]");
+  // A Poisson mean above 100 false observations per scan is a typo, and its draw (exp(-mean))
+  // would underflow.
+  if (!(f.clutter_per_scan >= 0.0 && f.clutter_per_scan <= 100.0))
+    return fail("features.clutter_per_scan: [0, 100]");
+  if (!(f.min_range_m >= 0.0) || !(f.min_range_m < l.max_range_m))
+    return fail("features.min_range_m: [0, lidar.max_range_m)");
   const double ratio = l.scan_period_s / r.control_period_s;
   if (!fin(ratio) || ratio < 0.999 || std::fabs(ratio - std::round(ratio)) > 1e-6)
     return fail("lidar.scan_period_s: must be a whole multiple of robot.control_period_s");

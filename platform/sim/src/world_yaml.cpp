@@ -1,78 +1,30 @@
-// World files (YAML, docs/simulator.md) -> WorldConfig. yaml-cpp throws; every exception is
-// caught here and turned into a message naming the file, line and field.
+// World files (YAML, docs/simulator.md) -> WorldConfig. yaml-cpp throws; yaml::parse_document
+// turns every exception into a message naming the file, line and field.
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include "sim/simulator.hpp"
 #include "sim/worlds_embedded.hpp"
+#include "sim/yaml_fields.hpp"
 
 namespace poleslam::sim {
 namespace {
 
-struct ParseError : std::runtime_error {
-  ParseError(const YAML::Node& n, const std::string& what)
-      : std::runtime_error(what), line(n.Mark().line + 1) {}
-  int line;
-};
-
-double num(const YAML::Node& n, const std::string& field) {
-  if (!n.IsScalar()) throw ParseError(n, field + ": expected a number");
-  double v = 0.0;
-  try {
-    v = n.as<double>();
-  } catch (const YAML::Exception&) {
-    throw ParseError(n, field + ": '" + n.Scalar() + "' is not a number");
-  }
-  if (!std::isfinite(v)) throw ParseError(n, field + ": must be finite");
-  return v;
-}
-
-int32_t integer(const YAML::Node& n, const std::string& field) {
-  const double v = num(n, field);
-  if (v != std::floor(v) || std::fabs(v) > 2e9)
-    throw ParseError(n, field + ": expected an integer");
-  return static_cast<int32_t>(v);
-}
-
-bool boolean(const YAML::Node& n, const std::string& field) {
-  if (!n.IsScalar()) throw ParseError(n, field + ": expected true or false");
-  try {
-    return n.as<bool>();
-  } catch (const YAML::Exception&) {
-    throw ParseError(n, field + ": expected true or false");
-  }
-}
+using yaml::check_keys;
+using yaml::each;
+using yaml::FieldError;
 
 Vec2 point(const YAML::Node& n, const std::string& field) {
-  if (!n.IsSequence() || n.size() != 2) throw ParseError(n, field + ": expected [x, y]");
-  return Vec2{num(n[0], field + ".x"), num(n[1], field + ".y")};
-}
-
-void check_keys(const YAML::Node& map, const std::string& field,
-                const std::set<std::string>& allowed) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.Scalar();
-    if (allowed.count(key) == 0) throw ParseError(kv.first, field + ": unknown key '" + key + "'");
-  }
-}
-
-template <typename F>
-void each(const YAML::Node& root, const char* key, F&& f) {
-  const YAML::Node seq = root[key];
-  if (!seq) return;
-  if (!seq.IsSequence()) throw ParseError(seq, std::string(key) + ": expected a list");
-  for (size_t i = 0; i < seq.size(); ++i)
-    f(seq[i], std::string(key) + "[" + std::to_string(i) + "]");
+  if (!n.IsSequence() || n.size() != 2) throw FieldError(n, field + ": expected [x, y]");
+  return Vec2{yaml::number(n[0], field + ".x"), yaml::number(n[1], field + ".y")};
 }
 
 void parse_robot(const YAML::Node& n, RobotConfig* r) {
   if (!n) return;
-  if (!n.IsMap()) throw ParseError(n, "robot: expected a mapping");
+  if (!n.IsMap()) throw FieldError(n, "robot: expected a mapping");
   struct F {
     const char* key;
     double* dst;
@@ -91,14 +43,14 @@ void parse_robot(const YAML::Node& n, RobotConfig* r) {
   std::set<std::string> allowed;
   for (const F& f : fields) {
     allowed.insert(f.key);
-    if (n[f.key]) *f.dst = num(n[f.key], std::string("robot.") + f.key);
+    if (n[f.key]) *f.dst = yaml::number(n[f.key], std::string("robot.") + f.key);
   }
   check_keys(n, "robot", allowed);
 }
 
 void parse_lidar(const YAML::Node& n, LidarConfig* l) {
   if (!n) return;
-  if (!n.IsMap()) throw ParseError(n, "lidar: expected a mapping");
+  if (!n.IsMap()) throw FieldError(n, "lidar: expected a mapping");
   struct F {
     const char* key;
     double* dst;
@@ -119,36 +71,58 @@ void parse_lidar(const YAML::Node& n, LidarConfig* l) {
   std::set<std::string> allowed;
   for (const F& f : fields) {
     allowed.insert(f.key);
-    if (n[f.key]) *f.dst = f.scale * num(n[f.key], std::string("lidar.") + f.key);
+    if (n[f.key]) *f.dst = f.scale * yaml::number(n[f.key], std::string("lidar.") + f.key);
   }
   check_keys(n, "lidar", allowed);
 }
 
+void parse_features(const YAML::Node& n, FeatureSensorConfig* f) {
+  if (!n) return;
+  if (!n.IsMap()) throw FieldError(n, "features: expected a mapping");
+  struct F {
+    const char* key;
+    double* dst;
+  } fields[] = {{"sigma_range_m", &f->sigma_range_m},
+                {"sigma_bearing_rad", &f->sigma_bearing_rad},
+                {"miss_prob", &f->miss_prob},
+                {"clutter_per_scan", &f->clutter_per_scan},
+                {"min_range_m", &f->min_range_m}};
+  std::set<std::string> allowed{"occlusion"};
+  for (const F& x : fields) {
+    allowed.insert(x.key);
+    if (n[x.key]) *x.dst = yaml::number(n[x.key], std::string("features.") + x.key);
+  }
+  if (n["occlusion"]) f->occlusion = yaml::boolean(n["occlusion"], "features.occlusion");
+  check_keys(n, "features", allowed);
+}
+
 void parse_root(const YAML::Node& root, WorldConfig* w) {
-  if (!root.IsMap()) throw ParseError(root, "world: expected a mapping at the top level");
+  if (!root.IsMap()) throw FieldError(root, "world: expected a mapping at the top level");
   check_keys(root, "world",
-             {"name", "closed", "laps", "start_theta_rad", "robot", "lidar", "walls", "poles",
-              "walkers", "path"});
+             {"name", "closed", "laps", "start_theta_rad", "robot", "lidar", "features", "walls",
+              "poles", "walkers", "path"});
   if (root["name"]) w->name = root["name"].Scalar();
-  if (root["closed"]) w->closed = boolean(root["closed"], "closed");
-  if (root["laps"]) w->laps = integer(root["laps"], "laps");
-  if (root["start_theta_rad"]) w->start_theta_rad = num(root["start_theta_rad"], "start_theta_rad");
+  if (root["closed"]) w->closed = yaml::boolean(root["closed"], "closed");
+  if (root["laps"]) w->laps = yaml::integer(root["laps"], "laps");
+  if (root["start_theta_rad"])
+    w->start_theta_rad = yaml::number(root["start_theta_rad"], "start_theta_rad");
   parse_robot(root["robot"], &w->robot);
   parse_lidar(root["lidar"], &w->lidar);
+  parse_features(root["features"], &w->features);
   each(root, "walls", [&](const YAML::Node& n, const std::string& f) {
     Wall wall;
     if (n.IsSequence()) {
-      if (n.size() != 4) throw ParseError(n, f + ": expected [x1, y1, x2, y2]");
-      wall.a = Vec2{num(n[0], f), num(n[1], f)};
-      wall.b = Vec2{num(n[2], f), num(n[3], f)};
+      if (n.size() != 4) throw FieldError(n, f + ": expected [x1, y1, x2, y2]");
+      wall.a = Vec2{yaml::number(n[0], f), yaml::number(n[1], f)};
+      wall.b = Vec2{yaml::number(n[2], f), yaml::number(n[3], f)};
     } else if (n.IsMap()) {
       check_keys(n, f, {"a", "b", "reflective"});
-      if (!n["a"] || !n["b"]) throw ParseError(n, f + ": needs a and b");
+      if (!n["a"] || !n["b"]) throw FieldError(n, f + ": needs a and b");
       wall.a = point(n["a"], f + ".a");
       wall.b = point(n["b"], f + ".b");
-      if (n["reflective"]) wall.reflective = boolean(n["reflective"], f + ".reflective");
+      if (n["reflective"]) wall.reflective = yaml::boolean(n["reflective"], f + ".reflective");
     } else {
-      throw ParseError(n, f + ": expected [x1, y1, x2, y2] or {a, b, reflective}");
+      throw FieldError(n, f + ": expected [x1, y1, x2, y2] or {a, b, reflective}");
     }
     w->walls.push_back(wall);
   });
@@ -160,27 +134,27 @@ void parse_root(const YAML::Node& root, WorldConfig* w) {
       p.centre = point(n, f);
     } else if (n.IsMap()) {
       check_keys(n, f, {"id", "x", "y", "radius_m"});
-      if (!n["x"] || !n["y"]) throw ParseError(n, f + ": needs x and y");
-      if (n["id"]) p.id = integer(n["id"], f + ".id");
-      p.centre = Vec2{num(n["x"], f + ".x"), num(n["y"], f + ".y")};
-      if (n["radius_m"]) p.radius_m = num(n["radius_m"], f + ".radius_m");
+      if (!n["x"] || !n["y"]) throw FieldError(n, f + ": needs x and y");
+      if (n["id"]) p.id = yaml::integer(n["id"], f + ".id");
+      p.centre = Vec2{yaml::number(n["x"], f + ".x"), yaml::number(n["y"], f + ".y")};
+      if (n["radius_m"]) p.radius_m = yaml::number(n["radius_m"], f + ".radius_m");
     } else {
-      throw ParseError(n, f + ": expected [x, y] or {id, x, y, radius_m}");
+      throw FieldError(n, f + ": expected [x, y] or {id, x, y, radius_m}");
     }
-    if (!(p.radius_m > 0.0)) throw ParseError(n, f + ".radius_m: must be > 0");
-    if (!ids.insert(p.id).second) throw ParseError(n, f + ": duplicate id " + std::to_string(p.id));
+    if (!(p.radius_m > 0.0)) throw FieldError(n, f + ".radius_m: must be > 0");
+    if (!ids.insert(p.id).second) throw FieldError(n, f + ": duplicate id " + std::to_string(p.id));
     w->poles.push_back(p);
   });
   each(root, "walkers", [&](const YAML::Node& n, const std::string& f) {
-    if (!n.IsMap()) throw ParseError(n, f + ": expected {a, b, speed_mps, radius_m, phase_s}");
+    if (!n.IsMap()) throw FieldError(n, f + ": expected {a, b, speed_mps, radius_m, phase_s}");
     check_keys(n, f, {"a", "b", "speed_mps", "radius_m", "phase_s"});
-    if (!n["a"] || !n["b"]) throw ParseError(n, f + ": needs a and b");
+    if (!n["a"] || !n["b"]) throw FieldError(n, f + ": needs a and b");
     Walker k;
     k.a = point(n["a"], f + ".a");
     k.b = point(n["b"], f + ".b");
-    if (n["speed_mps"]) k.speed_mps = num(n["speed_mps"], f + ".speed_mps");
-    if (n["radius_m"]) k.radius_m = num(n["radius_m"], f + ".radius_m");
-    if (n["phase_s"]) k.phase_s = num(n["phase_s"], f + ".phase_s");
+    if (n["speed_mps"]) k.speed_mps = yaml::number(n["speed_mps"], f + ".speed_mps");
+    if (n["radius_m"]) k.radius_m = yaml::number(n["radius_m"], f + ".radius_m");
+    if (n["phase_s"]) k.phase_s = yaml::number(n["phase_s"], f + ".phase_s");
     w->walkers.push_back(k);
   });
   each(root, "path",
@@ -189,23 +163,16 @@ void parse_root(const YAML::Node& root, WorldConfig* w) {
 
 bool parse_impl(const std::string& text, const std::string& name, WorldConfig* out,
                 std::string* error) {
-  auto fail = [&](int line, const std::string& m) {
-    if (error) *error = name + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + m;
-    return false;
-  };
   WorldConfig w;
-  try {
-    const YAML::Node root = YAML::Load(text);
-    parse_root(root, &w);
-  } catch (const ParseError& e) {
-    return fail(e.line, e.what());
-  } catch (const YAML::Exception& e) {
-    return fail(e.mark.line + 1, e.msg);
-  } catch (const std::exception& e) {
-    return fail(0, e.what());
+  if (!yaml::parse_document(
+          text, name, [&](const YAML::Node& root) { parse_root(root, &w); }, error)) {
+    return false;
   }
   std::string why;
-  if (!validate_world(w, &why)) return fail(0, why);
+  if (!validate_world(w, &why)) {
+    if (error) *error = name + ": " + why;
+    return false;
+  }
   if (out) *out = w;
   return true;
 }
@@ -218,18 +185,8 @@ bool parse_world(const std::string& yaml_text, const std::string& name, WorldCon
 }
 
 bool load_world(const std::string& path, WorldConfig* out, std::string* error) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
-    if (error) *error = path + ": cannot open world file";
-    return false;
-  }
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) {
-    if (error) *error = path + ": read error";
-    return false;
-  }
-  return parse_impl(ss.str(), path, out, error);
+  std::string text;
+  return yaml::read_file(path, "world file", &text, error) && parse_impl(text, path, out, error);
 }
 
 WorldConfig default_world() {

@@ -77,6 +77,18 @@ struct LidarConfig {
   int32_t beam_count() const;
 };
 
+/// The observation-level sensor of the feature simulator (`poleslam featsim`,
+/// sim/feature_simulator.hpp; world-file section `features:`). The beam simulator ignores it.
+/// Field of view, maximum range, scan period and mount come from LidarConfig.
+struct FeatureSensorConfig {
+  double sigma_range_m = 0.015;      ///< Gaussian noise of the range to the pole centre
+  double sigma_bearing_rad = 0.005;  ///< Gaussian noise of the bearing
+  double miss_prob = 0.0;            ///< per pole in view and per scan: not reported
+  double clutter_per_scan = 0.0;     ///< Poisson mean of false observations per scan
+  double min_range_m = 0.1;          ///< nearer poles are not reported
+  bool occlusion = true;             ///< nearer poles and walls hide farther poles
+};
+
 struct WorldConfig {
   std::string name;
   std::vector<Wall> walls;
@@ -88,6 +100,7 @@ struct WorldConfig {
   double start_theta_rad = 0.0;
   RobotConfig robot;
   LidarConfig lidar;
+  FeatureSensorConfig features;
 };
 
 /// One simulation tick (control period).
