@@ -25,23 +25,7 @@ static_assert(sizeof(logio::ReaderStats) == 9 * sizeof(int64_t),
               "ReaderStats changed: report the new counter in make_report/print_summary");
 
 std::vector<eval::EstLandmark> estimated_map(const estimator::Filter& filter) {
-  std::vector<eval::EstLandmark> out;
-  // The site map holds every confirmed pole (the best particle's slots hold only those around
-  // it when the site has more poles than slots); without one, the best particle's map.
-  const estimator::SiteMap& site = filter.site_map();
-  if (site.capacity() > 0) {
-    for (int32_t i = 0; i < site.count(); ++i) {
-      const estimator::SiteLandmark& l = site.at(i);
-      out.push_back(eval::EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
-    }
-    return out;
-  }
-  const estimator::Estimate& e = filter.estimate();
-  for (int32_t k = 0; k < e.landmark_count; ++k) {
-    const estimator::MapLandmark& l = e.map[k];
-    out.push_back(eval::EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
-  }
-  return out;
+  return eval::reported_map(filter);
 }
 
 namespace {

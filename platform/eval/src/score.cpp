@@ -193,4 +193,17 @@ std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e) {
   return out;
 }
 
+std::vector<EstLandmark> reported_map(const estimator::Filter& filter) {
+  // The site map holds every confirmed pole (the best particle's slots hold only those around
+  // it when the site has more poles than slots); without one, the best particle's map.
+  const estimator::SiteMap& site = filter.site_map();
+  if (site.capacity() == 0) return landmarks_from(filter.estimate());
+  std::vector<EstLandmark> out;
+  for (int32_t i = 0; i < site.count(); ++i) {
+    const estimator::SiteLandmark& l = site.at(i);
+    out.push_back(EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
+  }
+  return out;
+}
+
 }  // namespace poleslam::eval

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/filter.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::eval {
@@ -103,5 +104,9 @@ MapScore score_map(const std::vector<TrueLandmark>& truth, const std::vector<Est
 
 /// The first landmark_count entries of an estimator answer.
 std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e);
+
+/// The map a run reports: the filter's site map (every confirmed pole) when it keeps one, else
+/// the most likely particle's map (landmarks_from). What `sim`, `replay` and `eval` score.
+std::vector<EstLandmark> reported_map(const estimator::Filter& filter);
 
 }  // namespace poleslam::eval
