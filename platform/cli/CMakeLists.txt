@@ -6,8 +6,8 @@ target_link_libraries(poleslam PRIVATE poleslam_warnings CLI11::CLI11 nlohmann_j
 # Link whichever rooms exist (each room is optional while the product grows).
 foreach(_lib poleslam_estimator poleslam_hal poleslam_sim poleslam_logio poleslam_eval
              poleslam_sick poleslam_can poleslam_wheel_encoder poleslam_platform_linux
-             poleslam_emulators poleslam_modbus poleslam_bench poleslam_pipeline poleslam_cuda
-             poleslam_settings)
+             poleslam_emulators poleslam_modbus poleslam_bench poleslam_pipeline poleslam_suite
+             poleslam_cuda poleslam_settings)
   if(TARGET ${_lib})
     target_link_libraries(poleslam PRIVATE ${_lib})
   endif()

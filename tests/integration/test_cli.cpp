@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "estimator/capacity.hpp"
 #include "estimator/config_table.hpp"
 #include "setting_samples.hpp"
@@ -173,6 +175,27 @@ std::string last_json(const Outcome& o) {
 
 bool has(const std::string& text, const std::string& what) {
   return text.find(what) != std::string::npos;
+}
+
+/// The last line of the output, parsed (the --json contract).
+nlohmann::json last_json_object(const Outcome& o) {
+  const size_t end = o.output.find_last_not_of('\n');
+  const size_t start = o.output.rfind('\n', end);
+  return nlohmann::json::parse(o.output.substr(start == std::string::npos ? 0 : start + 1));
+}
+
+std::string suite_world(const std::string& file) {
+  return std::string(POLESLAM_SUITE_DIR) + "/" + file;
+}
+
+/// A one-world suite file (absolute world path), with a goal nothing meets.
+std::string tiny_suite(const std::string& name, const std::string& world,
+                       const std::string& simulator) {
+  return temp_file(name,
+                   "name: tiny\nseeds: 1-2\nparticles: 40\nnoise_scales: [1]\nworlds:\n"
+                   "  - world: " +
+                       suite_world(world) + "\n    simulator: " + simulator +
+                       "\n    goals: [{score: pose_rmse_m, max: 1.0e-9}]\n");
 }
 
 }  // namespace
@@ -386,4 +409,106 @@ TEST_CASE("sim --write-log: settings as param lines, information as meta; replay
   CHECK(field(ja, "neff_final") == field(jb, "neff_final"));
   CHECK(field(ja, "map_rmse_m") == field(jb, "map_rmse_m"));
   std::remove(path.c_str());
+}
+
+TEST_CASE("eval: a bad suite file, seed list or parameter is a usage error naming it") {
+  Outcome o = run("eval --suite /nonexistent/suite.yaml");
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("/nonexistent/suite.yaml") != std::string::npos);
+  const std::string typo = temp_file("typo.yaml", "seeds: 1\nworld:\n  - {}\n");
+  o = run("eval --suite " + typo);
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("typo.yaml:2") != std::string::npos);
+  CHECK(o.output.find("unknown key 'world'") != std::string::npos);
+  const std::string ok = tiny_suite("ok.yaml", "offset_slip.yaml", "features");
+  o = run("eval --suite " + ok + " --seeds 5-1");
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("--seeds") != std::string::npos);
+  o = run("eval --suite " + ok + " --noise-scale 0");
+  CHECK(o.exit_code == 2);
+  o = run("eval --suite " + ok + " --mode fastslam3");
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("fastslam3") != std::string::npos);
+  o = run("eval --suite " + ok + " --param no_such_setting=1");
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("no_such_setting") != std::string::npos);
+  o = run("eval --suite " + ok + " --config /nonexistent/filter.yaml");
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("/nonexistent/filter.yaml") != std::string::npos);
+  std::remove(typo.c_str());
+  std::remove(ok.c_str());
+}
+
+TEST_CASE("eval: a failed goal fails the command; --no-goals only reports; --json has every run") {
+  const std::string suite = tiny_suite("goals.yaml", "offset_slip.yaml", "features");
+  Outcome o = run("eval --suite " + suite + " --threads 2 --json");
+  CHECK(o.exit_code == 1);
+  CHECK(o.output.find("FAIL        offset_slip/features") != std::string::npos);
+  nlohmann::json j = last_json_object(o);
+  CHECK(j["passed"] == false);
+  REQUIRE(j["runs"].size() == 2);
+  CHECK(j["runs"][1]["seed"] == 2);
+  CHECK(j["runs"][0]["scores"]["scored_poses"].get<double>() > 1000);
+  REQUIRE(j["goals"].size() == 1);
+  CHECK(j["goals"][0]["outcome"] == "fail");
+  o = run("eval --suite " + suite + " --no-goals --particles 30 --json");
+  CHECK(o.exit_code == 0);
+  j = last_json_object(o);
+  CHECK(j["passed"] == true);
+  CHECK(j["goals"].empty());
+  CHECK(j["particles"] == 30);
+  std::remove(suite.c_str());
+}
+
+TEST_CASE("featsim writes a log that replay scores as eval does in-process") {
+  // A world with the scanner 0.49 m ahead: the log's mount_* lines tell replay where it sits.
+  const std::string log = temp_file("featsim.log", "");
+  Outcome o = run("featsim --world " + suite_world("offset_slip.yaml") + " --seed 2 --write-log " +
+                  log + " --json");
+  REQUIRE(o.exit_code == 0);
+  nlohmann::json j = last_json_object(o);
+  CHECK(j["scans"].get<int>() > 1000);
+  CHECK(j["poles_in_view"].get<double>() > 1000);
+  o = run("replay " + log + " --seed 2 --particles 40 --json");
+  REQUIRE(o.exit_code == 0);
+  const nlohmann::json replayed = last_json_object(o);
+  const std::string suite = tiny_suite("featsim_suite.yaml", "offset_slip.yaml", "features");
+  o = run("eval --suite " + suite + " --seeds 2 --no-goals --json");
+  REQUIRE(o.exit_code == 0);
+  const nlohmann::json evaluated = last_json_object(o)["runs"][0]["scores"];
+  // The same filter run: the same map; the log's truth has 12 significant digits, so the pose
+  // scores agree to ~1e-12.
+  for (const std::string key : {"landmarks_found", "landmarks_spurious", "scored_poses"}) {
+    CAPTURE(key);
+    CHECK(replayed[key].get<double>() == evaluated[key].get<double>());
+  }
+  for (const std::string key : {"pose_rmse_m", "map_rmse_m"}) {
+    CAPTURE(key);
+    CHECK(replayed[key].get<double>() ==
+          doctest::Approx(evaluated[key].get<double>()).epsilon(1e-9).scale(0.0));
+  }
+  std::remove(log.c_str());
+  std::remove(suite.c_str());
+}
+
+TEST_CASE("eval on the beam simulator runs the loop `sim` runs") {
+  // The 43-pole site: more poles than slots, so the reported map is the site map.
+  const std::string suite = tiny_suite("beam_suite.yaml", "site_43.yaml", "beam");
+  Outcome o = run("eval --suite " + suite + " --seeds 1 --no-goals --json");
+  REQUIRE(o.exit_code == 0);
+  const nlohmann::json run0 = last_json_object(o)["runs"][0];
+  char range[32], bearing[32];
+  std::snprintf(range, sizeof(range), "%.9g", run0["sigma_range_m"].get<double>());
+  std::snprintf(bearing, sizeof(bearing), "%.9g", run0["sigma_bearing_rad"].get<double>());
+  o = run("sim --world " + suite_world("site_43.yaml") +
+          " --seed 1 --particles 40 --param sigma_range_m=" + range +
+          " --param sigma_bearing_rad=" + bearing + " --json");
+  REQUIRE(o.exit_code == 0);
+  const nlohmann::json simulated = last_json_object(o);
+  for (const std::string key :
+       {"pose_rmse_m", "map_rmse_m", "landmarks_found", "landmarks_estimated", "scored_poses"}) {
+    CAPTURE(key);
+    CHECK(simulated[key].get<double>() == run0["scores"][key].get<double>());
+  }
+  std::remove(suite.c_str());
 }
