@@ -45,6 +45,7 @@ void SlamRunner::flush_motion(uint64_t until_us) {
     in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
     if (filter_->predict(in) == estimator::Status::kOk) {
       counters_.motion_steps++;
+      maybe_record_after_motion(until_us);
     } else {
       counters_.rejected_inputs++;
     }
@@ -59,8 +60,27 @@ void SlamRunner::on_scan(const estimator::Scan& scan) {
   const auto t1 = std::chrono::steady_clock::now();
   counters_.step_us_total += std::chrono::duration<double, std::micro>(t1 - t0).count();
   counters_.scans++;
+  record_estimate(scan.stamp_us);
+}
+
+void SlamRunner::record_estimate(uint64_t stamp_us) {
   const estimator::Estimate& e = filter_->estimate();
-  estimates_.push_back(eval::TimedPose{scan.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+  const eval::TimedPose pose{stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad};
+  // A scan's update replaces the pose its own motion step recorded at the same instant: one
+  // pose per stamp (trajectory tools reject repeated times).
+  if (have_recorded_ && stamp_us == last_recorded_us_) {
+    estimates_.back() = pose;
+  } else {
+    estimates_.push_back(pose);
+  }
+  have_recorded_ = true;
+  last_recorded_us_ = stamp_us;
+}
+
+void SlamRunner::maybe_record_after_motion(uint64_t stamp_us) {
+  if (estimate_period_us_ == 0) return;
+  if (have_recorded_ && stamp_us < last_recorded_us_ + estimate_period_us_) return;
+  record_estimate(stamp_us);
 }
 
 void SlamRunner::on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad) {
@@ -119,6 +139,11 @@ bool apply_param(const std::string& name, const std::string& value, estimator::F
       {"mount_yaw_rad", &cfg->sensor.mount_yaw_rad},
       {"wheel_rel_sigma", &cfg->motion.wheel_rel_sigma},
       {"wheel_abs_sigma_rad", &cfg->motion.wheel_abs_sigma_rad},
+      {"twist_v_rel", &cfg->motion.twist_v_rel},
+      {"twist_v_abs_mps", &cfg->motion.twist_v_abs_mps},
+      {"twist_w_rel", &cfg->motion.twist_w_rel},
+      {"twist_w_per_v_rad_per_m", &cfg->motion.twist_w_per_v},
+      {"twist_w_abs_radps", &cfg->motion.twist_w_abs_radps},
       {"gate_mahalanobis2", &cfg->fastslam.gate_mahalanobis2},
       {"new_landmark_mahalanobis2", &cfg->fastslam.new_landmark_mahalanobis2},
       {"new_landmark_log_likelihood", &cfg->fastslam.new_landmark_log_likelihood},

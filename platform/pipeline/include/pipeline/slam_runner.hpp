@@ -37,6 +37,12 @@ class SlamRunner {
   void on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad);
   /// Applies motion still pending at the end of the input.
   void finish();
+  /// Also records the estimate after a motion step once `period_us` has passed since the last
+  /// recorded one (0, the default: only after scans), so that long stretches without scans are
+  /// scored and written too, not only the instants right after an update. Reading the
+  /// estimate does not change the filter. Wheel increments are applied at scans (the odometry
+  /// policy above), so in practice this adds poses between scans for twist input only.
+  void set_estimate_period_us(uint64_t period_us) { estimate_period_us_ = period_us; }
 
   const std::vector<eval::TimedPose>& estimates() const { return estimates_; }
   const std::vector<eval::TimedPose>& truths() const { return truths_; }
@@ -44,6 +50,8 @@ class SlamRunner {
 
  private:
   void flush_motion(uint64_t until_us);
+  void record_estimate(uint64_t stamp_us);
+  void maybe_record_after_motion(uint64_t stamp_us);
 
   estimator::Filter* filter_;
   double pending_left_ = 0.0;
@@ -54,6 +62,9 @@ class SlamRunner {
   uint64_t twist_stamp_ = 0;
   double twist_v_ = 0.0;
   double twist_w_ = 0.0;
+  uint64_t estimate_period_us_ = 0;
+  bool have_recorded_ = false;
+  uint64_t last_recorded_us_ = 0;
   std::vector<eval::TimedPose> estimates_;
   std::vector<eval::TimedPose> truths_;
   RunnerCounters counters_;
@@ -66,8 +77,10 @@ estimator::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, u
 
 /// Applies a `param,name,value` of a log to the configuration. Known names: wheel_radius_m,
 /// track_width_m, sigma_range_m, sigma_bearing_rad, max_range_m, min_range_m, fov_rad,
-/// wheel_rel_sigma, wheel_abs_sigma_rad. @return true if the name was known and the value valid;
-/// false with *error for a known name with a bad value; unknown names return true, *known=false.
+/// wheel_rel_sigma, wheel_abs_sigma_rad, twist_v_rel, twist_v_abs_mps, twist_w_rel,
+/// twist_w_per_v_rad_per_m, twist_w_abs_radps. @return true if the name was known and the value
+/// valid; false with *error for a known name with a bad value; unknown names return true,
+/// *known=false.
 bool apply_param(const std::string& name, const std::string& value, estimator::FilterConfig* cfg,
                  bool* known, std::string* error);
 
