@@ -1,5 +1,6 @@
 // `poleslam replay LOG`: runs the filter over a recorded or simulated text log
-// (docs/log_format.md) and scores it when the log carries truth.
+// (docs/log_format.md), or over a UTIAS MRCLAM data set (`--format mrclam DIR --robot N`,
+// docs/mrclam.md), and scores it when the input carries truth.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
@@ -8,51 +9,165 @@
 
 #include "backend_factory.hpp"
 #include "command.hpp"
+#include "eval/dead_reckoning.hpp"
 #include "logio/log.hpp"
+#include "mrclam/dataset.hpp"
+#include "mrclam/start_pose.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
+#include "trajectory_out.hpp"
 
 namespace poleslam::cli {
 namespace {
 
 constexpr const char* kCmd = "replay";
 
+nlohmann::json mrclam_json(const mrclam::DatasetReader& reader, const mrclam::DatasetStats& s) {
+  nlohmann::json j;
+  j["groundtruth"] = reader.groundtruth_path();
+  j["time_origin_s"] = logio::us_to_seconds(reader.time_origin_us());
+  j["odometry_rows"] = s.odometry_rows;
+  j["odometry_duplicate_stamps"] = s.odometry_duplicate_stamps;
+  j["odometry_out_of_order"] = s.odometry_out_of_order;
+  j["odometry_before_start"] = s.odometry_before_start;
+  j["odometry_gaps_filled"] = s.odometry_gaps_filled;
+  j["odometry_fill_records"] = s.odometry_fill_records;
+  j["odometry_longest_gap_s"] = s.odometry_longest_gap_s;
+  j["twist_records"] = s.twist_records;
+  j["measurement_rows"] = s.measurement_rows;
+  j["landmark_detections"] = s.landmark_detections;
+  j["clutter_detections"] = s.clutter_detections;
+  j["robot_detections_dropped"] = s.robot_detections_dropped;
+  j["measurements_before_start"] = s.measurements_before_start;
+  j["measurements_out_of_order"] = s.measurements_out_of_order;
+  j["measurements_invalid"] = s.measurements_invalid;
+  j["scan_overflow_dropped"] = s.scan_overflow_dropped;
+  j["frames_without_landmarks"] = s.frames_without_landmarks;
+  j["scans"] = s.scans;
+  j["observations"] = s.observations;
+  j["largest_scan"] = s.largest_scan;
+  j["longest_scan_gap_s"] = s.longest_scan_gap_s;
+  j["truth_rows"] = s.truth_rows;
+  j["truth_before_start"] = s.truth_before_start;
+  j["truth_out_of_order"] = s.truth_out_of_order;
+  j["truth_records"] = s.truth_records;
+  nlohmann::json clutter = nlohmann::json::object();
+  for (const auto& kv : s.clutter_by_barcode) clutter[std::to_string(kv.first)] = kv.second;
+  j["clutter_by_barcode"] = clutter;
+  nlohmann::json robots = nlohmann::json::object();
+  for (const auto& kv : s.robot_dropped_by_subject) robots[std::to_string(kv.first)] = kv.second;
+  j["robot_dropped_by_subject"] = robots;
+  return j;
+}
+
+void print_mrclam_summary(const mrclam::DatasetStats& s) {
+  std::printf(
+      "mrclam: %lld odometry rows -> %lld twist inputs (%lld duplicate stamps superseded, %lld "
+      "out of order, %lld before the start dropped; %lld gaps > hold filled with %lld inputs, "
+      "longest %.3f s)\n",
+      static_cast<long long>(s.odometry_rows), static_cast<long long>(s.twist_records),
+      static_cast<long long>(s.odometry_duplicate_stamps),
+      static_cast<long long>(s.odometry_out_of_order),
+      static_cast<long long>(s.odometry_before_start),
+      static_cast<long long>(s.odometry_gaps_filled),
+      static_cast<long long>(s.odometry_fill_records), s.odometry_longest_gap_s);
+  std::printf(
+      "mrclam: %lld detections -> %lld scans, %lld observations (%lld landmark, %lld clutter "
+      "kept); dropped: %lld of robots, %lld before the start, %lld out of order, %lld invalid, "
+      "%lld over a scan's capacity; longest time without a scan %.1f s\n",
+      static_cast<long long>(s.measurement_rows), static_cast<long long>(s.scans),
+      static_cast<long long>(s.observations), static_cast<long long>(s.landmark_detections),
+      static_cast<long long>(s.clutter_detections),
+      static_cast<long long>(s.robot_detections_dropped),
+      static_cast<long long>(s.measurements_before_start),
+      static_cast<long long>(s.measurements_out_of_order),
+      static_cast<long long>(s.measurements_invalid),
+      static_cast<long long>(s.scan_overflow_dropped), s.longest_scan_gap_s);
+}
+
 int run(int argc, char** argv) {
-  CLI::App app{"Replay a text log through the filter", "poleslam replay"};
-  std::string log_file, plot_file, mode_text = "fastslam1", backend = "cpu";
-  int particles = 1000, threads = 1;
+  CLI::App app{"Replay a text log or a MRCLAM data set through the filter", "poleslam replay"};
+  std::string input, plot_file, mode_text = "fastslam1", backend = "cpu", format = "text";
+  std::string trajectory_file, truth_trajectory_file, groundtruth_file;
+  int particles = 1000, threads = 1, robot = 1;
   uint64_t seed = 1;
-  bool json = false;
+  bool json = false, known_ids = false, dead_reckoning = false;
+  double estimate_period_s = 0.0, start_window_s = 20.0;
   std::vector<std::string> params;
-  app.add_option("LOG", log_file, "log file")->required();
+  app.add_option("LOG", input, "log file (--format text) or MRCLAM_DatasetN folder (mrclam)")
+      ->required();
+  app.add_option("--format", format, "text | mrclam")->check(CLI::IsMember({"text", "mrclam"}));
+  app.add_option("--robot", robot, "mrclam: robot number")->check(CLI::Range(1, 99));
+  app.add_flag("--known-ids", known_ids,
+               "mrclam: pass the landmarks' identities to the filter (default: unknown "
+               "association)");
+  app.add_option("--groundtruth", groundtruth_file,
+                 "mrclam: ground-truth file (MRCLAM format; 'none' for none; default: found "
+                 "in the folder)");
+  app.add_option("--start-window", start_window_s,
+                 "mrclam without ground truth: seconds of first sightings that fix the start "
+                 "pose in the landmark frame")
+      ->check(CLI::Range(1.0, 600.0));
   app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
   app.add_option("--mode", mode_text, "thesis | fastslam1")
       ->check(CLI::IsMember({"thesis", "fastslam1"}));
+  app.add_flag("--dead-reckoning", dead_reckoning,
+               "integrate the motion inputs without a filter (the baseline)");
   app.add_option("--seed", seed, "filter seed");
   app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option(
       "--param", params,
       "override a filter parameter NAME=VALUE (repeatable; wins over the log's param lines)");
+  app.add_option("--estimate-period", estimate_period_s,
+                 "also record the estimate after motion every SECONDS (0: after scans only)")
+      ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--plot", plot_file, "write truth, estimate and map as SVG");
+  app.add_option("--trajectory", trajectory_file, "write the estimated trajectory (TUM format)");
+  app.add_option("--truth-trajectory", truth_trajectory_file,
+                 "write the ground-truth trajectory (TUM format)");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  const bool is_mrclam = format == "mrclam";
+  if (!is_mrclam && (known_ids || !groundtruth_file.empty() || app.count("--robot") > 0)) {
+    return fail(kCmd, "--robot, --known-ids and --groundtruth need --format mrclam", 2);
+  }
 
-  // Read and validate the whole log first: a malformed line fails before any filtering.
-  logio::LogReader reader;
+  // A text log is read and validated whole before any filtering (a malformed line fails
+  // first); a data set is streamed, its records read ahead only until the start pose is known.
   std::string err;
-  if (!reader.open(log_file, &err)) return fail(kCmd, err, 1);
-  std::vector<logio::Record> records;
+  logio::LogReader log_reader;
+  mrclam::DatasetReader dataset;
+  mrclam::DatasetOptions dataset_options;
+  std::vector<logio::Record> head;
+  auto read_next = [&](logio::Record* r) {
+    return is_mrclam ? dataset.next(r, &err) : log_reader.next(r, &err);
+  };
+  if (is_mrclam) {
+    dataset_options.dir = input;
+    dataset_options.robot = robot;
+    dataset_options.known_ids = known_ids;
+    dataset_options.groundtruth_file = groundtruth_file;
+    if (!dataset.open(dataset_options, &err)) return fail(kCmd, err, 1);
+  } else if (!log_reader.open(input, &err)) {
+    return fail(kCmd, err, 1);
+  }
+  bool stream_done = false;
   for (;;) {
     logio::Record r;
-    const logio::ReadStatus st = reader.next(&r, &err);
+    const logio::ReadStatus st = read_next(&r);
     if (st == logio::ReadStatus::kError) return fail(kCmd, err, 1);
-    if (st == logio::ReadStatus::kEnd) break;
-    records.push_back(std::move(r));
+    if (st == logio::ReadStatus::kEnd) {
+      stream_done = true;
+      break;
+    }
+    const bool starts = r.type == logio::RecordType::kTruth || r.type == logio::RecordType::kScan;
+    head.push_back(std::move(r));
+    if (is_mrclam && starts) break;
   }
 
   estimator::FilterConfig cfg;
@@ -62,11 +177,13 @@ int run(int argc, char** argv) {
   cfg.seed = seed;
   std::vector<eval::TrueLandmark> truth_lm;
   bool have_truth = false;
-  for (const logio::Record& r : records) {
+  for (const logio::Record& r : head) {
     if (r.type == logio::RecordType::kParam) {
       bool known = false;
       if (!pipeline::apply_param(r.param.name, r.param.value, &cfg, &known, &err)) {
-        return fail(kCmd, log_file + ":" + std::to_string(r.line) + ": " + err, 1);
+        const std::string where =
+            is_mrclam ? "mrclam_dataset1.yaml" : input + ":" + std::to_string(r.line);
+        return fail(kCmd, where + ": " + err, 1);
       }
     } else if (r.type == logio::RecordType::kLandmark) {
       truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
@@ -77,19 +194,43 @@ int run(int argc, char** argv) {
                            static_cast<float>(r.truth.theta_rad)};
     }
   }
+  nlohmann::json start_json;
+  if (is_mrclam && !have_truth) {
+    // No pose truth: the map frame is fixed from the first sightings (mrclam/start_pose.hpp).
+    mrclam::StartPoseFit fit;
+    if (!mrclam::fit_start_pose(dataset_options, start_window_s, &fit, &err)) {
+      return fail(kCmd, err, 1);
+    }
+    cfg.initial_pose = fit.pose;
+    std::printf(
+        "mrclam: no ground truth; start pose (%.3f m, %.3f m, %.4f rad) fitted to %d detections "
+        "of %d landmarks in the first %.0f s (rms %.3f m, %d left out)\n",
+        fit.pose.x_m, fit.pose.y_m, fit.pose.theta_rad, fit.detections, fit.landmarks, fit.window_s,
+        fit.rms_residual_m, fit.rejected);
+    start_json = {{"x_m", fit.pose.x_m},
+                  {"y_m", fit.pose.y_m},
+                  {"theta_rad", fit.pose.theta_rad},
+                  {"detections", fit.detections},
+                  {"landmarks", fit.landmarks},
+                  {"window_s", fit.window_s},
+                  {"rms_residual_m", fit.rms_residual_m}};
+  }
   if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
   const char* bad = nullptr;
   if (estimator::validate(cfg, &bad) != estimator::Status::kOk) return fail(kCmd, bad, 2);
   std::string why;
-  std::unique_ptr<estimator::Filter> filter = bench::make_filter(backend, &why);
-  if (!filter) return fail(kCmd, why, 1);
+  std::unique_ptr<estimator::Filter> filter;
+  if (dead_reckoning) {
+    filter = std::make_unique<eval::DeadReckoning>();
+  } else {
+    filter = bench::make_filter(backend, &why);
+    if (!filter) return fail(kCmd, why, 1);
+  }
   if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
 
   pipeline::SlamRunner runner(filter.get());
-  const size_t n = records.size();
-  size_t next_report = n / 10;
-  for (size_t i = 0; i < n; ++i) {
-    const logio::Record& r = records[i];
+  runner.set_estimate_period_us(logio::seconds_to_us(estimate_period_s));
+  auto feed = [&](const logio::Record& r) {
     switch (r.type) {
       case logio::RecordType::kOdom:
         runner.on_odom(logio::seconds_to_us(r.odom.t_s), r.odom.left_rad, r.odom.right_rad);
@@ -108,10 +249,26 @@ int run(int argc, char** argv) {
       case logio::RecordType::kParam:
         break;
     }
+  };
+  const size_t n = head.size();
+  size_t next_report = n / 10;
+  for (size_t i = 0; i < n; ++i) {
+    feed(head[i]);
     if (n > 100000 && i >= next_report) {
       std::fprintf(stderr, "replay: %zu%%\n", 100 * i / n);
       next_report += n / 10;
     }
+  }
+  head.clear();
+  while (!stream_done) {
+    logio::Record r;
+    const logio::ReadStatus st = read_next(&r);
+    if (st == logio::ReadStatus::kError) return fail(kCmd, err, 1);
+    if (st == logio::ReadStatus::kEnd) break;
+    if (r.type == logio::RecordType::kParam || r.type == logio::RecordType::kLandmark) {
+      return fail(kCmd, "internal: settings or landmarks after the start of the data", 1);
+    }
+    feed(r);
   }
   runner.finish();
   if (runner.counters().rejected_inputs > 0) {
@@ -119,17 +276,37 @@ int run(int argc, char** argv) {
                  static_cast<long long>(runner.counters().rejected_inputs));
   }
   RunReport report = make_report(runner, *filter, truth_lm);
-  report.json["log"] = log_file;
+  report.json["log"] = input;
+  report.json["format"] = format;
+  if (dead_reckoning) report.json["mode"] = "dead-reckoning";
+  if (is_mrclam) {
+    report.json["mrclam"] = mrclam_json(dataset, dataset.stats());
+    report.json["mrclam"]["robot"] = robot;
+    report.json["mrclam"]["known_ids"] = known_ids;
+    if (!start_json.is_null()) report.json["mrclam"]["start_pose_fit"] = start_json;
+    print_mrclam_summary(dataset.stats());
+  }
   print_summary(report, have_truth);
+  if (!have_truth && !truth_lm.empty()) {
+    // A data set without pose truth still has a landmark truth: the map is scored.
+    std::printf("map RMSE %.4f m, landmarks found %d of %d, spurious %d\n", report.map.map_rmse_m,
+                report.map.landmarks_found, report.map.landmarks_true,
+                report.map.landmarks_spurious);
+  }
+  const uint64_t offset_us = is_mrclam ? dataset.time_origin_us() : 0;
+  if (!write_trajectories(runner, trajectory_file, truth_trajectory_file, offset_us,
+                          "poleslam replay " + input, &err)) {
+    return fail(kCmd, err, 1);
+  }
   if (!plot_file.empty() &&
-      !write_plot(plot_file, "poleslam replay: " + log_file, {}, runner, *filter, truth_lm, &err)) {
+      !write_plot(plot_file, "poleslam replay: " + input, {}, runner, *filter, truth_lm, &err)) {
     return fail(kCmd, err, 1);
   }
   if (json) std::printf("%s\n", report.json.dump().c_str());
   return 0;
 }
 
-CommandRegistrar reg(kCmd, "replay a text log through the filter and score it", &run);
+CommandRegistrar reg(kCmd, "replay a text log or a MRCLAM data set through the filter", &run);
 
 }  // namespace
 }  // namespace poleslam::cli

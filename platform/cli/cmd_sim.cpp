@@ -15,6 +15,7 @@
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
 #include "sim/simulator.hpp"
+#include "trajectory_out.hpp"
 
 namespace poleslam::cli {
 namespace {
@@ -25,6 +26,7 @@ int run(int argc, char** argv) {
   CLI::App app{"Drive the simulated robot through a world and score the estimate against truth",
                "poleslam sim"};
   std::string world_file, log_file, plot_file, mode_text = "fastslam1", backend = "cpu";
+  std::string trajectory_file, truth_trajectory_file;
   int particles = 1000, threads = 1;
   uint64_t seed = 1;
   bool json = false;
@@ -37,6 +39,9 @@ int run(int argc, char** argv) {
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--write-log", log_file, "write the run as a text log (docs/log_format.md)");
   app.add_option("--plot", plot_file, "write truth, estimate and map as SVG");
+  app.add_option("--trajectory", trajectory_file, "write the estimated trajectory (TUM format)");
+  app.add_option("--truth-trajectory", truth_trajectory_file,
+                 "write the ground-truth trajectory (TUM format)");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
   std::vector<std::string> params;
   app.add_option("--param", params, "override a filter parameter NAME=VALUE (repeatable)");
@@ -152,6 +157,10 @@ int run(int argc, char** argv) {
   report.json["world"] = world.name;
   report.json["ticks"] = ticks;
   print_summary(report, true);
+  if (!write_trajectories(runner, trajectory_file, truth_trajectory_file, 0,
+                          "poleslam sim " + world.name + " seed " + std::to_string(seed), &err)) {
+    return fail(kCmd, err, 1);
+  }
   if (!plot_file.empty()) {
     std::vector<eval::PlotSegment> walls;
     for (const sim::Wall& w : world.walls) {

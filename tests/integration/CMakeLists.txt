@@ -6,3 +6,7 @@ poleslam_add_test(NAME test_golden SOURCES test_golden.cpp
 poleslam_add_test(NAME test_cli SOURCES test_cli.cpp LIBS poleslam_logio)
 target_compile_definitions(test_cli PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>")
 add_dependencies(test_cli poleslam)
+poleslam_add_test(NAME test_mrclam_cli SOURCES test_mrclam_cli.cpp
+  LIBS poleslam_logio nlohmann_json::nlohmann_json)
+target_compile_definitions(test_mrclam_cli PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>")
+add_dependencies(test_mrclam_cli poleslam)

@@ -2,43 +2,18 @@
 // crash; --json puts one JSON object on the last line.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-#include <array>
 #include <cstdio>
-#include <fstream>
 #include <string>
 
+#include "cli_run.hpp"
 #include "test_support.hpp"
 
 namespace {
-
-struct Outcome {
-  int exit_code = -1;
-  bool signalled = false;
-  std::string output;  // stdout + stderr
-};
-
+using poleslam::test::Outcome;
+using poleslam::test::temp_file;
 Outcome run(const std::string& args) {
-  Outcome o;
-  const std::string cmd = std::string(POLESLAM_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = ::pclose(p);
-  o.signalled = WIFSIGNALED(status);
-  if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
-  return o;
+  return poleslam::test::run_cli(args);
 }
-
-std::string temp_file(const std::string& name, const std::string& content) {
-  const std::string path = "/tmp/poleslam_test_cli_" + std::to_string(::getpid()) + "_" + name;
-  std::ofstream(path) << content;
-  return path;
-}
-
 }  // namespace
 
 TEST_CASE("unknown command and unknown flag") {
