@@ -2,6 +2,7 @@
 // (docs/log_format.md), or over a UTIAS MRCLAM data set (`--format mrclam DIR --robot N`,
 // docs/mrclam.md), and scores it when the input carries truth.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -288,10 +289,24 @@ int run(int argc, char** argv) {
   }
   print_summary(report, have_truth);
   if (!have_truth && !truth_lm.empty()) {
-    // A data set without pose truth still has a landmark truth: the map is scored.
-    std::printf("map RMSE %.4f m, landmarks found %d of %d, spurious %d\n", report.map.map_rmse_m,
-                report.map.landmarks_found, report.map.landmarks_true,
-                report.map.landmarks_spurious);
+    // A data set without pose truth still has a landmark truth: the map is scored in the frame
+    // its start pose gave it, and registered onto the truth (its shape, frame aside).
+    const std::vector<eval::EstLandmark> est = estimated_map(*filter);
+    const eval::Rigid2 reg = eval::register_map(truth_lm, est, eval::Rigid2{});
+    const eval::MapScore m = eval::score_map(truth_lm, est, &reg);
+    std::printf(
+        "map RMSE %.4f m, landmarks found %d of %d, spurious %d; registered onto the "
+        "truth (%.4f rad, %.3f m, %.3f m): map RMSE %.4f m, found %d, spurious %d\n",
+        report.map.map_rmse_m, report.map.landmarks_found, report.map.landmarks_true,
+        report.map.landmarks_spurious, reg.theta_rad, reg.tx_m, reg.ty_m, m.map_rmse_m,
+        m.landmarks_found, m.landmarks_spurious);
+    report.json["map_registered"] = {
+        {"map_rmse_m", std::isfinite(m.map_rmse_m) ? nlohmann::json(m.map_rmse_m) : nullptr},
+        {"landmarks_found", m.landmarks_found},
+        {"landmarks_spurious", m.landmarks_spurious},
+        {"theta_rad", reg.theta_rad},
+        {"tx_m", reg.tx_m},
+        {"ty_m", reg.ty_m}};
   }
   const uint64_t offset_us = is_mrclam ? dataset.time_origin_us() : 0;
   if (!write_trajectories(runner, trajectory_file, truth_trajectory_file, offset_us,

@@ -149,6 +149,8 @@ TEST_CASE("a robot without ground truth: start pose from its sightings, the map 
   CHECK(o.output.find("map RMSE") != std::string::npos);
   CHECK(j["mrclam"]["start_pose_fit"]["landmarks"].get<int>() >= 2);
   CHECK(j["mrclam"]["clutter_detections"] == 2);
+  CHECK(j["map_registered"]["landmarks_found"].get<int>() >= 0);
+  CHECK(o.output.find("registered onto the truth") != std::string::npos);
   CHECK(j["landmarks_true"] == 15);
 }
 

@@ -193,4 +193,25 @@ std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e) {
   return out;
 }
 
+Rigid2 register_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
+                    const Rigid2& initial, double max_match_m) {
+  Rigid2 t = initial;
+  std::vector<int32_t> last;
+  for (int round = 0; round < 20; ++round) {
+    const MapScore m = score_map(truth, est, &t, max_match_m);
+    if (m.match == last) break;
+    std::vector<Point2> from, to;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      if (m.match[i] < 0) continue;
+      const EstLandmark& e = est[static_cast<size_t>(m.match[i])];
+      from.push_back(Point2{e.x_m, e.y_m});
+      to.push_back(Point2{truth[i].x_m, truth[i].y_m});
+    }
+    if (from.size() < 2) return t;
+    t = align_rigid(from, to);
+    last = m.match;
+  }
+  return t;
+}
+
 }  // namespace poleslam::eval

@@ -229,3 +229,36 @@ TEST_CASE("SVG: all layers present, ellipses for covariances, file errors report
   std::remove(path.c_str());
   CHECK(render_svg(PlotData{}).find("</svg>") != std::string::npos);  // empty data still valid
 }
+
+TEST_CASE("register_map recovers the rigid offset of a map, spurious estimates aside") {
+  // GIVEN ten true landmarks and their estimates rotated by 0.1 rad and shifted, plus three
+  // spurious estimates far from any landmark
+  std::vector<TrueLandmark> truth;
+  std::vector<EstLandmark> est;
+  const double rot = 0.1, tx = 0.3, ty = -0.2;
+  for (int i = 0; i < 10; ++i) {
+    const double x = 1.7 * i - 6.0, y = (i % 3) * 2.1 - 2.0;
+    truth.push_back(TrueLandmark{i, x, y});
+    // est = R(-rot) (truth - t): registering est onto truth must find (rot, tx, ty)
+    const double c = std::cos(-rot), s = std::sin(-rot);
+    est.push_back(EstLandmark{c * (x - tx) - s * (y - ty), s * (x - tx) + c * (y - ty)});
+  }
+  est.push_back(EstLandmark{20.0, 20.0});
+  est.push_back(EstLandmark{-20.0, 5.0});
+  est.push_back(EstLandmark{0.0, 30.0});
+  // WHEN registered from the identity
+  const Rigid2 t = register_map(truth, est, Rigid2{}, 1.0);
+  // THEN the offset is found and the map then scores perfectly
+  CHECK(t.theta_rad == doctest::Approx(rot).epsilon(1e-9));
+  CHECK(t.tx_m == doctest::Approx(tx).epsilon(1e-9));
+  CHECK(t.ty_m == doctest::Approx(ty).epsilon(1e-9));
+  const MapScore m = score_map(truth, est, &t);
+  CHECK(m.landmarks_found == 10);
+  CHECK(m.landmarks_spurious == 3);
+  CHECK(m.map_rmse_m < 1e-9);
+  // AND with fewer than two estimates within reach it keeps the initial transform
+  const Rigid2 init{0.5, 1.0, 2.0};
+  const Rigid2 kept = register_map(truth, {EstLandmark{100.0, 100.0}}, init, 1.0);
+  CHECK(kept.theta_rad == 0.5);
+  CHECK(kept.tx_m == 1.0);
+}

@@ -101,6 +101,15 @@ struct MapScore {
 MapScore score_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
                    const Rigid2* alignment, double match_radius_m = 0.3);
 
+/// The rigid transform that puts an estimated map on the true landmarks, for runs whose frame no
+/// trajectory truth fixes (a robot without pose truth): from `initial`, alternately match
+/// (score_map's one-to-one matching within max_match_m) and refit to the matched pairs
+/// (align_rigid), until the matches repeat (at most 20 rounds). Fewer than two matches: returns
+/// `initial`. Three degrees of freedom against the whole map; spurious estimates beyond
+/// max_match_m do not pull it. Scores after it measure the map's shape, not its frame.
+Rigid2 register_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
+                    const Rigid2& initial, double max_match_m = 1.0);
+
 /// The first landmark_count entries of an estimator answer.
 std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e);
 
