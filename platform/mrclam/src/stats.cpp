@@ -473,6 +473,16 @@ bool lsq2(const std::vector<double>& x1, const std::vector<double>& x2,
   return true;
 }
 
+/// Least squares y = b x (no intercept); 0 when x is all zero.
+double lsq1(const std::vector<double>& x, const std::vector<double>& y) {
+  double sxx = 0.0, sxy = 0.0;
+  for (size_t k = 0; k < y.size(); ++k) {
+    sxx += x[k] * x[k];
+    sxy += x[k] * y[k];
+  }
+  return sxx > 0.0 ? sxy / sxx : 0.0;
+}
+
 double rms(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x * x;
@@ -569,7 +579,7 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
   m->systematic_window_s = 10.0;
   std::vector<Window> ws = windows_of(d, m->systematic_window_s);
   if (ws.size() < 3) return;
-  std::vector<double> rot, time, dist, eh, ea, eh2, ea2, rabs, zero;
+  std::vector<double> rot, time, dist, eh, ea, eh2, ea2, rabs;
   for (const Window& w : ws) {
     rot.push_back(w.signed_rotation);
     time.push_back(w.time);
@@ -579,22 +589,11 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
     ea.push_back(w.e_along);
     eh2.push_back(w.e_heading * w.e_heading);
     ea2.push_back(w.e_along * w.e_along);
-    zero.push_back(0.0);
   }
   lsq2(rot, time, eh, &m->w_gain_error, &m->w_bias_radps);
-  double s_dd = 0.0, s_de = 0.0;
-  for (size_t k = 0; k < ws.size(); ++k) {
-    s_dd += dist[k] * dist[k];
-    s_de += dist[k] * ea[k];
-  }
-  if (s_dd > 0.0) m->v_gain_error = s_de / s_dd;
+  m->v_gain_error = lsq1(dist, ea);
   lsq2(dist, rabs, eh2, &m->heading_var_per_m, &m->heading_var_per_rad);
-  double s_d = 0.0, s_e = 0.0;
-  for (size_t k = 0; k < ws.size(); ++k) {
-    s_d += dist[k] * dist[k];
-    s_e += dist[k] * ea2[k];
-  }
-  if (s_d > 0.0) m->along_var_per_m = s_e / s_d;
+  m->along_var_per_m = lsq1(dist, ea2);
 }
 
 }  // namespace
