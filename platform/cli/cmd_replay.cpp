@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -89,7 +90,7 @@ void print_mrclam_summary(const mrclam::DatasetStats& s) {
 int run(int argc, char** argv) {
   CLI::App app{"Replay a text log or a MRCLAM data set through the filter", "poleslam replay"};
   std::string input, plot_file, mode_text = "fastslam1", backend = "cpu", format = "text";
-  std::string trajectory_file, truth_trajectory_file, groundtruth_file;
+  std::string trajectory_file, truth_trajectory_file, groundtruth_file, write_log_file;
   int particles = 1000, threads = 1, robot = 1;
   uint64_t seed = 1;
   bool json = false, known_ids = false, dead_reckoning = false;
@@ -127,6 +128,8 @@ int run(int argc, char** argv) {
   app.add_option("--trajectory", trajectory_file, "write the estimated trajectory (TUM format)");
   app.add_option("--truth-trajectory", truth_trajectory_file,
                  "write the ground-truth trajectory (TUM format)");
+  app.add_option("--write-log", write_log_file,
+                 "also write the input as a text log (docs/log_format.md): converts a data set");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
   try {
     app.parse(argc, argv);
@@ -229,6 +232,43 @@ int run(int argc, char** argv) {
   }
   if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
 
+  std::ofstream log_stream;
+  std::unique_ptr<logio::LogWriter> log;
+  if (!write_log_file.empty()) {
+    log_stream.open(write_log_file);
+    if (!log_stream) return fail(kCmd, "cannot write " + write_log_file, 1);
+    log = std::make_unique<logio::LogWriter>(&log_stream);
+    log->comment("poleslam replay --format " + format + " " + input +
+                 (is_mrclam ? " --robot " + std::to_string(robot) : std::string()));
+    if (is_mrclam) {
+      log->comment("t = 0 is " + std::to_string(logio::us_to_seconds(dataset.time_origin_us())) +
+                   " s of the data set's clock");
+    }
+  }
+  auto write_record = [&](const logio::Record& r) {
+    if (!log) return;
+    switch (r.type) {
+      case logio::RecordType::kOdom:
+        log->odom(r.odom.t_s, r.odom.left_rad, r.odom.right_rad);
+        break;
+      case logio::RecordType::kTwist:
+        log->twist(r.twist.t_s, r.twist.v_mps, r.twist.omega_radps);
+        break;
+      case logio::RecordType::kScan:
+        log->scan(r.scan_t_s, r.scan);
+        break;
+      case logio::RecordType::kTruth:
+        log->truth(r.truth.t_s, r.truth.x_m, r.truth.y_m, r.truth.theta_rad);
+        break;
+      case logio::RecordType::kLandmark:
+        log->landmark(r.landmark.id, r.landmark.x_m, r.landmark.y_m);
+        break;
+      case logio::RecordType::kParam:
+        log->param(r.param.name, r.param.value);
+        break;
+    }
+  };
+
   pipeline::SlamRunner runner(filter.get());
   runner.set_estimate_period_us(logio::seconds_to_us(estimate_period_s));
   auto feed = [&](const logio::Record& r) {
@@ -255,6 +295,7 @@ int run(int argc, char** argv) {
   size_t next_report = n / 10;
   for (size_t i = 0; i < n; ++i) {
     feed(head[i]);
+    write_record(head[i]);
     if (n > 100000 && i >= next_report) {
       std::fprintf(stderr, "replay: %zu%%\n", 100 * i / n);
       next_report += n / 10;
@@ -270,8 +311,10 @@ int run(int argc, char** argv) {
       return fail(kCmd, "internal: settings or landmarks after the start of the data", 1);
     }
     feed(r);
+    write_record(r);
   }
   runner.finish();
+  if (log && !log->ok()) return fail(kCmd, "writing " + write_log_file + " failed", 1);
   if (runner.counters().rejected_inputs > 0) {
     std::fprintf(stderr, "replay: %lld inputs were rejected by the filter (see rejected_inputs)\n",
                  static_cast<long long>(runner.counters().rejected_inputs));

@@ -132,6 +132,21 @@ TEST_CASE("sim --trajectory and a text-log replay write TUM files too") {
   std::remove(truth.c_str());
 }
 
+TEST_CASE("--write-log converts a robot to the text log, which replays to the same result") {
+  const std::string log = poleslam::test::temp_file("robot1.log", "");
+  const nlohmann::json direct =
+      json_of(run_cli("replay --format mrclam " + excerpt() +
+                      " --robot 1 --particles 200 --seed 4 --json --write-log " + log));
+  const nlohmann::json via_log =
+      json_of(run_cli("replay " + log + " --particles 200 --seed 4 --json"));
+  for (const char* key : {"pose_rmse_m", "pose_rmse_aligned_m", "heading_rmse_rad", "map_rmse_m",
+                          "landmarks_found", "landmarks_spurious", "steps", "scored_poses"}) {
+    CAPTURE(key);
+    CHECK(direct[key] == via_log[key]);
+  }
+  std::remove(log.c_str());
+}
+
 TEST_CASE("--dead-reckoning: the same inputs and scoring, no filter") {
   const nlohmann::json j = json_of(
       run_cli("replay --format mrclam " + excerpt() + " --robot 1 --dead-reckoning --json"));
