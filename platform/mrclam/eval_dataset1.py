@@ -16,6 +16,7 @@ Standard library only. Exit status 0 when every run succeeded (the target need n
 import argparse
 import json
 import os
+import resource
 import shlex
 import statistics
 import subprocess
@@ -41,17 +42,21 @@ def parse_range(text):
 
 
 def replay(args, robot, extra):
-    """Runs one replay; returns (command, json dict, wall seconds)."""
+    """Runs one replay; returns (command, json dict, wall seconds, cpu seconds)."""
     cmd = [args.poleslam, "replay", "--format", "mrclam", args.data, "--robot", str(robot),
            "--estimate-period", str(args.estimate_period), "--json"] + extra + args.extra
     start = time.monotonic()
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(cmd, capture_output=True, text=True)
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall = time.monotonic() - start
+    # Children's CPU time: the replay's own, when replays run one at a time (--jobs 1).
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     if proc.returncode != 0:
         raise RuntimeError("failed (%d): %s\n%s" % (proc.returncode, shlex.join(cmd),
                                                    proc.stderr.strip()))
     result = json.loads(proc.stdout.strip().splitlines()[-1])
-    return shlex.join(cmd), result, wall
+    return shlex.join(cmd), result, wall, cpu
 
 
 def fmt(values, digits=3):
@@ -64,6 +69,13 @@ def fmt(values, digits=3):
 
 def fmt_int(values):
     return "%g [%d-%d]" % (statistics.median(values), min(values), max(values))
+
+
+def times(runs):
+    """'wall / cpu' medians of some runs, in seconds."""
+    wall = statistics.median([r["wall_s"] for r in runs])
+    cpus = [r["cpu_s"] for r in runs if r.get("cpu_s") is not None]
+    return "%.1f / %s" % (wall, "%.1f" % statistics.median(cpus) if cpus else "-")
 
 
 def meets_target(run, dead_reckoning_rmse):
@@ -86,6 +98,7 @@ def main():
                    help="seconds between scored poses without scans (replay --estimate-period)")
     p.add_argument("--jobs", type=int, default=1, help="replays run at once")
     p.add_argument("--json-out", help="write every run's JSON and command to this file")
+    p.add_argument("--from-json", help="print the tables of a --json-out file, run nothing")
     p.add_argument("--plot-dir", help="SVG of the best and worst seed per mode (largest count)")
     p.add_argument("extra", nargs="*", help="further replay arguments (after --)")
     args = p.parse_args()
@@ -93,7 +106,7 @@ def main():
     counts = parse_range(args.particles)
     seeds = parse_range(args.seeds)
     robots = parse_range(args.robots)
-    if not os.path.isdir(args.data):
+    if not args.from_json and not os.path.isdir(args.data):
         sys.exit("no data set at %s (--data)" % args.data)
 
     jobs = [("dead-reckoning", 0, 0, 1, ["--dead-reckoning"])]
@@ -111,14 +124,19 @@ def main():
 
     def work(job):
         mode, n, s, robot, extra = job
-        cmd, res, wall = replay(args, robot, extra)
-        print("%-60s %7.1f s" % ("robot %d %s %d particles seed %d" % (robot, mode, n, s), wall),
+        cmd, res, wall, cpu = replay(args, robot, extra)
+        print("%-60s %7.1f s wall %7.1f s cpu" %
+              ("robot %d %s %d particles seed %d" % (robot, mode, n, s), wall, cpu),
               file=sys.stderr, flush=True)
         return {"robot": robot, "mode": mode, "particles": n, "seed": s, "command": cmd,
-                "wall_s": wall, "result": res}
+                "wall_s": wall, "cpu_s": cpu if args.jobs == 1 else None, "result": res}
 
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        runs = list(pool.map(work, jobs))
+    if args.from_json:
+        with open(args.from_json) as f:
+            runs = json.load(f)
+    else:
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            runs = list(pool.map(work, jobs))
     if args.json_out:
         with open(args.json_out, "w") as f:
             json.dump(runs, f, indent=1)
@@ -127,54 +145,53 @@ def main():
     dr_rmse = dr["pose_rmse_m"]
     print("## Dataset 1, Robot 1, unknown association (%d seeds: %s)\n" %
           (len(seeds), ",".join(map(str, seeds))))
-    print("median (worst) over seeds; found/spurious: median [range]; time: median wall s of one "
-          "replay. Target: pose and map RMSE <= %.2f m and %.0fx better than dead reckoning on "
+    print("median (worst) over seeds; found/spurious: median [range]; time: median wall and CPU s "
+          "of one replay (CPU: with --jobs 1). Target: pose and map RMSE <= %.2f m and %.0fx better than dead reckoning on "
           "every seed.\n" % (TARGET_POSE_M, TARGET_VS_DEAD_RECKONING))
     print("| mode | particles | pose RMSE m | aligned m | heading rad | map RMSE m | found of 15 "
-          "| spurious | time s | target met |")
+          "| spurious | time s (wall / CPU) | target met |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    print("| dead reckoning | - | %.3f | %.3f | %.3f | - | - | - | %.1f | - |" %
-          (dr["pose_rmse_m"], dr["pose_rmse_aligned_m"], dr["heading_rmse_rad"], runs[0]["wall_s"]))
+    print("| dead reckoning | - | %.3f | %.3f | %.3f | - | - | - | %s | - |" %
+          (dr["pose_rmse_m"], dr["pose_rmse_aligned_m"], dr["heading_rmse_rad"],
+           times([runs[0]])))
     for mode in modes:
         for n in counts:
             rs = [r for r in runs if r["robot"] == 1 and r["mode"] == mode and r["particles"] == n]
             res = [r["result"] for r in rs]
             met = sum(1 for x in res if meets_target(x, dr_rmse))
-            print("| %s | %d | %s | %s | %s | %s | %s | %s | %.1f | %d of %d |" % (
+            print("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %d of %d |" % (
                 mode, n, fmt([x["pose_rmse_m"] for x in res]),
                 fmt([x["pose_rmse_aligned_m"] for x in res]),
                 fmt([x["heading_rmse_rad"] for x in res]), fmt([x["map_rmse_m"] for x in res]),
                 fmt_int([x["landmarks_found"] for x in res]),
-                fmt_int([x["landmarks_spurious"] for x in res]),
-                statistics.median([r["wall_s"] for r in rs]), met, len(res)))
+                fmt_int([x["landmarks_spurious"] for x in res]), times(rs), met, len(res)))
     if robots:
         print("\n## Dataset 1, Robots %s: maps only (%s, %d particles, %d seeds)\n" %
               (",".join(map(str, robots)), args.robot_mode, args.robot_particles, len(seeds)))
         print("The start pose (the map's frame) is fitted to the first sightings; 'registered': "
               "the map after the rigid transform that puts it on the truth (its shape alone).\n")
         print("| robot | start pose fit (x, y, theta; detections) | map RMSE m | found of 15 | "
-              "spurious | registered: map RMSE m | found | time s |")
+              "spurious | registered: map RMSE m | found | time s (wall / CPU) |")
         print("|---|---|---|---|---|---|---|---|")
         for robot in robots:
             rs = [r for r in runs if r["robot"] == robot]
             res = [r["result"] for r in rs]
             fit = res[0]["mrclam"].get("start_pose_fit", {})
             reg = [x.get("map_registered", {}) for x in res]
-            print("| %d | %.2f, %.2f, %.3f; %d | %s | %s | %s | %s | %s | %.1f |" % (
+            print("| %d | %.2f, %.2f, %.3f; %d | %s | %s | %s | %s | %s | %s |" % (
                 robot, fit.get("x_m", float("nan")), fit.get("y_m", float("nan")),
                 fit.get("theta_rad", float("nan")), fit.get("detections", 0),
                 fmt([x["map_rmse_m"] for x in res]), fmt_int([x["landmarks_found"] for x in res]),
                 fmt_int([x["landmarks_spurious"] for x in res]),
                 fmt([g.get("map_rmse_m") for g in reg]),
-                fmt_int([g.get("landmarks_found", 0) for g in reg]),
-                statistics.median([r["wall_s"] for r in rs])))
+                fmt_int([g.get("landmarks_found", 0) for g in reg]), times(rs)))
     print("\nCommands (one per cell; vary --mode, --particles, --seed, --robot):")
     print("    " + runs[0]["command"])
     print("    " + runs[1]["command"])
     if robots:
         print("    " + [r for r in runs if r["robot"] != 1][0]["command"])
 
-    if args.plot_dir:
+    if args.plot_dir and not args.from_json:
         os.makedirs(args.plot_dir, exist_ok=True)
         n = max(counts)
         for mode in modes:
