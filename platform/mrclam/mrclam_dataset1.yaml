@@ -9,6 +9,11 @@ filter:
   # left out): range sd 0.114 m (0.068 m at 1-2 m, 0.16 m at 4-6 m), bearing sd 0.029 rad.
   sigma_range_m: 0.115
   sigma_bearing_rad: 0.029
+  # The camera is aligned with the robot body frame (the data set's documentation); fitting its
+  # pose on the robot to the detections gives x -1.8 mm, y -1.6 mm, yaw +0.005 rad: zero.
+  mount_x_m: 0.0
+  mount_y_m: 0.0
+  mount_yaw_rad: 0.0
   # Detections span 0.87-9.3 m (all robots); landmarks closer than 1 m are never detected.
   # Beyond 6 m fewer than 7 % of the landmarks in view are detected (2 % of all detections).
   min_range_m: 0.8
