@@ -189,6 +189,10 @@ int run(int argc, char** argv) {
             is_mrclam ? "mrclam_dataset1.yaml" : input + ":" + std::to_string(r.line);
         return fail(kCmd, where + ": " + err, 1);
       }
+      if (!known && is_mrclam) {
+        // The adapter's own settings must all take effect (a misspelled one would not).
+        return fail(kCmd, "mrclam_dataset1.yaml: unknown setting " + r.param.name, 1);
+      }
     } else if (r.type == logio::RecordType::kLandmark) {
       truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
     } else if (r.type == logio::RecordType::kTruth && !have_truth) {

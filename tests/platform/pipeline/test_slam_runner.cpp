@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "eval/dead_reckoning.hpp"
+#include "mrclam/dataset.hpp"
 #include "pipeline/slam_runner.hpp"
 
 using namespace poleslam;
@@ -57,4 +58,21 @@ TEST_CASE("with a period it also records between scans, one pose per stamp, in t
     CAPTURE(p.stamp_us);
     CHECK(p.x_m == doctest::Approx(static_cast<double>(p.stamp_us) * 1e-6));
   }
+}
+
+TEST_CASE("every setting the MRCLAM adapter ships is a known setting with a valid value") {
+  std::vector<logio::ParamRecord> settings;
+  std::string err;
+  REQUIRE_MESSAGE(mrclam::dataset_settings(&settings, &err), err);
+  REQUIRE_FALSE(settings.empty());
+  estimator::FilterConfig cfg;
+  for (const logio::ParamRecord& p : settings) {
+    CAPTURE(p.name);
+    bool known = false;
+    CHECK_MESSAGE(pipeline::apply_param(p.name, p.value, &cfg, &known, &err), err);
+    CHECK(known);
+  }
+  const char* why = nullptr;
+  CHECK_MESSAGE(estimator::validate(cfg, &why) == estimator::Status::kOk, (why ? why : ""));
+  CHECK(cfg.sensor.sigma_range_m != estimator::FilterConfig{}.sensor.sigma_range_m);
 }
