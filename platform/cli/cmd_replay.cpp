@@ -34,6 +34,7 @@ nlohmann::json mrclam_json(const mrclam::DatasetReader& reader, const mrclam::Da
   j["odometry_before_start"] = s.odometry_before_start;
   j["odometry_gaps_filled"] = s.odometry_gaps_filled;
   j["odometry_fill_records"] = s.odometry_fill_records;
+  j["odometry_long_gaps"] = s.odometry_long_gaps;
   j["odometry_longest_gap_s"] = s.odometry_longest_gap_s;
   j["twist_records"] = s.twist_records;
   j["measurement_rows"] = s.measurement_rows;
@@ -66,13 +67,14 @@ void print_mrclam_summary(const mrclam::DatasetStats& s) {
   std::printf(
       "mrclam: %lld odometry rows -> %lld twist inputs (%lld duplicate stamps superseded, %lld "
       "out of order, %lld before the start dropped; %lld gaps > hold filled with %lld inputs, "
-      "longest %.3f s)\n",
+      "%lld outages not filled, longest gap %.3f s)\n",
       static_cast<long long>(s.odometry_rows), static_cast<long long>(s.twist_records),
       static_cast<long long>(s.odometry_duplicate_stamps),
       static_cast<long long>(s.odometry_out_of_order),
       static_cast<long long>(s.odometry_before_start),
       static_cast<long long>(s.odometry_gaps_filled),
-      static_cast<long long>(s.odometry_fill_records), s.odometry_longest_gap_s);
+      static_cast<long long>(s.odometry_fill_records), static_cast<long long>(s.odometry_long_gaps),
+      s.odometry_longest_gap_s);
   std::printf(
       "mrclam: %lld detections -> %lld scans, %lld observations (%lld landmark, %lld clutter "
       "kept); dropped: %lld of robots, %lld before the start, %lld out of order, %lld invalid, "

@@ -90,14 +90,18 @@ double wrap_pi(double a) {
 /// Commanded twist rows: duplicates superseded, pre-start rows folded into t = 0, gaps filled.
 class OdometryStream {
  public:
-  bool open(const std::string& path, std::string* error) { return file_.open(path, 2, error); }
+  bool open(const std::string& path, std::string* error) {
+    return file_.open(path, 2, error, true);
+  }
   RowFile& file() { return file_; }
 
   /// Call once with the start instant before next().
-  void start(uint64_t origin_us, uint64_t max_hold_us, uint64_t fill_us, DatasetStats* st) {
+  void start(uint64_t origin_us, uint64_t max_hold_us, uint64_t fill_us, uint64_t max_fill_us,
+             DatasetStats* st) {
     origin_ = origin_us;
     max_hold_ = max_hold_us;
     fill_ = fill_us;
+    max_fill_ = max_fill_us;
     st_ = st;
   }
 
@@ -125,9 +129,10 @@ class OdometryStream {
   /// Reads the next row into *row; false at the end or on error (then *error is set).
   bool read_row(Row* row, bool* end, std::string* error) {
     const int r = file_.read(row, error);
+    st_->odometry_rows = file_.rows_read();
+    st_->odometry_out_of_order = file_.rows_dropped();
     if (r < 0) return false;
     *end = r == 0;
-    if (!*end) st_->odometry_rows++;
     return true;
   }
 
@@ -150,10 +155,6 @@ class OdometryStream {
             have_cur_ = true;
           }
           break;
-        }
-        if (have_held && r.t_us < held.t_us) {
-          st_->odometry_out_of_order++;
-          continue;
         }
         if (r.t_us < origin_) {
           if (have_held) st_->odometry_before_start++;
@@ -178,7 +179,7 @@ class OdometryStream {
         return true;
       }
     }
-    // Find the row after cur_ (skipping duplicates and rows out of order).
+    // Find the row after cur_ (the file yields rows in time order; equal stamps supersede).
     for (;;) {
       if (!have_nxt_) {
         bool end = false;
@@ -189,11 +190,6 @@ class OdometryStream {
           return true;
         }
         have_nxt_ = true;
-      }
-      if (nxt_.t_us < cur_.t_us) {
-        st_->odometry_out_of_order++;
-        have_nxt_ = false;
-        continue;
       }
       if (nxt_.t_us == cur_.t_us) {
         // Two commands logged in the same millisecond: the later one is what the robot ran.
@@ -208,7 +204,10 @@ class OdometryStream {
     const uint64_t gap = nxt_.t_us - cur_.t_us;
     const double gap_s = static_cast<double>(gap) * 1e-6;
     if (gap_s > st_->odometry_longest_gap_s) st_->odometry_longest_gap_s = gap_s;
-    if (gap > max_hold_) {
+    if (gap > max_fill_) {
+      // A logging outage, not a stall: the command is not assumed to hold through it.
+      st_->odometry_long_gaps++;
+    } else if (gap > max_hold_) {
       const uint64_t pieces = (gap + fill_ - 1) / fill_;
       st_->odometry_gaps_filled++;
       for (uint64_t j = 1; j < pieces; ++j) {
@@ -222,7 +221,7 @@ class OdometryStream {
   }
 
   RowFile file_;
-  uint64_t origin_ = 0, max_hold_ = 0, fill_ = 1;
+  uint64_t origin_ = 0, max_hold_ = 0, fill_ = 1, max_fill_ = 0;
   DatasetStats* st_ = nullptr;
   Row cur_{}, nxt_{};
   bool have_cur_ = false, have_nxt_ = false, done_ = false;
@@ -233,7 +232,9 @@ class OdometryStream {
 /// Camera frames: rows of one time grouped into one scan, barcodes mapped to subjects.
 class MeasurementStream {
  public:
-  bool open(const std::string& path, std::string* error) { return file_.open(path, 3, error); }
+  bool open(const std::string& path, std::string* error) {
+    return file_.open(path, 3, error, true);
+  }
 
   void start(uint64_t origin_us, bool known_ids, const std::map<int32_t, int32_t>* subject_of,
              const std::map<int32_t, bool>* is_landmark, DatasetStats* st) {
@@ -269,9 +270,10 @@ class MeasurementStream {
  private:
   bool read_row(std::string* error) {
     const int r = file_.read(&row_, error);
+    st_->measurement_rows = file_.rows_read();
+    st_->measurements_out_of_order = file_.rows_dropped();
     if (r < 0) return false;
     have_row_ = r > 0;
-    if (have_row_) st_->measurement_rows++;
     return true;
   }
 
@@ -324,11 +326,10 @@ class MeasurementStream {
         return true;
       }
       const uint64_t t = row_.t_us;
-      const bool stale = last_frame_t_ != kNoTime && t <= last_frame_t_;
-      if (t < origin_ || stale) {
+      if (t < origin_) {
         // The whole frame of this time is dropped, row by row.
         while (have_row_ && row_.t_us == t) {
-          (t < origin_ ? st_->measurements_before_start : st_->measurements_out_of_order)++;
+          st_->measurements_before_start++;
           if (!read_row(error)) return false;
         }
         continue;
@@ -337,7 +338,6 @@ class MeasurementStream {
       frame_dropped_ = 0;
       frame_t_ = t;
       frame_line_ = row_.line;
-      last_frame_t_ = t;
       while (have_row_ && row_.t_us == t) {
         if (!take(row_, error)) return false;
         if (!read_row(error)) return false;
@@ -359,7 +359,7 @@ class MeasurementStream {
   DatasetStats* st_ = nullptr;
   Row row_{};
   bool have_row_ = false, have_frame_ = false, done_ = false;
-  uint64_t frame_t_ = 0, last_frame_t_ = kNoTime, last_scan_t_ = 0;
+  uint64_t frame_t_ = 0, last_scan_t_ = 0;
   int64_t frame_line_ = 0;
   int32_t frame_dropped_ = 0;
   estimator::Scan scan_{};
@@ -368,7 +368,9 @@ class MeasurementStream {
 /// Ground truth rows; the pose at the start instant is interpolated from the rows around it.
 class TruthStream {
  public:
-  bool open(const std::string& path, std::string* error) { return file_.open(path, 3, error); }
+  bool open(const std::string& path, std::string* error) {
+    return file_.open(path, 3, error, true);
+  }
   RowFile& file() { return file_; }
   void start(uint64_t origin_us, DatasetStats* st) {
     origin_ = origin_us;
@@ -407,15 +409,17 @@ class TruthStream {
       }
       Row r{};
       const int got = file_.read(&r, error);
+      st_->truth_rows = file_.rows_read();
+      st_->truth_out_of_order = file_.rows_dropped() + repeated_;
       if (got < 0) return false;
       if (got == 0) {
         done_ = true;
         return true;
       }
-      st_->truth_rows++;
       if (!check_finite(r, error)) return false;
       if ((last_t_ != kNoTime && r.t_us <= last_t_) || (have_before_ && r.t_us <= before_.t_us)) {
-        st_->truth_out_of_order++;
+        ++repeated_;  // a second pose at the same instant
+        st_->truth_out_of_order = file_.rows_dropped() + repeated_;
         continue;
       }
       if (r.t_us < origin_) {
@@ -447,6 +451,7 @@ class TruthStream {
 
   RowFile file_;
   uint64_t origin_ = 0, last_t_ = kNoTime;
+  int64_t repeated_ = 0;
   DatasetStats* st_ = nullptr;
   Row before_{}, pending_{}, out_{};
   bool have_before_ = false, have_pending_ = false, have_out_ = false, done_ = false;
@@ -542,8 +547,9 @@ bool DatasetReader::open(const DatasetOptions& options, std::string* error) {
   };
   if (options.robot < 1 || options.robot > 99) return bad("mrclam: robot must be 1..99");
   if (!(options.max_hold_s > 0.0) || !(options.fill_period_s > 0.0) ||
-      options.fill_period_s > options.max_hold_s || options.max_hold_s > 10.0) {
-    return bad("mrclam: need 0 < fill_period_s <= max_hold_s <= 10 s");
+      options.fill_period_s > options.max_hold_s ||
+      !(options.max_fill_gap_s >= options.max_hold_s) || options.max_fill_gap_s > 60.0) {
+    return bad("mrclam: need 0 < fill_period_s <= max_hold_s <= max_fill_gap_s <= 60 s");
   }
   if (!m.read_tables()) return bad(m.error);
   if (options.emit_settings && !dataset_settings(&m.settings, &m.error)) return bad(m.error);
@@ -565,7 +571,8 @@ bool DatasetReader::open(const DatasetOptions& options, std::string* error) {
     if (first_truth > m.origin_us) m.origin_us = first_truth;
   }
   m.odom.start(m.origin_us, static_cast<uint64_t>(std::llround(options.max_hold_s * 1e6)),
-               static_cast<uint64_t>(std::llround(options.fill_period_s * 1e6)), &m.stats);
+               static_cast<uint64_t>(std::llround(options.fill_period_s * 1e6)),
+               static_cast<uint64_t>(std::llround(options.max_fill_gap_s * 1e6)), &m.stats);
   m.meas.start(m.origin_us, options.known_ids, &m.subject_of, &m.is_landmark, &m.stats);
   m.truth.start(m.origin_us, &m.stats);
   return true;

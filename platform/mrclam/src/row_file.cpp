@@ -9,9 +9,10 @@
 
 namespace poleslam::mrclam {
 
-bool RowFile::open(const std::string& path, int values, std::string* error) {
+bool RowFile::open(const std::string& path, int values, std::string* error, bool ordered) {
   path_ = path;
   values_ = values;
+  ordered_ = ordered;
   line_ = 0;
   in_.open(path);
   if (!in_) {
@@ -78,11 +79,12 @@ int parse(std::string& text, int values, int64_t line, const std::string& path, 
 
 }  // namespace
 
-int RowFile::read(Row* row, std::string* error) {
+int RowFile::read_raw(Row* row, std::string* error) {
   std::string text;
   while (std::getline(in_, text)) {
     ++line_;
     const int r = parse(text, values_, line_, path_, row, error);
+    if (r > 0) ++rows_read_;
     if (r != 0) return r;
   }
   if (in_.bad()) {
@@ -92,21 +94,55 @@ int RowFile::read(Row* row, std::string* error) {
   return 0;
 }
 
-bool RowFile::first_time(uint64_t* t_us, std::string* error) const {
-  std::ifstream in(path_);
-  std::string text;
-  int64_t line = 0;
-  Row row;
-  while (std::getline(in, text)) {
-    ++line;
-    const int r = parse(text, values_, line, path_, &row, error);
-    if (r < 0) return false;
-    if (r > 0) {
-      *t_us = row.t_us;
-      return true;
+int RowFile::read(Row* row, std::string* error) {
+  if (!ordered_) return read_raw(row, error);
+  for (;;) {
+    if (!have_cur_) {
+      if (have_next_) {
+        cur_ = next_;
+        have_next_ = false;
+      } else {
+        if (eof_) return 0;
+        const int r = read_raw(&cur_, error);
+        if (r < 0) return r;
+        if (r == 0) {
+          eof_ = true;
+          return 0;
+        }
+      }
+      have_cur_ = true;
     }
+    if (have_last_ && cur_.t_us < last_.t_us) {
+      ++rows_dropped_;
+      have_cur_ = false;
+      continue;
+    }
+    if (!have_next_ && !eof_) {
+      const int r = read_raw(&next_, error);
+      if (r < 0) return r;
+      if (r == 0) eof_ = true;
+      have_next_ = r > 0;
+    }
+    if (have_next_ && next_.t_us < cur_.t_us && (!have_last_ || next_.t_us >= last_.t_us)) {
+      ++rows_dropped_;  // cur_ is later than both neighbours: a spike
+      have_cur_ = false;
+      continue;
+    }
+    *row = cur_;
+    last_ = cur_;
+    have_last_ = true;
+    have_cur_ = false;
+    return 1;
   }
-  *t_us = std::numeric_limits<uint64_t>::max();
+}
+
+bool RowFile::first_time(uint64_t* t_us, std::string* error) const {
+  RowFile f;
+  if (!f.open(path_, values_, error, ordered_)) return false;
+  Row row;
+  const int r = f.read(&row, error);
+  if (r < 0) return false;
+  *t_us = r > 0 ? row.t_us : std::numeric_limits<uint64_t>::max();
   return true;
 }
 

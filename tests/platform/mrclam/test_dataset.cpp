@@ -280,6 +280,39 @@ TEST_CASE("odometry: repeated stamps, rows out of order, and gaps") {
   CHECK(tw.back()->twist.v_mps == 0.0);
 }
 
+TEST_CASE("one corrupt stamp far ahead is dropped, not a 30 s gap that loses the rest") {
+  TempDataset d("spike");
+  d.write("Robot1_Measurement.dat", "1.015 72 2.0 0.1\n31.015 72 2.0 0.1\n1.035 72 2.0 0.1\n");
+  d.write("Robot1_Groundtruth.dat", "1.000 0 0 0\n1.020 0 0 0\n31.020 0 0 0\n1.040 0 0 0\n");
+  d.write("Robot1_Odometry.dat",
+          "1.000 0.1 0.0\n1.010 0.1 0.0\n31.020 0.1 0.0\n1.030 0.1 0.0\n1.040 0.1 0.0\n");
+  mrclam::DatasetStats st;
+  const Stream s = read_all(in(d), &st);
+  REQUIRE_MESSAGE(s.ok, s.error);
+  CHECK(st.odometry_out_of_order == 1);
+  CHECK(st.measurements_out_of_order == 1);
+  CHECK(st.truth_out_of_order == 1);
+  CHECK(st.odometry_fill_records == 0);
+  CHECK(of_type(s, logio::RecordType::kTwist).size() == 4);
+  CHECK(of_type(s, logio::RecordType::kScan).size() == 2);
+  CHECK(of_type(s, logio::RecordType::kTruth).size() == 3);
+  CHECK(time_of(s.records.back()) == doctest::Approx(0.040));
+}
+
+TEST_CASE("an odometry outage longer than max_fill_gap_s is not filled") {
+  TempDataset d("outage");
+  d.write("Robot1_Measurement.dat", "");
+  d.write("Robot1_Odometry.dat", "1.000 0.1 0.0\n21.000 0.1 0.0\n21.010 0.1 0.0\n");
+  mrclam::DatasetStats st;
+  const Stream s = read_all(in(d), &st);
+  REQUIRE_MESSAGE(s.ok, s.error);
+  CHECK(st.odometry_long_gaps == 1);
+  CHECK(st.odometry_gaps_filled == 0);
+  CHECK(st.odometry_fill_records == 0);
+  CHECK(st.odometry_longest_gap_s == doctest::Approx(20.0));
+  CHECK(of_type(s, logio::RecordType::kTwist).size() == 3);
+}
+
 TEST_CASE("measurements: frames, robots, clutter, bursts and invalid rows") {
   TempDataset d("meas");
   d.write("Robot1_Odometry.dat", "0.000 0.1 0.0\n0.010 0.1 0.0\n");

@@ -25,9 +25,11 @@
 // per input and holds it over the input's dt, spreads the particles in a gap as it does
 // elsewhere in the data instead of by one long, large draw; each re-issued record is counted.
 //
-// Host tooling (allocates; streams the three large files with one row of look-ahead each).
+// Host tooling (allocates; streams the three large files with two rows of look-ahead each).
 // Errors: malformed rows, missing files and non-finite numbers stop the reader with a message
-// "FILE:LINE: what"; rows out of time order are dropped and counted (a real log can hiccup).
+// "FILE:LINE: what"; rows out of time order are dropped and counted (a real log can hiccup),
+// including an isolated corrupt stamp far ahead, which would otherwise open a huge gap and make
+// every later row "out of order".
 // Threading: one reader per thread.
 #pragma once
 
@@ -53,16 +55,22 @@ struct DatasetOptions {
   /// Emit the adapter's filter settings as param records (first in the stream).
   bool emit_settings = true;
   double max_hold_s = 0.1;      ///< odometry gaps longer than this are filled ...
-  double fill_period_s = 0.02;  ///< ... with the held command at most this far apart
+  double fill_period_s = 0.02;  ///< ... with the held command at most this far apart ...
+  /// ... up to this long: a longer gap is a logging outage, not a stall; it is not filled (the
+  /// filter refuses a twist held longer than 10 s, and counts it).
+  double max_fill_gap_s = 10.0;
 };
 
 struct DatasetStats {
   int64_t odometry_rows = 0;              ///< data rows in RobotN_Odometry.dat
   int64_t odometry_duplicate_stamps = 0;  ///< rows at the time of the next row: superseded by it
-  int64_t odometry_out_of_order = 0;      ///< rows older than their predecessor: dropped
-  int64_t odometry_before_start = 0;      ///< rows before the start instant: dropped
-  int64_t odometry_gaps_filled = 0;       ///< gaps longer than max_hold_s
-  int64_t odometry_fill_records = 0;      ///< twist records re-issued inside those gaps
+  /// Rows dropped to keep time in order: older than the last row passed on, or a spike (later
+  /// than the next row while that one follows on in order). Likewise for the other files.
+  int64_t odometry_out_of_order = 0;
+  int64_t odometry_before_start = 0;  ///< rows before the start instant: dropped
+  int64_t odometry_gaps_filled = 0;   ///< gaps longer than max_hold_s
+  int64_t odometry_fill_records = 0;  ///< twist records re-issued inside those gaps
+  int64_t odometry_long_gaps = 0;     ///< gaps longer than max_fill_gap_s (not filled)
   double odometry_longest_gap_s = 0.0;
   int64_t twist_records = 0;  ///< twist records emitted (rows kept + re-issued)
 
@@ -71,7 +79,7 @@ struct DatasetStats {
   int64_t clutter_detections = 0;         ///< rows of barcodes in no table (kept, id -1)
   int64_t robot_detections_dropped = 0;   ///< rows of robots' barcodes (dropped)
   int64_t measurements_before_start = 0;  ///< rows before the start instant: dropped
-  int64_t measurements_out_of_order = 0;  ///< rows older than their predecessor: dropped
+  int64_t measurements_out_of_order = 0;  ///< rows dropped to keep time in order
   int64_t measurements_invalid = 0;       ///< range <= 0 or |bearing| > pi: dropped
   int64_t scan_overflow_dropped = 0;      ///< rows beyond kMaxObservations in one frame: dropped
   int64_t frames_without_landmarks = 0;   ///< frames whose every row was dropped: no scan
@@ -85,7 +93,7 @@ struct DatasetStats {
 
   int64_t truth_rows = 0;          ///< data rows in the ground-truth file
   int64_t truth_before_start = 0;  ///< rows before the start instant (used for t = 0 only)
-  int64_t truth_out_of_order = 0;  ///< rows not after their predecessor: dropped
+  int64_t truth_out_of_order = 0;  ///< rows dropped to keep time in order, or repeated stamps
   int64_t truth_records = 0;       ///< truth records emitted
 };
 
