@@ -17,6 +17,7 @@
 #include "mrclam/start_pose.hpp"
 #include "pipeline/slam_runner.hpp"
 #include "report.hpp"
+#include "settings/filter_settings.hpp"
 #include "trajectory_out.hpp"
 
 namespace poleslam::cli {
@@ -91,13 +92,12 @@ void print_mrclam_summary(const mrclam::DatasetStats& s) {
 
 int run(int argc, char** argv) {
   CLI::App app{"Replay a text log or a MRCLAM data set through the filter", "poleslam replay"};
-  std::string input, plot_file, mode_text = "fastslam1", backend = "cpu", format = "text";
+  std::string input, plot_file, backend = "cpu", format = "text";
   std::string trajectory_file, truth_trajectory_file, groundtruth_file, write_log_file;
-  int particles = 1000, threads = 1, robot = 1;
-  uint64_t seed = 1;
+  int robot = 1;
   bool json = false, known_ids = false, dead_reckoning = false;
   double estimate_period_s = 0.0, start_window_s = 20.0;
-  std::vector<std::string> params;
+  FilterOptions opts;
   app.add_option("LOG", input, "log file (--format text) or MRCLAM_DatasetN folder (mrclam)")
       ->required();
   app.add_option("--format", format, "text | mrclam")->check(CLI::IsMember({"text", "mrclam"}));
@@ -112,17 +112,10 @@ int run(int argc, char** argv) {
                  "mrclam without ground truth: seconds of first sightings that fix the start "
                  "pose in the landmark frame")
       ->check(CLI::Range(1.0, 600.0));
-  app.add_option("--particles", particles, "particle count")->check(CLI::Range(1, 4194304));
-  app.add_option("--mode", mode_text, "thesis | fastslam1")
-      ->check(CLI::IsMember({"thesis", "fastslam1"}));
+  opts.add_to(&app);
   app.add_flag("--dead-reckoning", dead_reckoning,
                "integrate the motion inputs without a filter (the baseline)");
-  app.add_option("--seed", seed, "filter seed");
-  app.add_option("--threads", threads, "CPU worker threads")->check(CLI::Range(1, 256));
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  app.add_option(
-      "--param", params,
-      "override a filter parameter NAME=VALUE (repeatable; wins over the log's param lines)");
   app.add_option("--estimate-period", estimate_period_s,
                  "also record the estimate after motion every SECONDS (0: after scans only)")
       ->check(CLI::Range(0.0, 3600.0));
@@ -133,6 +126,7 @@ int run(int argc, char** argv) {
   app.add_option("--write-log", write_log_file,
                  "also write the input as a text log (docs/log_format.md): converts a data set");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -140,11 +134,12 @@ int run(int argc, char** argv) {
   }
   const bool is_mrclam = format == "mrclam";
   if (!is_mrclam && (known_ids || !groundtruth_file.empty() || app.count("--robot") > 0)) {
-    return fail(kCmd, "--robot, --known-ids and --groundtruth need --format mrclam", 2);
+    return fail(kCmd, "--robot, --known-ids and --groundtruth need --format mrclam", kExitUsage);
   }
 
-  // A text log is read and validated whole before any filtering (a malformed line fails
-  // first); a data set is streamed, its records read ahead only until the start pose is known.
+  // A text log is read and validated whole before any filtering (a malformed line, a misspelled
+  // param included, fails first); a data set is streamed, its records read ahead only until the
+  // start pose is known.
   std::string err;
   logio::LogReader log_reader;
   mrclam::DatasetReader dataset;
@@ -176,32 +171,29 @@ int run(int argc, char** argv) {
     if (is_mrclam && starts) break;
   }
 
+  // Lowest first: defaults, the start at the first truth pose, the log's param lines (a data
+  // set: the adapter's settings), --config, --param and the shorthands.
   estimator::FilterConfig cfg;
-  pipeline::parse_mode(mode_text, &cfg.mode);
-  cfg.particles = particles;
-  cfg.threads = threads;
-  cfg.seed = seed;
   std::vector<eval::TrueLandmark> truth_lm;
   bool have_truth = false;
   for (const logio::Record& r : head) {
-    if (r.type == logio::RecordType::kParam) {
-      bool known = false;
-      if (!pipeline::apply_param(r.param.name, r.param.value, &cfg, &known, &err)) {
-        const std::string where =
-            is_mrclam ? "mrclam_dataset1.yaml" : input + ":" + std::to_string(r.line);
-        return fail(kCmd, where + ": " + err, 1);
-      }
-      if (!known && is_mrclam) {
-        // The adapter's own settings must all take effect (a misspelled one would not).
-        return fail(kCmd, "mrclam_dataset1.yaml: unknown setting " + r.param.name, 1);
-      }
-    } else if (r.type == logio::RecordType::kLandmark) {
-      truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
-    } else if (r.type == logio::RecordType::kTruth && !have_truth) {
+    if (r.type == logio::RecordType::kTruth) {
       have_truth = true;
       cfg.initial_pose =
           estimator::Pose2{static_cast<float>(r.truth.x_m), static_cast<float>(r.truth.y_m),
                            static_cast<float>(r.truth.theta_rad)};
+      break;
+    }
+  }
+  for (const logio::Record& r : head) {
+    if (r.type == logio::RecordType::kParam) {
+      const std::string where =
+          is_mrclam ? "mrclam_dataset1.yaml" : input + ":" + std::to_string(r.line);
+      if (!settings::apply(r.param.name, r.param.value, where, &cfg, &err)) {
+        return fail(kCmd, err, 1);
+      }
+    } else if (r.type == logio::RecordType::kLandmark) {
+      truth_lm.push_back(eval::TrueLandmark{r.landmark.id, r.landmark.x_m, r.landmark.y_m});
     }
   }
   nlohmann::json start_json;
@@ -225,9 +217,11 @@ int run(int argc, char** argv) {
                   {"window_s", fit.window_s},
                   {"rms_residual_m", fit.rms_residual_m}};
   }
-  if (!apply_param_overrides(params, &cfg, &err)) return fail(kCmd, err, 2);
-  const char* bad = nullptr;
-  if (estimator::validate(cfg, &bad) != estimator::Status::kOk) return fail(kCmd, bad, 2);
+  if (!opts.apply(&cfg, &err)) return fail(kCmd, err, kExitUsage);
+  estimator::SettingError bad;
+  if (estimator::validate_settings(cfg, &bad) != estimator::Status::kOk) {
+    return fail(kCmd, bad.text, kExitUsage);
+  }
   std::string why;
   std::unique_ptr<estimator::Filter> filter;
   if (dead_reckoning) {
@@ -237,7 +231,6 @@ int run(int argc, char** argv) {
     if (!filter) return fail(kCmd, why, 1);
   }
   if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
-
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;
   if (!write_log_file.empty()) {
@@ -247,8 +240,8 @@ int run(int argc, char** argv) {
     log->comment("poleslam replay --format " + format + " " + input +
                  (is_mrclam ? " --robot " + std::to_string(robot) : std::string()));
     if (is_mrclam) {
-      log->comment("t = 0 is " + std::to_string(logio::us_to_seconds(dataset.time_origin_us())) +
-                   " s of the data set's clock");
+      log->meta("source", "UTIAS MRCLAM " + input + " robot " + std::to_string(robot));
+      log->meta("time_origin_s", std::to_string(logio::us_to_seconds(dataset.time_origin_us())));
     }
   }
   auto write_record = [&](const logio::Record& r) {
@@ -272,6 +265,9 @@ int run(int argc, char** argv) {
       case logio::RecordType::kParam:
         log->param(r.param.name, r.param.value);
         break;
+      case logio::RecordType::kMeta:
+        log->meta(r.meta.key, r.meta.value);
+        break;
     }
   };
 
@@ -286,7 +282,7 @@ int run(int argc, char** argv) {
         runner.on_twist(logio::seconds_to_us(r.twist.t_s), r.twist.v_mps, r.twist.omega_radps);
         break;
       case logio::RecordType::kScan:
-        runner.on_scan(r.scan);
+        runner.on_scan(r.scan, r.scan_dropped);
         break;
       case logio::RecordType::kTruth:
         runner.on_truth(logio::seconds_to_us(r.truth.t_s), r.truth.x_m, r.truth.y_m,
@@ -294,6 +290,7 @@ int run(int argc, char** argv) {
         break;
       case logio::RecordType::kLandmark:
       case logio::RecordType::kParam:
+      case logio::RecordType::kMeta:
         break;
     }
   };
@@ -321,11 +318,8 @@ int run(int argc, char** argv) {
   }
   runner.finish();
   if (log && !log->ok()) return fail(kCmd, "writing " + write_log_file + " failed", 1);
-  if (runner.counters().rejected_inputs > 0) {
-    std::fprintf(stderr, "replay: %lld inputs were rejected by the filter (see rejected_inputs)\n",
-                 static_cast<long long>(runner.counters().rejected_inputs));
-  }
-  RunReport report = make_report(runner, *filter, truth_lm);
+  RunReport report =
+      make_report(runner, *filter, truth_lm, is_mrclam ? nullptr : &log_reader.stats());
   report.json["log"] = input;
   report.json["format"] = format;
   if (dead_reckoning) report.json["mode"] = "dead-reckoning";
@@ -336,19 +330,17 @@ int run(int argc, char** argv) {
     if (!start_json.is_null()) report.json["mrclam"]["start_pose_fit"] = start_json;
     print_mrclam_summary(dataset.stats());
   }
-  print_summary(report, have_truth);
+  print_summary(report);
   if (!have_truth && !truth_lm.empty()) {
-    // A data set without pose truth still has a landmark truth: the map is scored in the frame
-    // its start pose gave it, and registered onto the truth (its shape, frame aside).
+    // A data set without pose truth still has a landmark truth: besides the map in the frame
+    // its start pose gave it (above), the map registered onto the truth (its shape).
     const std::vector<eval::EstLandmark> est = estimated_map(*filter);
     const eval::Rigid2 reg = eval::register_map(truth_lm, est, eval::Rigid2{});
     const eval::MapScore m = eval::score_map(truth_lm, est, &reg);
     std::printf(
-        "map RMSE %.4f m, landmarks found %d of %d, spurious %d; registered onto the "
-        "truth (%.4f rad, %.3f m, %.3f m): map RMSE %.4f m, found %d, spurious %d\n",
-        report.map.map_rmse_m, report.map.landmarks_found, report.map.landmarks_true,
-        report.map.landmarks_spurious, reg.theta_rad, reg.tx_m, reg.ty_m, m.map_rmse_m,
-        m.landmarks_found, m.landmarks_spurious);
+        "map registered onto the truth (%.4f rad, %.3f m, %.3f m): map RMSE %.4f m, "
+        "found %d, spurious %d\n",
+        reg.theta_rad, reg.tx_m, reg.ty_m, m.map_rmse_m, m.landmarks_found, m.landmarks_spurious);
     report.json["map_registered"] = {
         {"map_rmse_m", std::isfinite(m.map_rmse_m) ? nlohmann::json(m.map_rmse_m) : nullptr},
         {"landmarks_found", m.landmarks_found},
@@ -357,6 +349,7 @@ int run(int argc, char** argv) {
         {"tx_m", reg.tx_m},
         {"ty_m", reg.ty_m}};
   }
+  print_warnings(report, kCmd);
   const uint64_t offset_us = is_mrclam ? dataset.time_origin_us() : 0;
   if (!write_trajectories(runner, trajectory_file, truth_trajectory_file, offset_us,
                           "poleslam replay " + input, &err)) {
@@ -367,7 +360,7 @@ int run(int argc, char** argv) {
     return fail(kCmd, err, 1);
   }
   if (json) std::printf("%s\n", report.json.dump().c_str());
-  return 0;
+  return exit_code(report);
 }
 
 CommandRegistrar reg(kCmd, "replay a text log or a MRCLAM data set through the filter", &run);

@@ -52,7 +52,8 @@ def replay(args, robot, extra):
     wall = time.monotonic() - start
     # Children's CPU time: the replay's own, when replays run one at a time (--jobs 1).
     cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
-    if proc.returncode != 0:
+    # 3: the run completed but no pose was scored (a robot without pose truth): maps still are.
+    if proc.returncode not in (0, 3):
         raise RuntimeError("failed (%d): %s\n%s" % (proc.returncode, shlex.join(cmd),
                                                    proc.stderr.strip()))
     result = json.loads(proc.stdout.strip().splitlines()[-1])

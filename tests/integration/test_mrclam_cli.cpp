@@ -25,8 +25,9 @@ const std::string& excerpt() {
   return dir;
 }
 
-nlohmann::json json_of(const Outcome& o) {
-  REQUIRE_MESSAGE(o.exit_code == 0, o.output);
+/// The JSON of a run that completed: exit 0, or 3 when `unscored_ok` (no pose truth to score).
+nlohmann::json json_of(const Outcome& o, bool unscored_ok = false) {
+  REQUIRE_MESSAGE((o.exit_code == 0 || (unscored_ok && o.exit_code == 3)), o.output);
   return nlohmann::json::parse(poleslam::test::last_line(o.output));
 }
 
@@ -159,13 +160,17 @@ TEST_CASE("--dead-reckoning: the same inputs and scoring, no filter") {
 TEST_CASE("a robot without ground truth: start pose from its sightings, the map is scored") {
   const Outcome o =
       run_cli("replay --format mrclam " + excerpt() + " --robot 3 --particles 50 --json");
-  const nlohmann::json j = json_of(o);
+  // The run completes; no pose could be scored (exit 3), the map is.
+  CHECK(o.exit_code == 3);
+  const nlohmann::json j = json_of(o, true);
+  CHECK(j["pose_scored"] == false);
+  CHECK(j["map_scored"] == true);
   CHECK(o.output.find("no ground truth; start pose") != std::string::npos);
   CHECK(o.output.find("map RMSE") != std::string::npos);
   CHECK(j["mrclam"]["start_pose_fit"]["landmarks"].get<int>() >= 2);
   CHECK(j["mrclam"]["clutter_detections"] == 2);
   CHECK(j["map_registered"]["landmarks_found"].get<int>() >= 0);
-  CHECK(o.output.find("registered onto the truth") != std::string::npos);
+  CHECK(o.output.find("map registered onto the truth") != std::string::npos);
   CHECK(j["landmarks_true"] == 15);
 }
 

@@ -11,8 +11,11 @@
 #include <memory>
 
 #include "estimator/filter.hpp"
+#include "estimator/noise_adapt.hpp"
 #include "estimator/particle.hpp"
 #include "estimator/scan_context.hpp"
+#include "estimator/sensor_pose.hpp"
+#include "estimator/site_map.hpp"
 #include "estimator/worker_pool.hpp"
 
 namespace poleslam::estimator {
@@ -43,6 +46,7 @@ class ParticleFilterCpu final : public Filter {
   Status update(const Scan& scan) override;
   const Estimate& estimate() const override;
   const FilterStats& stats() const override { return stats_; }
+  const SiteMap& site_map() const override { return site_; }
   const FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "cpu"; }
 
@@ -52,6 +56,9 @@ class ParticleFilterCpu final : public Filter {
   /// Read access for tests and diagnostics (valid after init).
   const Particle* particles() const { return particles_; }
   const double* weights() const { return weights_.get(); }
+  /// Source slot of every particle at the latest resampling (itself for a particle that kept its
+  /// slot); the identity before the first.
+  const int32_t* ancestors() const { return ancestors_.get(); }
   int32_t particle_count() const { return config_.particles; }
 
  private:
@@ -63,6 +70,9 @@ class ParticleFilterCpu final : public Filter {
   void compute_estimate();
   void resample();
   void publish_map();
+  /// Merges the best particle's map into the site map and notes its scanner pose (where the
+  /// next update's recall list is taken).
+  void update_site_map();
 
   CpuIsa requested_isa_ = CpuIsa::kAuto;
   CpuIsa isa_ = CpuIsa::kAuto;
@@ -81,15 +91,18 @@ class ParticleFilterCpu final : public Filter {
   std::unique_ptr<int32_t[]> copy_count_;  ///< resampling: draws per particle
   std::unique_ptr<int32_t[]> copy_src_;    ///< resampling: (source, destination) of each copy
   std::unique_ptr<int32_t[]> copy_dst_;
+  std::unique_ptr<int32_t[]> ancestors_;
   bool estimate_dirty_ = false;
   std::unique_ptr<double[]> weights_;
+  std::unique_ptr<uint64_t[]> fixed_;  ///< fixed-point weights, then their CDF (resample.hpp)
   std::unique_ptr<int32_t[]> indices_;
-  std::unique_ptr<double[]> tree_;
   std::unique_ptr<ParticleUpdateStats[]> pstats_;
   std::unique_ptr<Block[]> blocks_;
   int32_t block_count_ = 0;
-  int32_t tree_n2_ = 0;
   ScanContext scan_{};
+  SiteMap site_;
+  NoiseAdapter noise_;
+  SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   WorkerPool pool_;
   Estimate estimate_{};
   FilterStats stats_{};

@@ -10,19 +10,18 @@ using namespace poleslam;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-eval::DeadReckoning started(const estimator::Pose2& start) {
+void start(eval::DeadReckoning* dr, const estimator::Pose2& pose) {
   estimator::FilterConfig cfg;
-  cfg.initial_pose = start;
-  eval::DeadReckoning dr;
-  REQUIRE(dr.init(cfg) == estimator::Status::kOk);
-  return dr;
+  cfg.initial_pose = pose;
+  REQUIRE(dr->init(cfg) == estimator::Status::kOk);
 }
 }  // namespace
 
 TEST_CASE("a held twist integrates to the exact arc") {
   // GIVEN the robot at (1, 2) facing +y, WHEN it drives 0.5 m/s turning pi/8 rad/s for 4 s in
   // 0.1 s inputs (a quarter circle of radius 4/pi m, turning left)
-  eval::DeadReckoning dr = started({1.0f, 2.0f, static_cast<float>(kPi / 2)});
+  eval::DeadReckoning dr;
+  start(&dr, {1.0f, 2.0f, static_cast<float>(kPi / 2)});
   for (int i = 1; i <= 40; ++i) {
     estimator::TwistInput in{static_cast<uint64_t>(i) * 100000, 0.5f, static_cast<float>(kPi / 8),
                              0.1f};
@@ -39,7 +38,8 @@ TEST_CASE("a held twist integrates to the exact arc") {
 }
 
 TEST_CASE("wheel increments use the configured geometry") {
-  eval::DeadReckoning dr = started({0.0f, 0.0f, 0.0f});
+  eval::DeadReckoning dr;
+  start(&dr, {0.0f, 0.0f, 0.0f});
   // 1 rad on both wheels of radius 0.10 m: 0.1 m straight ahead.
   REQUIRE(dr.predict(estimator::WheelInput{1000, 1.0f, 1.0f}) == estimator::Status::kOk);
   CHECK(dr.estimate().pose.x_m == doctest::Approx(0.1));
@@ -47,7 +47,8 @@ TEST_CASE("wheel increments use the configured geometry") {
 }
 
 TEST_CASE("updates do not move it; bad inputs are refused and counted") {
-  eval::DeadReckoning dr = started({0.0f, 0.0f, 0.0f});
+  eval::DeadReckoning dr;
+  start(&dr, {0.0f, 0.0f, 0.0f});
   estimator::Scan scan;
   scan.stamp_us = 5;
   scan.count = 1;

@@ -2,7 +2,7 @@
 // are integrated exactly as the filter's motion model does (wheels_to_motion + motion_arc), with
 // no noise and no measurement update, behind the estimator::Filter interface so that the same
 // runner, scoring and trajectory output apply (`poleslam replay --dead-reckoning`).
-// Host tooling; the map is always empty. Inputs are checked like the filter checks them
+// Host tooling; the map is always empty. Not copyable (the filter interface's site map). Inputs are checked like the filter checks them
 // (finite, dt in (0, 10] s); refused ones are counted in FilterStats::rejected_inputs.
 #pragma once
 
@@ -20,6 +20,8 @@ class DeadReckoning final : public estimator::Filter {
   estimator::Status update(const estimator::Scan& scan) override;
   const estimator::Estimate& estimate() const override { return estimate_; }
   const estimator::FilterStats& stats() const override { return stats_; }
+  /// Always empty (capacity 0): dead reckoning maps nothing.
+  const estimator::SiteMap& site_map() const override { return site_map_; }
   const estimator::FilterConfig& config() const override { return config_; }
   const char* backend_name() const override { return "dead-reckoning"; }
 
@@ -27,6 +29,7 @@ class DeadReckoning final : public estimator::Filter {
   estimator::FilterConfig config_;
   estimator::Estimate estimate_;
   estimator::FilterStats stats_;
+  estimator::SiteMap site_map_;
   bool initialized_ = false;
 };
 
