@@ -61,8 +61,9 @@ TEST_CASE("replay --format mrclam: the adapter's counts are in the JSON") {
 TEST_CASE("a short replay of real data stays within its committed score") {
   // Measured on this excerpt (60 s, unknown association, 300 particles), seeds 1-10, before any
   // change of the filter for real data:
-  //   fastslam1: pose RMSE 0.142-0.280 m (median 0.21); dead reckoning 0.202 m
-  //   thesis:    pose RMSE 0.147-0.213 m (median 0.165)
+  //   fastslam1 at 8675dfa: pose RMSE 0.142-0.280 m (median 0.21); at f2a3e6e (site map):
+  //     0.180-0.270 m (median 0.20); dead reckoning 0.202 m
+  //   thesis (both): pose RMSE 0.147-0.213 m (median 0.165)
   // Bounds: the worst seed plus 40 %. A filter that loses track on real data goes far beyond.
   struct Case {
     const char* mode;
