@@ -502,6 +502,35 @@ std::vector<Window> windows_of(const Data& d, double length_s) {
   return out;
 }
 
+/// The windows' fields as columns, for the fits.
+struct Columns {
+  std::vector<double> heading, along, lateral, position, heading2, along2;
+  std::vector<double> distance, rotation, signed_rotation, time;
+};
+
+Columns columns_of(const std::vector<Window>& ws) {
+  Columns c;
+  for (const Window& w : ws) {
+    c.heading.push_back(w.e_heading);
+    c.along.push_back(w.e_along);
+    c.lateral.push_back(w.e_lateral);
+    c.position.push_back(w.e_position);
+    c.heading2.push_back(w.e_heading * w.e_heading);
+    c.along2.push_back(w.e_along * w.e_along);
+    c.distance.push_back(w.distance);
+    c.rotation.push_back(w.rotation);
+    c.signed_rotation.push_back(w.signed_rotation);
+    c.time.push_back(w.time);
+  }
+  return c;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
 void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
   estimator::MotionNoise defaults;
   m->twist_w_abs_radps = defaults.twist_w_abs_radps;
@@ -525,24 +554,15 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
     DriftWindow r;
     r.window_s = length;
     r.windows = static_cast<int64_t>(ws.size());
-    std::vector<double> eh, ea, el, ep, eh2, ea2, abs_h;
-    for (const Window& w : ws) {
-      r.mean_distance_m += w.distance;
-      r.mean_rotation_rad += w.rotation;
-      eh.push_back(w.e_heading);
-      ea.push_back(w.e_along);
-      el.push_back(w.e_lateral);
-      ep.push_back(w.e_position);
-      eh2.push_back(w.e_heading * w.e_heading);
-      ea2.push_back(w.e_along * w.e_along);
-      abs_h.push_back(std::fabs(w.e_heading));
-    }
-    r.mean_distance_m /= static_cast<double>(ws.size());
-    r.mean_rotation_rad /= static_cast<double>(ws.size());
-    r.heading_rms_rad = rms(eh);
-    r.along_rms_m = rms(ea);
-    r.lateral_rms_m = rms(el);
-    r.position_rms_m = rms(ep);
+    const Columns col = columns_of(ws);
+    r.mean_distance_m = mean(col.distance);
+    r.mean_rotation_rad = mean(col.rotation);
+    r.heading_rms_rad = rms(col.heading);
+    r.along_rms_m = rms(col.along);
+    r.lateral_rms_m = rms(col.lateral);
+    r.position_rms_m = rms(col.position);
+    std::vector<double> abs_h;
+    for (double e : col.heading) abs_h.push_back(std::fabs(e));
     std::sort(abs_h.begin(), abs_h.end());
     r.heading_p95_rad = abs_h[std::min(abs_h.size() - 1, abs_h.size() * 95 / 100)];
     // Heading: sigma_w = a |w| + c |v| + b (b fixed), held over each input's dt.
@@ -554,12 +574,12 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
         var[k] = a * a * w.s_ww + c * c * w.s_vv + b * b * w.s_1 + 2 * a * c * w.s_wv +
                  2 * a * b * w.s_w + 2 * c * b * w.s_v + kHeadingFloorRad2;
       }
-      return nll(eh2, var);
+      return nll(col.heading2, var);
     };
     minimise2(heading_var, 1e-3, 100.0, 1e-3, 1000.0, &r.twist_w_rel, &r.twist_w_per_v_rad_per_m);
     heading_var(r.twist_w_rel, r.twist_w_per_v_rad_per_m);
     double nees = 0.0;
-    for (size_t k = 0; k < ws.size(); ++k) nees += eh2[k] / var[k];
+    for (size_t k = 0; k < ws.size(); ++k) nees += col.heading2[k] / var[k];
     r.heading_nees = nees / static_cast<double>(ws.size());
     // Along-track: sigma_v = a_v |v| + b_v (b_v fixed).
     const double bv = m->twist_v_abs_mps;
@@ -568,7 +588,7 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
         const Window& w = ws[k];
         var[k] = a * a * w.s_vv + 2 * a * bv * w.s_v + bv * bv * w.s_1 + kAlongFloorM2;
       }
-      return nll(ea2, var);
+      return nll(col.along2, var);
     };
     double unused = 0.0;
     minimise2(along_var, 1e-3, 100.0, 1.0, 1.0, &r.twist_v_rel, &unused);
@@ -579,21 +599,11 @@ void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
   m->systematic_window_s = 10.0;
   std::vector<Window> ws = windows_of(d, m->systematic_window_s);
   if (ws.size() < 3) return;
-  std::vector<double> rot, time, dist, eh, ea, eh2, ea2, rabs;
-  for (const Window& w : ws) {
-    rot.push_back(w.signed_rotation);
-    time.push_back(w.time);
-    dist.push_back(w.distance);
-    rabs.push_back(w.rotation);
-    eh.push_back(w.e_heading);
-    ea.push_back(w.e_along);
-    eh2.push_back(w.e_heading * w.e_heading);
-    ea2.push_back(w.e_along * w.e_along);
-  }
-  lsq2(rot, time, eh, &m->w_gain_error, &m->w_bias_radps);
-  m->v_gain_error = lsq1(dist, ea);
-  lsq2(dist, rabs, eh2, &m->heading_var_per_m, &m->heading_var_per_rad);
-  m->along_var_per_m = lsq1(dist, ea2);
+  const Columns col = columns_of(ws);
+  lsq2(col.signed_rotation, col.time, col.heading, &m->w_gain_error, &m->w_bias_radps);
+  m->v_gain_error = lsq1(col.distance, col.along);
+  lsq2(col.distance, col.rotation, col.heading2, &m->heading_var_per_m, &m->heading_var_per_rad);
+  m->along_var_per_m = lsq1(col.distance, col.along2);
 }
 
 }  // namespace
