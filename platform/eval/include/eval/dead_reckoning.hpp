@@ -2,8 +2,9 @@
 // are integrated exactly as the filter's motion model does (wheels_to_motion + motion_arc), with
 // no noise and no measurement update, behind the estimator::Filter interface so that the same
 // runner, scoring and trajectory output apply (`poleslam replay --dead-reckoning`).
-// Host tooling; the map is always empty. Not copyable (the filter interface's site map). Inputs are checked like the filter checks them
-// (finite, dt in (0, 10] s); refused ones are counted in FilterStats::rejected_inputs.
+// Host tooling; the map is always empty; not copyable (the interface's site map). Inputs are
+// checked like the filter checks them (finite, dt in (0, 10] s); refused ones are counted in
+// FilterStats::rejected_inputs.
 #pragma once
 
 #include "estimator/filter.hpp"
