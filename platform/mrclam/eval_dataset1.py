@@ -89,12 +89,12 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--poleslam", default="build/bin/poleslam")
     p.add_argument("--data", default="../shared/data/utias_mrclam/MRCLAM_Dataset1")
-    p.add_argument("--modes", default="thesis,fastslam1")
+    p.add_argument("--modes", default="thesis,fastslam1,fastslam2")
     p.add_argument("--particles", default="100,1000,10000")
     p.add_argument("--seeds", default="1-5")
     p.add_argument("--robots", default="2-5", help="robots whose maps are scored ('' for none)")
     p.add_argument("--robot-particles", type=int, default=1000)
-    p.add_argument("--robot-mode", default="fastslam1")
+    p.add_argument("--robot-modes", default="", help="modes for robots 2-5 (default: --modes)")
     p.add_argument("--estimate-period", type=float, default=0.1,
                    help="seconds between scored poses without scans (replay --estimate-period)")
     p.add_argument("--jobs", type=int, default=1, help="replays run at once")
@@ -107,6 +107,7 @@ def main():
     counts = parse_range(args.particles)
     seeds = parse_range(args.seeds)
     robots = parse_range(args.robots)
+    robot_modes = [m for m in (args.robot_modes or args.modes).split(",") if m]
     if not args.from_json and not os.path.isdir(args.data):
         sys.exit("no data set at %s (--data)" % args.data)
 
@@ -117,10 +118,11 @@ def main():
                 jobs.append((mode, n, s, 1, ["--mode", mode, "--particles", str(n),
                                              "--seed", str(s)]))
     for r in robots:
-        for s in seeds:
-            jobs.append((args.robot_mode, args.robot_particles, s, r,
-                         ["--mode", args.robot_mode, "--particles", str(args.robot_particles),
-                          "--seed", str(s)]))
+        for mode in robot_modes:
+            for s in seeds:
+                jobs.append((mode, args.robot_particles, s, r,
+                             ["--mode", mode, "--particles", str(args.robot_particles),
+                              "--seed", str(s)]))
     runs = []
 
     def work(job):
@@ -167,20 +169,20 @@ def main():
                 fmt_int([x["landmarks_found"] for x in res]),
                 fmt_int([x["landmarks_spurious"] for x in res]), times(rs), met, len(res)))
     if robots:
-        print("\n## Dataset 1, Robots %s: maps only (%s, %d particles, %d seeds)\n" %
-              (",".join(map(str, robots)), args.robot_mode, args.robot_particles, len(seeds)))
+        print("\n## Dataset 1, Robots %s: maps only (%d particles, %d seeds)\n" %
+              (",".join(map(str, robots)), args.robot_particles, len(seeds)))
         print("The start pose (the map's frame) is fitted to the first sightings; 'registered': "
               "the map after the rigid transform that puts it on the truth (its shape alone).\n")
-        print("| robot | start pose fit (x, y, theta; detections) | map RMSE m | found of 15 | "
+        print("| robot | mode | start pose fit (x, y, theta; detections) | map RMSE m | found of 15 | "
               "spurious | registered: map RMSE m | found | time s (wall / CPU) |")
-        print("|---|---|---|---|---|---|---|---|")
-        for robot in robots:
-            rs = [r for r in runs if r["robot"] == robot]
+        print("|---|---|---|---|---|---|---|---|---|")
+        for robot, mode in [(r, m) for r in robots for m in robot_modes]:
+            rs = [r for r in runs if r["robot"] == robot and r["mode"] == mode]
             res = [r["result"] for r in rs]
             fit = res[0]["mrclam"].get("start_pose_fit", {})
             reg = [x.get("map_registered", {}) for x in res]
-            print("| %d | %.2f, %.2f, %.3f; %d | %s | %s | %s | %s | %s | %s |" % (
-                robot, fit.get("x_m", float("nan")), fit.get("y_m", float("nan")),
+            print("| %d | %s | %.2f, %.2f, %.3f; %d | %s | %s | %s | %s | %s | %s |" % (
+                robot, mode, fit.get("x_m", float("nan")), fit.get("y_m", float("nan")),
                 fit.get("theta_rad", float("nan")), fit.get("detections", 0),
                 fmt([x["map_rmse_m"] for x in res]), fmt_int([x["landmarks_found"] for x in res]),
                 fmt_int([x["landmarks_spurious"] for x in res]),
