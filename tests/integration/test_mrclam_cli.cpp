@@ -64,12 +64,13 @@ TEST_CASE("a short replay of real data stays within its committed score") {
   //   fastslam1 at 8675dfa: pose RMSE 0.142-0.280 m (median 0.21); at f2a3e6e (site map):
   //     0.180-0.270 m (median 0.20); dead reckoning 0.202 m
   //   thesis (both): pose RMSE 0.147-0.213 m (median 0.165)
+  //   fastslam2 at 57be011: pose RMSE 0.127-0.228 m (median 0.20)
   // Bounds: the worst seed plus 40 %. A filter that loses track on real data goes far beyond.
   struct Case {
     const char* mode;
     double bound_m;
   };
-  for (const Case c : {Case{"fastslam1", 0.40}, Case{"thesis", 0.30}}) {
+  for (const Case c : {Case{"fastslam1", 0.40}, Case{"thesis", 0.30}, Case{"fastslam2", 0.32}}) {
     for (int seed = 1; seed <= 3; ++seed) {
       CAPTURE(c.mode);
       CAPTURE(seed);
