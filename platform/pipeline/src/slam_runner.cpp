@@ -13,10 +13,17 @@ SlamRunner::SlamRunner(estimator::Filter* filter, const runtime::RuntimeConfig& 
 
 void SlamRunner::on_odom(uint64_t stamp_us, double left_rad, double right_rad) {
   runtime_.on_wheels(stamp_us, left_rad, right_rad);
+  runtime_.on_tick(stamp_us);
 }
 
 void SlamRunner::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
   runtime_.on_twist(stamp_us, v_mps, omega_radps);
+  runtime_.on_tick(stamp_us);
+}
+
+void SlamRunner::set_estimate_period_us(uint64_t period_us) {
+  const uint64_t cap = 0xFFFFFFFFu;
+  runtime_.set_odometry_only_after_us(static_cast<uint32_t>(period_us < cap ? period_us : cap));
 }
 
 void SlamRunner::on_scan(const estimator::Scan& scan, int32_t dropped_observations) {
@@ -31,7 +38,14 @@ void SlamRunner::on_scan(const estimator::Scan& scan, int32_t dropped_observatio
 
 void SlamRunner::on_published(const runtime::Published& p) {
   const estimator::Estimate& e = *p.estimate;
-  estimates_.push_back(eval::TimedPose{p.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad});
+  const eval::TimedPose pose{p.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad};
+  // A scan's update replaces an odometry-only pose recorded at the same instant: one pose per
+  // stamp (trajectory tools reject repeated times).
+  if (!estimates_.empty() && estimates_.back().stamp_us == p.stamp_us) {
+    estimates_.back() = pose;
+  } else {
+    estimates_.push_back(pose);
+  }
 }
 
 const RunnerCounters& SlamRunner::counters() const {

@@ -61,6 +61,12 @@ class SlamRunner : private runtime::Sink {
   void on_truth(uint64_t stamp_us, double x_m, double y_m, double theta_rad);
   /// Applies motion still pending at the end of the input.
   void finish();
+  /// Also records the estimate after motion once `period_us` has passed without a recorded one
+  /// (0, the default: only after scans), so that long stretches without scans are scored and
+  /// written too: the runtime's odometry-only step (RuntimeConfig::odometry_only_after_us),
+  /// driven by the input stamps. Wheel increments are applied at scans under the per-scan
+  /// policy, so in practice this adds poses between scans for twist input.
+  void set_estimate_period_us(uint64_t period_us);
 
   const std::vector<eval::TimedPose>& estimates() const { return estimates_; }
   const std::vector<eval::TimedPose>& truths() const { return truths_; }

@@ -97,6 +97,8 @@ class Runtime {
   const RuntimeConfig& config() const { return config_; }
   estimator::Filter& filter() { return *filter_; }
   void set_sink(Sink* sink) { sink_ = sink; }
+  /// RuntimeConfig::odometry_only_after_us, changed between calls (0: never).
+  void set_odometry_only_after_us(uint32_t us) { config_.odometry_only_after_us = us; }
 
  private:
   void flush_motion(uint64_t until_us);
