@@ -14,4 +14,4 @@ target_include_directories(poleslam_mrclam
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(poleslam_mrclam PUBLIC poleslam_logio poleslam_estimator poleslam_eval
-  PRIVATE yaml-cpp poleslam_warnings)
+  PRIVATE poleslam_units yaml-cpp poleslam_warnings)

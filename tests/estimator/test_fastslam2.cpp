@@ -211,6 +211,7 @@ TEST_CASE("fastslam2 tracks the synthetic circle, deterministically, for any thr
     c.threads = threads;
     c.seed = 3;
     c.motion.wheel_rel_sigma = wheel_rel;
+    c.motion.wheel_rw_sigma = 0.0f;
     c.sensor.sigma_range_m = 0.02f;
     c.sensor.sigma_bearing_rad = 0.008f;
     auto f = std::make_unique<ParticleFilterCpu>();

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "estimator/angle.hpp"
+#include "estimator/odometry_calibration.hpp"
 #include "estimator/particle_filter_cpu.hpp"
 #include "estimator/particle_steps.hpp"
 #include "fakes/synthetic_world.hpp"
@@ -151,19 +152,29 @@ TEST_CASE("the backend's batched motion draws what particle_predict_* draws one 
     ParticleFilterCpu f(isa);
     REQUIRE(f.init(cfg) == Status::kOk);
     std::vector<Particle> ref(f.particles(), f.particles() + f.particle_count());
+    // The backend corrects each input and widens its noise by the odometry calibration's
+    // uncertainty (odometry_calibration.hpp) before the draws: the reference does the same.
+    OdometryCalibrator cal;
+    cal.configure(cfg.odometry);
+    cal.reset();
     const WheelInput wheels{100000, 0.31f, 0.37f};
     REQUIRE(f.predict(wheels) == Status::kOk);  // the first step after init is step 1
+    float left = 0.0f, right = 0.0f;
+    cal.correct_wheels(wheels.left_rad, wheels.right_rad, cfg.geometry, &left, &right);
+    const MotionNoise wheel_noise = cal.with_uncertainty(cfg.motion);
+    CHECK(wheel_noise.wheel_rel_sigma > cfg.motion.wheel_rel_sigma);  // the prior is in use
     for (int32_t i = 0; i < f.particle_count(); ++i) {
-      particle_predict_wheels(&ref[i], wheels.left_rad, wheels.right_rad, cfg.geometry, cfg.motion,
-                              cfg.mode,
+      particle_predict_wheels(&ref[i], left, right, cfg.geometry, wheel_noise, cfg.mode,
                               RngKey{cfg.seed, 1, static_cast<uint32_t>(i), RngStream::kMotion});
     }
     CHECK(std::memcmp(ref.data(), f.particles(), sizeof(Particle) * ref.size()) == 0);
     const TwistInput twist{200000, 0.4f, -0.2f, 0.05f};
     REQUIRE(f.predict(twist) == Status::kOk);  // step 2
+    float v = 0.0f, w = 0.0f;
+    cal.correct_twist(twist.v_mps, twist.omega_radps, twist.dt_s, &v, &w);
+    const MotionNoise twist_noise = cal.with_uncertainty(cfg.motion);
     for (int32_t i = 0; i < f.particle_count(); ++i) {
-      particle_predict_twist(&ref[i], twist.v_mps, twist.omega_radps, twist.dt_s, cfg.motion,
-                             cfg.mode,
+      particle_predict_twist(&ref[i], v, w, twist.dt_s, twist_noise, cfg.mode,
                              RngKey{cfg.seed, 2, static_cast<uint32_t>(i), RngStream::kMotion});
     }
     CHECK(std::memcmp(ref.data(), f.particles(), sizeof(Particle) * ref.size()) == 0);

@@ -41,7 +41,7 @@ struct MotionNoise {
   /// (motion_model.hpp, wheel_sigma). The random walk (rad per sqrt(rad) of wheel rotation) is slip
   /// new in every increment, the same spread per metre at any input rate; the proportional part is
   /// a calibration error (the thesis's model: 0.05); the floor is per input.
-  float wheel_rw_sigma = 0.005f;
+  float wheel_rw_sigma = 0.003f;
   float wheel_rel_sigma = 0.005f;
   float wheel_abs_sigma_rad = 0.0005f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
@@ -112,7 +112,7 @@ struct FastSlamParams {
   float same_pole_m = 0.4f;
   /// Measurement-noise adaptation (noise_adapt.hpp): time constant in scans (0: off) and the
   /// largest factor the configured sigma_range_m / sigma_bearing_rad may be raised by.
-  float noise_adapt_scans = 50.0f;
+  float noise_adapt_scans = 0.0f;
   float noise_adapt_max_scale = 4.0f;
 };
 

@@ -12,6 +12,7 @@
 #include "estimator/capacity.hpp"
 #include "mrclam/settings_embedded.hpp"
 #include "row_file.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::mrclam {
 
@@ -80,12 +81,8 @@ namespace {
 
 constexpr uint64_t kNoTime = std::numeric_limits<uint64_t>::max();
 
-constexpr double kPi = 3.14159265358979323846;
+using units::kPi;
 
-double wrap_pi(double a) {
-  a = std::remainder(a, 2.0 * kPi);
-  return a <= -kPi ? a + 2.0 * kPi : a;
-}
 
 /// Commanded twist rows: duplicates superseded, pre-start rows folded into t = 0, gaps filled.
 class OdometryStream {
@@ -386,7 +383,7 @@ class TruthStream {
     out->type = logio::RecordType::kTruth;
     out->line = out_.line;
     out->truth = logio::TruthRecord{logio::us_to_seconds(out_.t_us - origin_), out_.v[0], out_.v[1],
-                                    wrap_pi(out_.v[2])};
+                                    units::wrap_angle(out_.v[2])};
     st_->truth_records++;
     last_t_ = out_.t_us;
     have_out_ = false;
@@ -436,7 +433,7 @@ class TruthStream {
         at.t_us = origin_;
         at.v[0] = before_.v[0] + f * (r.v[0] - before_.v[0]);
         at.v[1] = before_.v[1] + f * (r.v[1] - before_.v[1]);
-        at.v[2] = before_.v[2] + f * wrap_pi(r.v[2] - before_.v[2]);
+        at.v[2] = before_.v[2] + f * units::wrap_angle(r.v[2] - before_.v[2]);
         out_ = at;
         pending_ = r;
         have_pending_ = true;

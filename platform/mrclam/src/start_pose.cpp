@@ -7,6 +7,7 @@
 
 #include "estimator/motion_model.hpp"
 #include "eval/score.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::mrclam {
 
@@ -109,7 +110,7 @@ bool fit_start_pose(const DatasetOptions& options, double window_s, StartPoseFit
   double ss = 0.0;
   for (const Sighting& s : kept) ss += residual(t, s) * residual(t, s);
   out->pose = estimator::Pose2{static_cast<float>(t.tx_m), static_cast<float>(t.ty_m),
-                               static_cast<float>(eval::wrap_angle(t.theta_rad))};
+                               static_cast<float>(units::wrap_angle(t.theta_rad))};
   out->window_s = window_s;
   out->detections = static_cast<int32_t>(kept.size());
   out->landmarks = distinct(kept);

@@ -7,20 +7,17 @@
 #include <map>
 
 #include "estimator/config.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::mrclam {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using units::kPi;
 /// Variance floors of the window fits: the truth's own error (docs: ~2 mm rms position).
 constexpr double kHeadingFloorRad2 = 1e-6;
 constexpr double kAlongFloorM2 = 1e-5;
 
-double wrap(double a) {
-  a = std::remainder(a, 2.0 * kPi);
-  return a <= -kPi ? a + 2.0 * kPi : a;
-}
 
 struct Pose {
   double x = 0.0, y = 0.0, th = 0.0;
@@ -57,7 +54,7 @@ Spread spread_of(std::vector<double> v) {
 Pose arc(const Pose& p, double ds, double dth) {
   const double h = 0.5 * dth;
   const double chord = std::fabs(h) < 1e-9 ? ds : ds * std::sin(h) / h;
-  return Pose{p.x + chord * std::cos(p.th + h), p.y + chord * std::sin(p.th + h), wrap(p.th + dth)};
+  return Pose{p.x + chord * std::cos(p.th + h), p.y + chord * std::sin(p.th + h), units::wrap_angle(p.th + dth)};
 }
 
 struct Data {
@@ -81,7 +78,7 @@ struct Data {
     const double f = static_cast<double>(t - a.t_us) / static_cast<double>(b.t_us - a.t_us);
     out->x = a.p.x + f * (b.p.x - a.p.x);
     out->y = a.p.y + f * (b.p.y - a.p.y);
-    out->th = wrap(a.p.th + f * wrap(b.p.th - a.p.th));
+    out->th = units::wrap_angle(a.p.th + f * units::wrap_angle(b.p.th - a.p.th));
     return true;
   }
 
@@ -142,7 +139,7 @@ void predict(const Pose& p, double mx, double my, double myaw, double lx, double
   const double cx = p.x + c * mx - s * my;
   const double cy = p.y + s * mx + c * my;
   *r = std::hypot(lx - cx, ly - cy);
-  *b = wrap(std::atan2(ly - cy, lx - cx) - p.th - myaw);
+  *b = units::wrap_angle(std::atan2(ly - cy, lx - cx) - p.th - myaw);
 }
 
 /// Solves the 3x3 system a x = b (Cramer). false when singular.
@@ -170,7 +167,7 @@ void fit_mount(const std::vector<Detection>& in, double sr, double sb, Measureme
     double r = 0.0, b = 0.0;
     predict(d.pose, q[0], q[1], q[2], d.lx, d.ly, &r, &b);
     *er = (d.range - r) / sr;
-    *eb = wrap(d.bearing - b) / sb;
+    *eb = units::wrap_angle(d.bearing - b) / sb;
   };
   for (int iter = 0; iter < 10; ++iter) {
     double jtj[3][3] = {}, jte[3] = {};
@@ -204,7 +201,7 @@ void fit_mount(const std::vector<Detection>& in, double sr, double sb, Measureme
     double r = 0.0, b = 0.0;
     predict(d.pose, p[0], p[1], p[2], d.lx, d.ly, &r, &b);
     rr.push_back(d.range - r);
-    bb.push_back(wrap(d.bearing - b));
+    bb.push_back(units::wrap_angle(d.bearing - b));
   }
   m->mount_range_sd_m = spread_of(rr).sd;
   m->mount_bearing_sd_rad = spread_of(bb).sd;
@@ -242,7 +239,7 @@ void measurement_stats(const Data& d, const std::vector<LandmarkTruth>& landmark
       double r = 0.0, b = 0.0;
       predict(p, 0.0, 0.0, 0.0, it->second->x_m, it->second->y_m, &r, &b);
       det.dr = det.range - r;
-      det.db = wrap(det.bearing - b);
+      det.db = units::wrap_angle(det.bearing - b);
       det.true_range = r;
       det.w_cmd = w_cmd;
       det.pose = p;
@@ -392,7 +389,7 @@ bool run_window(const Data& d, uint64_t t0, uint64_t t1, Window* w) {
     ++i;
   }
   w->time = static_cast<double>(t1 - t0) * 1e-6;
-  w->e_heading = wrap(p.th - end.th);
+  w->e_heading = units::wrap_angle(p.th - end.th);
   const double ex = p.x - end.x, ey = p.y - end.y;
   w->e_position = std::hypot(ex, ey);
   double ux = end.x - start.x, uy = end.y - start.y;

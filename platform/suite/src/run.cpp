@@ -8,6 +8,7 @@
 #include "estimator/config_table.hpp"
 #include "estimator/particle_filter_cpu.hpp"
 #include "eval/score.hpp"
+#include "units/angle.hpp"
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
 
@@ -197,7 +198,7 @@ bool true_noise(SimulatorKind kind, const sim::WorldConfig& world, SensorNoise* 
       }
       if (best >= 0.3) continue;
       const double er = o.range_m - best_range;
-      const double eb = eval::wrap_angle(o.bearing_rad - best_bearing);
+      const double eb = units::wrap_angle(o.bearing_rad - best_bearing);
       sum_r2 += er * er;
       sum_b2 += eb * eb;
       ++n;

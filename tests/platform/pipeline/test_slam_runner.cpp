@@ -47,12 +47,12 @@ TEST_CASE("by default the runner records one pose per scan") {
 
 TEST_CASE("with a period it also records between scans, one pose per stamp, in time order") {
   const std::vector<eval::TimedPose> e = run(500000);
-  // Motion poses at 0.01 s (the first applied input), then at the first input 0.5 s or more
-  // after the last recorded pose, plus the two scans; the 2.51 s scan's update replaces the pose
-  // its own motion step recorded at that instant.
+  // The runtime's odometry-only steps: at the first input 0.5 s or more after the last
+  // published pose (or the start), plus the two scans; the 2.51 s scan's update replaces the
+  // pose its own odometry-only step published at that instant.
   std::vector<uint64_t> stamps;
   for (const eval::TimedPose& p : e) stamps.push_back(p.stamp_us);
-  const std::vector<uint64_t> want = {10000, 510000, 1005000, 1510000, 2010000, 2510000};
+  const std::vector<uint64_t> want = {500000, 1000000, 1005000, 1510000, 2010000, 2510000};
   CHECK(stamps == want);
   for (const eval::TimedPose& p : e) {
     CAPTURE(p.stamp_us);
