@@ -32,6 +32,7 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.tentative_max_misses = c.fastslam.tentative_max_misses;
   u.confirmed_max_misses = c.fastslam.confirmed_max_misses;
   u.map_full = c.map_full;
+  u.residual_stats = c.fastslam.noise_adapt_scans > 0.0f ? 1 : 0;
   u.thesis_gate_m = c.thesis.association_gate_m;
   u.thesis_sigma_bearing_rad = c.thesis.weight_sigma_bearing_rad;
   u.thesis_sigma_range_m = c.thesis.weight_sigma_range_m;

@@ -54,13 +54,9 @@ inline SimOutcome run_sim(const sim::WorldConfig& world, estimator::Mode mode, i
   out.trajectory = eval::score_trajectory(eval::pair_by_time(runner.truths(), runner.estimates()));
   std::vector<eval::TrueLandmark> truth;
   for (const auto& p : world.poles) truth.push_back({p.id, p.centre.x_m, p.centre.y_m});
-  std::vector<eval::EstLandmark> est;
   out.last = filter.estimate();
-  for (int k = 0; k < out.last.landmark_count; ++k) {
-    const auto& l = out.last.map[k];
-    est.push_back(eval::EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
-  }
-  out.map = eval::score_map(truth, est, nullptr);
+  // The map a run reports (the site map), as `poleslam sim` scores it.
+  out.map = eval::score_map(truth, eval::reported_map(filter), nullptr);
   return out;
 }
 

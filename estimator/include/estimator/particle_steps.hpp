@@ -190,6 +190,9 @@ struct PairTable {
   float pa[kPairRows], pb[kPairRows], pc[kPairRows];
   float zr[kPairRows], ux[kPairRows], uy[kPairRows];
   float e2[kPairRows];  ///< squared distance of landmark and observation (scanner frame)
+  /// The landmark is confirmed (seen >= confirm_seen): only then may same_pole_m associate it
+  /// beyond the gate (read while gating, so it is not moved with the gated entries).
+  uint8_t conf[kPairRows];
   // Outputs. state: 0 unusable (landmark on the robot, singular S), 1 ready, 2 bearing needs
   // atan2 (the fix-up pass sets it, then 1). d2: Mahalanobis distance; det: det S; (dmx, dmy):
   // the EKF's mean correction; (qa, qb, qc): the posterior covariance.
@@ -401,9 +404,13 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
     const float e2 = t->e2[i];
     best_d2[j] = (usable & (d2 < best_d2[j])) ? d2 : best_d2[j];
     best_e2[j] = e2 < best_e2[j] ? e2 : best_e2[j];
-    // Inside the gate, or closer than poles can stand to each other (the same pole, whatever the
-    // configured noise: a noise set too low must not map a pole twice).
-    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2) | (e2 < u.same_pole2));
+    // Inside the gate, or closer than poles can stand to each other to a confirmed landmark (the
+    // same pole, whatever the configured noise: a noise set too low must not map a pole twice).
+    // Not to a tentative one: clutter on a wall near the scanner falls within same_pole_m of an
+    // earlier false return often enough to confirm it (the busy warehouse: 16-18 spurious poles
+    // on the walls), while inside the gate it almost never does.
+    const bool floor = (e2 < u.same_pole2) & (t->conf[i] != 0);
+    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2) | floor);
     if (j != t->run_j) {  // the gated entries of one observation are contiguous
       t->run_j = j;
       t->run_first = g;
@@ -795,6 +802,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       const float ox = rx[k] - sc.cx_m[j];
       const float oy = ry[k] - sc.cy_m[j];
       pt.e2[i] = ox * ox + oy * oy;
+      pt.conf[i] = static_cast<uint8_t>(p->seen[k] >= u.confirm_seen);
       if (pt.count == kPairSlots) {
         pair_table_evaluate<kFs2>(&pt, sr2, sb2, &prior);
         pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
@@ -910,8 +918,10 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       const int32_t k = pt.k[e];
       d2_sum += pt.d2[e];
       det_prod *= static_cast<double>(pt.det[e]);
-      pose_info_add(&info, pt.nr[e], pt.nb[e], Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
-                    Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]}, dsx, dsy);
+      if (u.residual_stats != 0) {
+        pose_info_add(&info, pt.nr[e], pt.nb[e], Sym2{pt.sa[e], pt.sb[e], pt.sc[e]},
+                      Mat2{pt.h00[e], pt.h01[e], pt.h10[e], pt.h11[e]}, dsx, dsy);
+      }
       ++matches;
       p->lx[k] += pt.dmx[e];
       p->ly[k] += pt.dmy[e];
@@ -922,7 +932,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       p->misses[k] = 0;
       p->last_seen[k] = sc.scan_index;
     }
-    pose_info_residuals(info, matches, st);
+    pose_info_residuals(info, u.residual_stats != 0 ? matches : 0, st);
     if (matches > 0) {
       // sum of gaussian_log_likelihood(d2_i, det_i) over the matches
       log_w += -0.5f * d2_sum - 1.8378770664093453f * static_cast<float>(matches) -

@@ -67,6 +67,9 @@ struct UpdateParams {
   int32_t tentative_max_misses;
   int32_t confirmed_max_misses;
   MapFullPolicy map_full;
+  /// Non-zero: fastslam1 fills ParticleUpdateStats' pose-corrected residuals (what the noise
+  /// adaptation reads). Zero when it is off: the accumulation was a third of the update's cost.
+  int32_t residual_stats;
   // thesis
   float thesis_gate_m;
   float thesis_sigma_bearing_rad;
