@@ -144,7 +144,7 @@ const Setting kRows[] = {
   PS_INT("tentative_max_misses", fastslam.tentative_max_misses, "scans", PS_IN(1, 65535), "a tentative landmark expected but missed this often is removed"),
   PS_INT("confirmed_max_misses", fastslam.confirmed_max_misses, "scans", PS_IN(1, 2147483647), "a confirmed landmark missed this many scans in a row is removed"),
   PS_FLOAT("resample_neff_ratio", fastslam.resample_neff_ratio, "1", PS_IN(0.0, 1.0), "resample when Neff < ratio * particles"),
-  PS_FLOAT("same_pole_m", fastslam.same_pole_m, "m", PS_IN(0.0, 10.0), "poles stand at least this far apart: an observation this close to a landmark is that landmark (0: gates only)"),
+  PS_FLOAT("same_pole_m", fastslam.same_pole_m, "m", PS_IN(0.0, 10.0), "poles stand at least this far apart: an observation this close to a confirmed landmark is that landmark, and none is mapped this close to any (0: gates only)"),
   PS_FLOAT("noise_adapt_scans", fastslam.noise_adapt_scans, "scans", PS_IN(0.0, 1.0e6), "time constant of the measurement-noise adaptation (0: off)"),
   PS_FLOAT("noise_adapt_max_scale", fastslam.noise_adapt_max_scale, "1", PS_IN(1.0, 100.0), "largest factor the adaptation may raise sigma_range_m and sigma_bearing_rad by"),
   PS_ENUM("map_full_policy", map_full, kMapFullWords, "what a particle does with a new landmark when all its slots are taken"),

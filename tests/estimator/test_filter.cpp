@@ -149,6 +149,7 @@ TEST_CASE("the backend's batched motion draws what particle_predict_* draws one 
   // calls particle_predict_* per thread. Both must give the same particles.
   for (CpuIsa isa : {CpuIsa::kBaseline, CpuIsa::kAuto}) {
     FilterConfig cfg = base_config(Mode::kFastSlam1, 700, 2, 21);  // 700: chunks and a remainder
+    cfg.odometry.prior_rel = 0.02f;  // the calibration's noise widening in use (default 0)
     ParticleFilterCpu f(isa);
     REQUIRE(f.init(cfg) == Status::kOk);
     std::vector<Particle> ref(f.particles(), f.particles() + f.particle_count());

@@ -59,8 +59,10 @@ struct OdometryCalibrationParams {
   float max_rel = 0.05f;   ///< the factors stay within 1 +- this
   float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
   /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
-  /// shrinking with the travel (OdometryCalibrator::uncertainty_rel).
-  float prior_rel = 0.02f;
+  /// shrinking with the travel (OdometryCalibrator::uncertainty_rel). 0 by default: on the suite
+  /// (docs/eval.md) 0.02 helped the world with a 0.5 % radius error a little and widened the
+  /// 60 m corridor's drift more.
+  float prior_rel = 0.0f;
 };
 
 /// The scanner: where it sits on the robot and what it sees. Observations (types.hpp) are measured
@@ -106,9 +108,10 @@ struct FastSlamParams {
   int32_t confirmed_max_misses =
       50;  ///< confirmed landmark missed this many scans in a row: removed
   float resample_neff_ratio = 0.5f;  ///< resample when Neff < ratio * M
-  /// Poles of the site are at least this far apart: an observation this close to a landmark is
-  /// that landmark whatever the configured noise says (it may be matched, never mapped again),
-  /// and the site map takes estimates this close for one pole. 0: the Mahalanobis gates alone.
+  /// Poles of the site are at least this far apart: an observation this close to a confirmed
+  /// landmark is that landmark whatever the configured noise says (it may be matched), none is
+  /// mapped this close to any landmark, and the site map takes estimates this close for one
+  /// pole. 0: the Mahalanobis gates alone.
   float same_pole_m = 0.4f;
   /// Measurement-noise adaptation (noise_adapt.hpp): time constant in scans (0: off) and the
   /// largest factor the configured sigma_range_m / sigma_bearing_rad may be raised by.
