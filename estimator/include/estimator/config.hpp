@@ -41,7 +41,7 @@ struct MotionNoise {
   /// (motion_model.hpp, wheel_sigma). The random walk (rad per sqrt(rad) of wheel rotation) is slip
   /// new in every increment, the same spread per metre at any input rate; the proportional part is
   /// a calibration error (the thesis's model: 0.05); the floor is per input.
-  float wheel_rw_sigma = 0.003f;
+  float wheel_rw_sigma = 0.005f;
   float wheel_rel_sigma = 0.005f;
   float wheel_abs_sigma_rad = 0.0005f;
   /// Twist input: sigma of v is a_v * |v| + b_v, of omega is a_w * |omega| + b_w * |v|.
