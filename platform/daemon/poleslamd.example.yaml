@@ -1,0 +1,59 @@
+# poleslamd example configuration (docs/daemon.md). Every key is checked at start-up: an
+# unknown key or a bad value stops the daemon with the file, line and key named, before any
+# device is opened. Check a file with `poleslamd --config FILE --check`.
+
+lidar:                      # the SICK scanner
+  protocol: cola-b          # lms2xx (serial) | cola-a | cola-b (TCP)
+  host: 192.168.0.1         # cola-a / cola-b: the scanner's address
+  port: 2112                # 2111 for CoLa A on most LMS1xx
+  # device: /dev/ttyUSB0    # lms2xx: the serial device (baud: 9600, target_baud: 0)
+  watchdog_s: 0.5           # no scan for this long while streaming: reconnect
+  reply_timeout_s: 0.5
+
+encoders:                   # the two CANopen drives
+  transport: socketcan      # socketcan | udp (emulated drives, HIL)
+  interface: can0
+  pairing: sync             # the drives latch their position on SYNC
+  produce_sync_period_s: 0  # > 0: this daemon is the SYNC producer
+  stale_timeout_s: 0.1      # a wheel silent this long is stale (no increments invented)
+  left:  {node_id: 1, counts_per_rev: 4096, gear_ratio: 1, direction: 1}
+  right: {node_id: 2, counts_per_rev: 4096, gear_ratio: 1, direction: -1}
+
+robot:                      # geometry and scanner mount (filter settings of these names)
+  wheel_radius_m: 0.1
+  track_width_m: 0.53
+  mount_x_m: 0.2
+  mount_y_m: 0
+  mount_yaw_rad: 0
+
+extraction:                 # reflector extraction from the raw beams
+  pole_radius_m: 0.025
+
+filter:                     # every name of `poleslam config` (docs/config.md)
+  particles: 1000
+  initial_x_m: 0
+  initial_y_m: 0
+  initial_theta_rad: 0
+
+backend: cpu                # cpu | cuda
+
+runtime:
+  motion: per_scan          # per_scan | per_input
+  odometry_only_after_s: 0.3  # no scan for this long: publish the odometry-only estimate
+
+modbus:                     # the pose server for the PLC (docs/modbus.md)
+  enabled: true
+  bind_address: 0.0.0.0
+  port: 502
+  word_order: ABCD
+  fault_hold_s: 1.0         # a fault bit stays set this long after the fault was counted
+
+map:
+  file: /var/lib/poleslam/site.map   # saved on Modbus "save map", SIGUSR1 and shutdown
+
+logging:
+  status_period_s: 10       # a health line (JSON) on stdout this often
+  # trajectory: /var/lib/poleslam/trajectory.tum
+
+start:
+  mode: slam                # slam; localise (on a saved map) is not supported yet

@@ -1,0 +1,620 @@
+// The daemon's loop (daemon.hpp, docs/daemon.md).
+#include "daemon/daemon.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <sched.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include "backend_factory.hpp"
+#include "can_encoder/can_wheel_encoder.hpp"
+#include "logio/tum.hpp"
+#include "mapio/map_file.hpp"
+#include "modbus_server/pose_server.hpp"
+#include "platform/posix_clock.hpp"
+#include "platform/serial_stream.hpp"
+#include "platform/socketcan_bus.hpp"
+#include "platform/tcp_stream.hpp"
+#include "platform/udp_can_bus.hpp"
+#include "runtime/runtime.hpp"
+#include "sick_lidar/scanner.hpp"
+#include "units/angle.hpp"
+
+namespace poleslam::daemon {
+
+namespace est = poleslam::estimator;
+namespace pm = poleslam::platform::modbus;
+namespace ce = poleslam::drivers::can_encoder;
+namespace sick = poleslam::drivers::sick;
+using nlohmann::json;
+
+void LatencyHistogram::add(uint64_t us) {
+  const uint64_t bin = us / kBinUs;
+  ++bins_[bin < kBins ? bin : kBins];
+  ++count_;
+  if (us > max_us_) max_us_ = us;
+}
+
+uint64_t LatencyHistogram::quantile_us(double q) const {
+  if (count_ == 0) return 0;
+  const auto target = static_cast<uint64_t>(std::ceil(q * static_cast<double>(count_)));
+  uint64_t seen = 0;
+  for (uint32_t i = 0; i <= kBins; ++i) {
+    seen += bins_[i];
+    if (seen >= target && seen > 0) return i < kBins ? (i + 1) * uint64_t{kBinUs} : max_us_;
+  }
+  return max_us_;
+}
+
+namespace {
+
+constexpr uint32_t kCanReopenUs = 1000000;       // a bus that failed is reopened this often
+constexpr uint32_t kScanPollUs = 2000;           // longest wait in one loop turn
+constexpr uint64_t kHeartbeatPublishUs = 50000;  // publish at least this often (status word)
+constexpr size_t kWheelRing = 256;
+
+void log_line(const char* level, const std::string& text) {
+  std::fprintf(stderr, "poleslamd: %s: %s\n", level, text.c_str());
+  std::fflush(stderr);
+}
+
+uint64_t encoder_faults(const ce::EncoderStats& s, const hal::CanBusStats& b) {
+  uint64_t n = s.sync_missed + s.sync_duplicates + s.sync_out_of_order + s.sync_malformed +
+               s.incomplete_epochs + s.resyncs + s.bus_errors + b.rx_errors + b.rx_overruns +
+               b.bus_off_events;
+  for (const ce::WheelStats& w : s.wheel) {
+    n += w.duplicates + w.missing + w.out_of_order + w.jumps + w.malformed + w.stale_events +
+         w.dead_events + w.boot_ups + w.untrusted;
+  }
+  return n;
+}
+
+uint64_t scanner_faults(const sick::SickDriverStats& s) {
+  return s.base.scans_dropped + s.base.telegrams_rejected + s.base.bytes_discarded +
+         s.base.reconnects + s.base.watchdog_trips + s.disconnects + s.reconnect_failures +
+         s.reply_timeouts + s.naks + s.decode_errors;
+}
+
+json wheel_json(const ce::WheelStats& w) {
+  return {{"tpdo_frames", w.tpdo_frames},
+          {"samples_used", w.samples_used},
+          {"duplicates", w.duplicates},
+          {"missing", w.missing},
+          {"out_of_order", w.out_of_order},
+          {"jumps", w.jumps},
+          {"wraps", w.wraps},
+          {"malformed", w.malformed},
+          {"stale_events", w.stale_events},
+          {"dead_events", w.dead_events},
+          {"boot_ups", w.boot_ups},
+          {"heartbeats", w.heartbeats},
+          {"untrusted", w.untrusted}};
+}
+
+}  // namespace
+
+struct Daemon::Impl : runtime::Sink {
+  explicit Impl(const DaemonConfig& c) : cfg(c) {}
+
+  DaemonConfig cfg;
+  platform::PosixClock clock;
+  std::unique_ptr<est::Filter> filter;
+  std::unique_ptr<runtime::Runtime> rt;
+  pm::PoseServer server;
+  bool modbus_up = false;
+
+  // Scanner.
+  std::unique_ptr<hal::ByteStream> stream;
+  std::unique_ptr<sick::SickScannerBase> scanner;
+  hal::ScanFrame frame;
+  uint64_t last_scan_us = 0;
+  uint64_t scanner_open_failures = 0;
+
+  // Encoders.
+  platform::SocketCanBus socketcan;
+  platform::UdpCanBus udpcan;
+  hal::CanBus* bus = nullptr;
+  std::unique_ptr<ce::CanWheelEncoder> encoder;
+  bool bus_open = false;
+  uint64_t bus_retry_at_us = 0;
+  uint64_t bus_open_failures = 0, bus_failures = 0;
+  hal::WheelIncrement ring[kWheelRing];
+  size_t ring_head = 0, ring_len = 0;
+  uint64_t wheel_ring_overflows = 0;
+
+  // Publishing.
+  std::ofstream tum_file;
+  std::unique_ptr<logio::TumWriter> tum;
+  uint64_t tum_poses = 0;
+  LatencyHistogram latency;
+  uint64_t pending_scan_rx_us = 0;  // the scan being stepped (0: none)
+  bool filter_ok = true;
+  uint64_t last_publish_us = 0;
+  uint64_t publishes = 0;
+  uint16_t cmd_done_seq = 0;
+  pm::CommandResult cmd_result = pm::CommandResult::kNone;
+  uint64_t commands = 0;
+  bool map_saved = false;
+  uint64_t map_saves = 0, map_save_failures = 0;
+  // Fault bits: the counter sums at the last change and when they changed.
+  uint64_t enc_fault_sum = 0, scan_fault_sum = 0;
+  uint64_t enc_fault_at_us = 0, scan_fault_at_us = 0;
+  bool enc_fault_seen = false, scan_fault_seen = false;
+
+  uint64_t start_us = 0;
+
+  bool init(std::string* error) {
+    std::string why;
+    filter = bench::make_filter(cfg.backend, &why);
+    if (!filter) {
+      *error = "backend: " + why;
+      return false;
+    }
+    const est::Status st = filter->init(cfg.filter);
+    if (st != est::Status::kOk) {
+      *error = std::string("filter init: ") + est::to_string(st);
+      return false;
+    }
+    rt = std::make_unique<runtime::Runtime>(filter.get(), cfg.runtime, this);
+    if (!cfg.trajectory.empty()) {
+      tum_file.open(cfg.trajectory, std::ios::out | std::ios::trunc);
+      if (!tum_file) {
+        *error =
+            "logging.trajectory: cannot open '" + cfg.trajectory + "': " + std::strerror(errno);
+        return false;
+      }
+      tum = std::make_unique<logio::TumWriter>(&tum_file);
+      tum->comment("poleslamd trajectory; t = CLOCK_MONOTONIC seconds");
+    }
+    if (cfg.modbus.enabled) {
+      if (server.start(cfg.modbus.server, &why) != hal::Status::kOk) {
+        *error = "modbus: " + why;
+        return false;
+      }
+      modbus_up = true;
+    }
+    // Scanner transport and adapter (opened lazily by the adapter's reconnect).
+    if (cfg.lidar.protocol == LidarProtocol::kLms2xx) {
+      auto s = std::make_unique<platform::SerialStream>(cfg.lidar.device, cfg.lidar.baud);
+      if (s->open() != hal::Status::kOk) {
+        ++scanner_open_failures;
+        log_line("warning", "lidar: cannot open " + cfg.lidar.device + " (" +
+                                std::strerror(s->last_errno()) + "); retrying");
+      }
+      sick::Lms2xxScannerConfig lc;
+      lc.timing = cfg.lidar.timing;
+      lc.initial_baud = cfg.lidar.baud;
+      lc.target_baud = cfg.lidar.target_baud;
+      scanner = std::make_unique<sick::Lms2xxScanner>(*s, clock, lc);
+      stream = std::move(s);
+    } else {
+      auto s = std::make_unique<platform::TcpStream>(cfg.lidar.host, cfg.lidar.port, 200000);
+      if (s->connect() != hal::Status::kOk) {
+        ++scanner_open_failures;
+        log_line("warning", "lidar: cannot connect to " + cfg.lidar.host + ":" +
+                                std::to_string(cfg.lidar.port) + "; retrying");
+      }
+      sick::ColaScannerConfig cc;
+      cc.variant = cfg.lidar.protocol == LidarProtocol::kColaA ? sick::ColaVariant::kA
+                                                               : sick::ColaVariant::kB;
+      cc.timing = cfg.lidar.timing;
+      cc.login = cfg.lidar.login;
+      scanner = std::make_unique<sick::ColaScanner>(*s, clock, cc);
+      stream = std::move(s);
+    }
+    bus = cfg.encoders.transport == CanTransport::kUdp ? static_cast<hal::CanBus*>(&udpcan)
+                                                       : static_cast<hal::CanBus*>(&socketcan);
+    encoder = std::make_unique<ce::CanWheelEncoder>(*bus, clock, cfg.encoders.adapter);
+    const char* ewhy = nullptr;
+    if (encoder->init(&ewhy) != hal::Status::kOk) {
+      *error = std::string("encoders: ") + (ewhy != nullptr ? ewhy : "invalid");
+      return false;
+    }
+    return true;
+  }
+
+  void open_bus(uint64_t now) {
+    if (bus_open || now < bus_retry_at_us) return;
+    hal::Status st;
+    std::string what;
+    if (cfg.encoders.transport == CanTransport::kUdp) {
+      platform::UdpCanConfig u;
+      u.bind_address = cfg.encoders.bind_address;
+      u.bind_port = cfg.encoders.bind_port;
+      u.peer_address = cfg.encoders.peer_address;
+      u.peer_port = cfg.encoders.peer_port;
+      st = udpcan.open(u);
+      what = "udp " + u.bind_address + ":" + std::to_string(u.bind_port);
+    } else {
+      platform::SocketCanConfig sc;
+      sc.interface = cfg.encoders.interface;
+      st = socketcan.open(sc);
+      what = "socketcan " + sc.interface;
+    }
+    if (st == hal::Status::kOk) {
+      bus_open = true;
+      log_line("info", "encoders: " + what + " open");
+      return;
+    }
+    if (bus_open_failures++ == 0) {
+      log_line("warning", "encoders: cannot open " + what + " (" + hal::to_string(st) +
+                              "); retrying every second");
+    }
+    bus_retry_at_us = now + kCanReopenUs;
+  }
+
+  void close_bus(uint64_t now, hal::Status why) {
+    ++bus_failures;
+    log_line("warning",
+             std::string("encoders: bus failed (") + hal::to_string(why) + "); reopening");
+    if (cfg.encoders.transport == CanTransport::kUdp) {
+      udpcan.close();
+    } else {
+      socketcan.close();
+    }
+    bus_open = false;
+    bus_retry_at_us = now + kCanReopenUs;
+  }
+
+  /// Reads wheel increments into the ring, waiting at most wait_us for the first.
+  void read_encoders(uint64_t now, uint32_t wait_us) {
+    if (!bus_open) return;
+    for (int i = 0; i < 64; ++i) {
+      hal::WheelIncrement inc;
+      const hal::Status st = encoder->poll(&inc, i == 0 ? wait_us : 0);
+      if (st == hal::Status::kOk) {
+        if (ring_len == kWheelRing) {
+          // Cannot happen with a loop that keeps up; counted rather than silently lost.
+          apply_wheels(UINT64_MAX);
+          ++wheel_ring_overflows;
+        }
+        ring[(ring_head + ring_len) % kWheelRing] = inc;
+        ++ring_len;
+        continue;
+      }
+      if (st == hal::Status::kTimeout || st == hal::Status::kStale ||
+          st == hal::Status::kWouldBlock) {
+        return;
+      }
+      close_bus(now, st);
+      return;
+    }
+  }
+
+  /// Hands the runtime every buffered increment stamped at or before `until_us`.
+  void apply_wheels(uint64_t until_us) {
+    while (ring_len > 0 && ring[ring_head].stamp_us <= until_us) {
+      const hal::WheelIncrement& w = ring[ring_head];
+      rt->on_wheels(w.stamp_us, w.left_rad, w.right_rad);
+      ring_head = (ring_head + 1) % kWheelRing;
+      --ring_len;
+    }
+  }
+
+  void on_published(const runtime::Published& p) override {
+    filter_ok = p.filter_ok;
+    publish_snapshot();
+    const uint64_t done = clock.now_us();
+    if (p.kind == runtime::StepKind::kScan && pending_scan_rx_us != 0) {
+      latency.add(done > pending_scan_rx_us ? done - pending_scan_rx_us : 0);
+    }
+    if (tum) {
+      const est::Estimate& e = *p.estimate;
+      logio::TumPose tp{p.stamp_us, e.pose.x_m, e.pose.y_m, e.pose.theta_rad};
+      tum->pose(tp);
+      tum_file.flush();  // a killed daemon leaves every published pose on disk
+      ++tum_poses;
+    }
+  }
+
+  void update_faults(uint64_t now) {
+    const uint64_t e =
+        encoder_faults(encoder->stats(), bus_open ? bus->stats() : hal::CanBusStats{}) +
+        bus_open_failures + bus_failures + wheel_ring_overflows;
+    if (e != enc_fault_sum) {
+      enc_fault_sum = e;
+      enc_fault_at_us = now;
+      enc_fault_seen = true;
+    }
+    const uint64_t s =
+        scanner_faults(scanner->detail()) + scanner_open_failures + rt->stats().rejected_raw_scans;
+    if (s != scan_fault_sum) {
+      scan_fault_sum = s;
+      scan_fault_at_us = now;
+      scan_fault_seen = true;
+    }
+  }
+
+  void publish_snapshot() {
+    const uint64_t now = clock.now_us();
+    update_faults(now);
+    const est::Estimate& e = filter->estimate();
+    pm::PoseSnapshot s;
+    s.stamp_us = e.stamp_us;
+    s.x_m = e.pose.x_m;
+    s.y_m = e.pose.y_m;
+    s.theta_rad = units::wrap_angle(static_cast<double>(e.pose.theta_rad));
+    s.var_x_m2 = e.cov[0][0];
+    s.var_y_m2 = e.cov[1][1];
+    s.var_theta_rad2 = e.cov[2][2];
+    s.neff = e.neff;
+    s.landmark_count = static_cast<uint32_t>(e.landmark_count < 0 ? 0 : e.landmark_count);
+    s.mode = pm::FilterMode::kSlam;
+    const bool finite = std::isfinite(s.x_m) && std::isfinite(s.y_m) && std::isfinite(s.theta_rad);
+    if (filter_ok && finite)
+      s.status_bits |= pm::status_bits::kPoseValid | pm::status_bits::kFilterOk;
+    if (e.neff < filter->config().fastslam.resample_neff_ratio * filter->config().particles) {
+      s.status_bits |= pm::status_bits::kNeffLow;
+    }
+    if (e.landmark_count >= est::kMaxLandmarks) s.status_bits |= pm::status_bits::kMapFull;
+    if (bus_open && encoder->decoder().healthy()) s.status_bits |= pm::status_bits::kEncodersOk;
+    const bool scan_fresh = last_scan_us != 0 && now - last_scan_us < cfg.lidar.timing.watchdog_us;
+    if (scanner->streaming() && scan_fresh) s.status_bits |= pm::status_bits::kScannerOk;
+    const auto hold = static_cast<uint64_t>(cfg.fault_hold_s * 1e6);
+    if (enc_fault_seen && now - enc_fault_at_us <= hold)
+      s.status_bits |= pm::status_bits::kEncoderFault;
+    if (scan_fault_seen && now - scan_fault_at_us <= hold)
+      s.status_bits |= pm::status_bits::kScannerFault;
+    if (map_saved) s.status_bits |= pm::status_bits::kMapSaved;
+    s.cmd_done_seq = cmd_done_seq;
+    s.cmd_result = cmd_result;
+    if (modbus_up) server.publish(s);
+    last_publish_us = now;
+    ++publishes;
+  }
+
+  bool save_map(const char* why) {
+    if (cfg.map_file.empty()) return false;
+    std::string err;
+    const mapio::PoleMap m = mapio::map_from_filter(*filter, "slam");
+    if (!mapio::save_map_file(cfg.map_file, m, &err)) {
+      ++map_save_failures;
+      log_line("error", std::string("map save (") + why + "): " + err);
+      return false;
+    }
+    ++map_saves;
+    map_saved = true;
+    log_line("info", std::string("map saved (") + why + "): " + cfg.map_file + ", " +
+                         std::to_string(m.poles.size()) + " poles");
+    return true;
+  }
+
+  void run_commands() {
+    if (!modbus_up) return;
+    pm::Command c;
+    while (server.poll_command(&c)) {
+      ++commands;
+      cmd_done_seq = c.seq;
+      switch (c.code) {
+        case pm::CommandCode::kResetFilter: {
+          est::Pose2 p = cfg.filter.initial_pose;
+          cmd_result = filter->reset(p) == est::Status::kOk ? pm::CommandResult::kOk
+                                                            : pm::CommandResult::kFailed;
+          break;
+        }
+        case pm::CommandCode::kResetAtPose: {
+          const bool finite = std::isfinite(c.reset_x_m) && std::isfinite(c.reset_y_m) &&
+                              std::isfinite(c.reset_theta_rad);
+          est::Pose2 p;
+          p.x_m = c.reset_x_m;
+          p.y_m = c.reset_y_m;
+          p.theta_rad =
+              static_cast<float>(units::wrap_angle(static_cast<double>(c.reset_theta_rad)));
+          cmd_result = finite && filter->reset(p) == est::Status::kOk ? pm::CommandResult::kOk
+                                                                      : pm::CommandResult::kFailed;
+          break;
+        }
+        case pm::CommandCode::kSaveMap:
+          cmd_result = cfg.map_file.empty()         ? pm::CommandResult::kUnsupported
+                       : save_map("modbus command") ? pm::CommandResult::kOk
+                                                    : pm::CommandResult::kFailed;
+          break;
+        case pm::CommandCode::kLocaliseOnSavedMap:
+          // Localisation on a saved map is an estimator mode not in this build yet.
+          cmd_result = pm::CommandResult::kUnsupported;
+          break;
+        case pm::CommandCode::kNone:
+          break;
+      }
+      log_line("info", std::string("modbus command ") + std::to_string(c.seq) + " " +
+                           pm::to_string(c.code) + " -> " +
+                           std::to_string(static_cast<unsigned>(cmd_result)));
+      publish_snapshot();
+    }
+  }
+
+  void poll_scanner(uint64_t now) {
+    const uint32_t wait = bus_open ? 0 : kScanPollUs;
+    const hal::Status st = scanner->poll(&frame, scanner->streaming() ? kScanPollUs : wait);
+    if (st == hal::Status::kOk) {
+      last_scan_us = clock.now_us();
+      const uint64_t stamp = frame.host_stamp_us != 0 ? frame.host_stamp_us : last_scan_us;
+      read_encoders(now, 0);
+      apply_wheels(stamp);  // increments of later instants wait for after this scan
+      pending_scan_rx_us = stamp;
+      rt->on_raw_scan(frame, stamp);
+      pending_scan_rx_us = 0;
+      return;
+    }
+    if (st == hal::Status::kDisconnected && !bus_open) {
+      // Both devices down: wait for the scanner's back-off rather than spin.
+      const uint32_t r = scanner->retry_in_us();
+      timespec ts{0, static_cast<long>((r > 0 && r < kScanPollUs ? r : kScanPollUs) * 1000u)};
+      nanosleep(&ts, nullptr);
+    }
+  }
+
+  json health() const {
+    json j;
+    const uint64_t now = clock.now_us();
+    j["uptime_s"] = static_cast<double>(now - start_us) * 1e-6;
+    const sick::SickDriverStats& s = scanner->detail();
+    const sick::FramerStats& fs = scanner->framer_stats();
+    j["lidar"] = {{"protocol", to_string(cfg.lidar.protocol)},
+                  {"streaming", scanner->streaming()},
+                  {"scans_ok", s.base.scans_ok},
+                  {"scans_dropped", s.base.scans_dropped},
+                  {"telegrams_rejected", s.base.telegrams_rejected},
+                  {"bytes_discarded", s.base.bytes_discarded},
+                  {"reconnects", s.base.reconnects},
+                  {"watchdog_trips", s.base.watchdog_trips},
+                  {"disconnects", s.disconnects},
+                  {"reconnect_failures", s.reconnect_failures},
+                  {"reply_timeouts", s.reply_timeouts},
+                  {"naks", s.naks},
+                  {"decode_errors", s.decode_errors},
+                  {"device_resets", s.device_resets},
+                  {"open_failures", scanner_open_failures},
+                  {"framer",
+                   {{"telegrams", fs.telegrams},
+                    {"rejected", fs.rejected},
+                    {"bytes_discarded", fs.bytes_discarded},
+                    {"oversize", fs.oversize}}},
+                  {"faults", scan_fault_sum}};
+    const ce::EncoderStats& e = encoder->stats();
+    const hal::CanBusStats b = bus_open ? bus->stats() : hal::CanBusStats{};
+    j["encoders"] = {{"bus_open", bus_open},
+                     {"healthy", encoder->decoder().healthy()},
+                     {"open_failures", bus_open_failures},
+                     {"bus_failures", bus_failures},
+                     {"increments", e.increments},
+                     {"anchors", e.anchors},
+                     {"resyncs", e.resyncs},
+                     {"sync_frames", e.sync_frames},
+                     {"sync_missed", e.sync_missed},
+                     {"sync_duplicates", e.sync_duplicates},
+                     {"sync_out_of_order", e.sync_out_of_order},
+                     {"sync_malformed", e.sync_malformed},
+                     {"incomplete_epochs", e.incomplete_epochs},
+                     {"no_sync", e.no_sync},
+                     {"ignored", e.ignored},
+                     {"bus_errors", e.bus_errors},
+                     {"ring_overflows", wheel_ring_overflows},
+                     {"left", wheel_json(e.wheel[0])},
+                     {"right", wheel_json(e.wheel[1])},
+                     {"bus",
+                      {{"rx_frames", b.rx_frames},
+                       {"tx_frames", b.tx_frames},
+                       {"rx_errors", b.rx_errors},
+                       {"rx_overruns", b.rx_overruns},
+                       {"bus_off_events", b.bus_off_events}}},
+                     {"faults", enc_fault_sum}};
+    const runtime::RuntimeStats& r = rt->stats();
+    const est::FilterStats& f = filter->stats();
+    j["filter"] = {{"backend", filter->backend_name()},
+                   {"wheel_inputs", r.wheel_inputs},
+                   {"motion_steps", r.motion_steps},
+                   {"scans", r.scans},
+                   {"empty_scans", r.empty_scans},
+                   {"odometry_only_steps", r.odometry_only_steps},
+                   {"rejected_motion", r.rejected_motion},
+                   {"rejected_scans", r.rejected_scans},
+                   {"rejected_raw_scans", r.rejected_raw_scans},
+                   {"overfull_scans", r.overfull_scans},
+                   {"dropped_observations", r.dropped_observations},
+                   {"extracted", r.extracted},
+                   {"rejected_width", r.rejected_width},
+                   {"rejected_narrow", r.rejected_narrow},
+                   {"rejected_edge", r.rejected_edge},
+                   {"rejected_range", r.rejected_range},
+                   {"invalid_beams", r.invalid_beams},
+                   {"predictions", f.predictions},
+                   {"updates", f.updates},
+                   {"resamples", f.resamples},
+                   {"rejected_inputs", f.rejected_inputs},
+                   {"rejected_observations", f.rejected_observations},
+                   {"map_full_drops", f.map_full_drops},
+                   {"map_full_evictions", f.map_full_evictions},
+                   {"landmarks", filter->estimate().landmark_count}};
+    j["latency_us"] = {{"count", latency.count()},
+                       {"p50", latency.quantile_us(0.5)},
+                       {"p99", latency.quantile_us(0.99)},
+                       {"max", latency.max_us()}};
+    json m;
+    if (modbus_up) {
+      const pm::ServerStats ms = server.stats();
+      m = {{"port", server.port()},
+           {"connections", ms.connections_accepted},
+           {"requests", ms.requests},
+           {"exceptions", ms.exceptions},
+           {"clients_dropped", ms.dropped_bad_header + ms.dropped_mid_request + ms.dropped_timeout +
+                                   ms.dropped_io_error},
+           {"commands", commands}};
+    }
+    j["modbus"] = m;
+    j["publishes"] = publishes;
+    j["trajectory_poses"] = tum_poses;
+    j["map"] = {{"saves", map_saves}, {"failures", map_save_failures}};
+    return j;
+  }
+
+  void print_health(const char* tag) const {
+    std::printf("poleslamd: %s %s\n", tag, health().dump().c_str());
+    std::fflush(stdout);
+  }
+};
+
+Daemon::Daemon(const DaemonConfig& config) : impl_(new Impl(config)) {}
+Daemon::~Daemon() {
+  if (impl_ && impl_->modbus_up) impl_->server.stop();
+}
+
+bool Daemon::init(std::string* error) {
+  return impl_->init(error);
+}
+
+std::string Daemon::health_json() const {
+  return impl_->health().dump();
+}
+
+int Daemon::run(Signals& signals) {
+  Impl& m = *impl_;
+  m.start_us = m.clock.now_us();
+  const auto status_us = static_cast<uint64_t>(m.cfg.status_period_s * 1e6);
+  uint64_t next_status = m.start_us + status_us;
+  if (m.modbus_up) {
+    log_line("info", "modbus: listening on " + m.cfg.modbus.server.bind_address + ":" +
+                         std::to_string(m.server.port()));
+  }
+  m.publish_snapshot();
+  while (!signals.stop.load()) {
+    uint64_t now = m.clock.now_us();
+    m.open_bus(now);
+    // While the scanner streams, its poll is the loop's wait; otherwise the encoders' is.
+    m.read_encoders(now, m.scanner->streaming() ? 0 : kScanPollUs);
+    m.poll_scanner(now);
+    now = m.clock.now_us();
+    m.apply_wheels(UINT64_MAX);
+    m.rt->on_tick(now);
+    m.run_commands();
+    if (signals.save_map.exchange(false)) m.save_map("SIGUSR1");
+    if (now - m.last_publish_us >= kHeartbeatPublishUs) m.publish_snapshot();
+    if (status_us > 0 && now >= next_status) {
+      next_status = now + status_us;
+      m.print_health("health");
+    }
+  }
+  log_line("info", "shutting down");
+  if (m.cfg.lidar.protocol == LidarProtocol::kLms2xx) {
+    (void)static_cast<sick::Lms2xxScanner*>(m.scanner.get())->stop();
+  } else {
+    (void)static_cast<sick::ColaScanner*>(m.scanner.get())->stop();
+  }
+  m.rt->finish();
+  m.save_map("shutdown");
+  if (m.tum) m.tum_file.flush();
+  if (m.modbus_up) {
+    m.server.stop();
+    m.modbus_up = false;
+  }
+  m.print_health("final");
+  return 0;
+}
+
+}  // namespace poleslam::daemon
