@@ -7,9 +7,15 @@ target_link_libraries(poleslam PRIVATE poleslam_warnings CLI11::CLI11 nlohmann_j
 foreach(_lib poleslam_estimator poleslam_hal poleslam_sim poleslam_logio poleslam_eval
              poleslam_mrclam poleslam_sick poleslam_can poleslam_wheel_encoder poleslam_platform_linux
              poleslam_emulators poleslam_modbus poleslam_bench poleslam_pipeline poleslam_suite
-             poleslam_cuda poleslam_settings)
+             poleslam_cuda poleslam_settings poleslam_mapio)
   if(TARGET ${_lib})
     target_link_libraries(poleslam PRIVATE ${_lib})
   endif()
 endforeach()
 install(TARGETS poleslam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# `poleslam hil` is the PLC: a libmodbus client.
+target_link_libraries(poleslam PRIVATE PkgConfig::MODBUS)
+# hil runs build/bin/poleslamd: build it along.
+if(TARGET poleslamd)
+  add_dependencies(poleslam poleslamd)
+endif()

@@ -6,6 +6,7 @@ lidar:                      # the SICK scanner
   protocol: cola-b          # lms2xx (serial) | cola-a | cola-b (TCP)
   host: 192.168.0.1         # cola-a / cola-b: the scanner's address
   port: 2112                # 2111 for CoLa A on most LMS1xx
+  rssi_reflective_threshold: 200  # cola: RSSI at or above which a beam hit a reflector
   # device: /dev/ttyUSB0    # lms2xx: the serial device (baud: 9600, target_baud: 0)
   watchdog_s: 0.5           # no scan for this long while streaming: reconnect
   reply_timeout_s: 0.5

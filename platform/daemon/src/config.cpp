@@ -174,10 +174,10 @@ void read_wheel(Reader& r, const YAML::Node& enc, const char* side, ce::WheelCon
 }
 
 void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
-  const YAML::Node s =
-      r.section(root, "lidar", "lidar",
-                {"protocol", "device", "baud", "target_baud", "host", "port", "login",
-                 "reply_timeout_s", "watchdog_s", "backoff_initial_s", "backoff_max_s"});
+  const YAML::Node s = r.section(root, "lidar", "lidar",
+                                 {"protocol", "device", "baud", "target_baud", "host", "port",
+                                  "login", "rssi_reflective_threshold", "reply_timeout_s",
+                                  "watchdog_s", "backoff_initial_s", "backoff_max_s"});
   if (!s) throw ConfigError(r.file() + ": lidar: missing section (the scanner)");
   std::string proto;
   if (!r.scalar(s, "protocol", "lidar", &proto)) {
@@ -201,6 +201,11 @@ void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
     if (l->host.empty()) r.fail(s, "lidar.host", "missing (the scanner's address)");
     r.integer(s, "port", "lidar", 1, 65535, &l->port);
     r.boolean(s, "login", "lidar", &l->login);
+    r.integer(s, "rssi_reflective_threshold", "lidar", 1, 65535, &l->rssi_reflective_threshold);
+    if (l->rssi_reflective_threshold == 0) {
+      r.fail(s, "lidar.rssi_reflective_threshold",
+             "missing (RSSI at or above which a beam hit a reflector)");
+    }
     if (s["device"]) r.fail(s, "lidar.device", "only for lms2xx");
   }
   r.micros(s, "reply_timeout_s", "lidar", 0.001, 60.0, &l->timing.reply_timeout_us);

@@ -205,6 +205,7 @@ struct Daemon::Impl : runtime::Sink {
                                                                : sick::ColaVariant::kB;
       cc.timing = cfg.lidar.timing;
       cc.login = cfg.lidar.login;
+      cc.decode.rssi_reflective_threshold = cfg.lidar.rssi_reflective_threshold;
       scanner = std::make_unique<sick::ColaScanner>(*s, clock, cc);
       stream = std::move(s);
     }
@@ -430,8 +431,10 @@ struct Daemon::Impl : runtime::Sink {
   }
 
   void poll_scanner(uint64_t now) {
-    const uint32_t wait = bus_open ? 0 : kScanPollUs;
-    const hal::Status st = scanner->poll(&frame, scanner->streaming() ? kScanPollUs : wait);
+    // The adapter reads only while poll() waits (a zero timeout would never read), so it gets
+    // a short wait even during the handshake; the encoders' poll is the other wait of a turn.
+    const hal::Status st =
+        scanner->poll(&frame, scanner->streaming() ? kScanPollUs : kScanPollUs / 2);
     if (st == hal::Status::kOk) {
       last_scan_us = clock.now_us();
       const uint64_t stamp = frame.host_stamp_us != 0 ? frame.host_stamp_us : last_scan_us;
@@ -587,7 +590,7 @@ int Daemon::run(Signals& signals) {
     uint64_t now = m.clock.now_us();
     m.open_bus(now);
     // While the scanner streams, its poll is the loop's wait; otherwise the encoders' is.
-    m.read_encoders(now, m.scanner->streaming() ? 0 : kScanPollUs);
+    m.read_encoders(now, m.scanner->streaming() ? 0 : kScanPollUs / 2);
     m.poll_scanner(now);
     now = m.clock.now_us();
     m.apply_wheels(UINT64_MAX);

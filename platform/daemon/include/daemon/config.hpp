@@ -34,6 +34,9 @@ struct LidarSettings {
   std::string host;          ///< cola: scanner address
   uint16_t port = 2112;      ///< cola: scanner TCP port
   bool login = false;        ///< cola: SetAccessMode before streaming
+  /// cola: beams whose RSSI is at least this are reflective (the scanner's reflector channel;
+  /// the scale is the device's). Required for CoLa: 0 would mark nothing reflective.
+  uint16_t rssi_reflective_threshold = 0;
   drivers::sick::AdapterTiming timing;
 };
 
