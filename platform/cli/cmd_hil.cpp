@@ -538,15 +538,18 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     << "  backoff_initial_s: 0.05\n  backoff_max_s: 0.5\n"
     << "encoders:\n  transport: udp\n  bind_address: 127.0.0.1\n  bind_port: " << p.can_daemon
     << "\n  peer_address: 127.0.0.1\n  peer_port: " << p.can_hil
-    << "\n  pairing: sync\n  expected_period_s: " << period_s
-    << "\n  stale_timeout_s: " << 5 * period_s << "\n  heartbeat_timeout_s: 0.35\n"
+    << "\n  pairing: sync\n  expected_period_s: "
+    << period_s
+    // 32-bit positions are absolute: a drive silent for less than the stale timeout is bridged
+    // by the next pair (the daemon holds scans meanwhile, runtime.max_odometry_gap_s).
+    << "\n  stale_timeout_s: 2.0\n  heartbeat_timeout_s: 2.0\n"
     << "  left: {node_id: 1, counts_per_rev: " << cpr << ", direction: 1}\n"
     << "  right: {node_id: 2, counts_per_rev: " << cpr << ", direction: -1}\n"
     << "extraction:\n  pole_radius_m: " << rc.pole_radius_m << "\n  max_range_m: " << rc.max_range_m
     << "\n"
     << "backend: cpu\n"
     << "runtime:\n  motion: per_scan\n  odometry_only_after_s: "
-    << 3.0 * world.lidar.scan_period_s / speed << "\n"
+    << 3.0 * world.lidar.scan_period_s / speed << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
     << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus << "\n  fault_hold_s: 1.0\n"
     << "map:\n  file: " << map_file << "\n"
     << "logging:\n  status_period_s: 5\n";

@@ -375,13 +375,14 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     c.extraction.max_range_m = c.filter.sensor.max_range_m;
     read_extraction(r, root, &c.extraction);
     c.backend = r.choice(root, "backend", "", {"cpu", "cuda"}, 0) == 0 ? "cpu" : "cuda";
-    const YAML::Node rt =
-        r.section(root, "runtime", "runtime", {"motion", "odometry_only_after_s"});
+    const YAML::Node rt = r.section(root, "runtime", "runtime",
+                                    {"motion", "odometry_only_after_s", "max_odometry_gap_s"});
     c.runtime.motion = r.choice(rt, "motion", "runtime", {"per_scan", "per_input"}, 0) == 0
                            ? runtime::MotionPolicy::kPerScan
                            : runtime::MotionPolicy::kPerInput;
     c.runtime.odometry_only_after_us = 300000;
     r.micros(rt, "odometry_only_after_s", "runtime", 0.0, 60.0, &c.runtime.odometry_only_after_us);
+    r.micros(rt, "max_odometry_gap_s", "runtime", 0.0, 60.0, &c.max_odometry_gap_us);
     read_modbus(r, root, &c.modbus, &c.fault_hold_s);
     const YAML::Node m = r.section(root, "map", "map", {"file"});
     r.text(m, "file", "map", &c.map_file);

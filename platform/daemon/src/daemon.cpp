@@ -127,6 +127,9 @@ struct Daemon::Impl : runtime::Sink {
   hal::WheelIncrement ring[kWheelRing];
   size_t ring_head = 0, ring_len = 0;
   uint64_t wheel_ring_overflows = 0;
+  uint64_t last_increment_us = 0;  // stamp of the newest increment received
+  uint64_t scans_held = 0, odometry_gaps = 0;
+  bool in_gap = false;
 
   // Publishing.
   std::ofstream tum_file;
@@ -276,6 +279,7 @@ struct Daemon::Impl : runtime::Sink {
           ++wheel_ring_overflows;
         }
         ring[(ring_head + ring_len) % kWheelRing] = inc;
+        if (inc.stamp_us > last_increment_us) last_increment_us = inc.stamp_us;
         ++ring_len;
         continue;
       }
@@ -314,10 +318,24 @@ struct Daemon::Impl : runtime::Sink {
     }
   }
 
+  /// True while the newest wheel increment is older than runtime.max_odometry_gap_s at `t`.
+  bool gap_at(uint64_t t) const {
+    const uint64_t max = cfg.max_odometry_gap_us;
+    return max > 0 &&
+           (last_increment_us == 0 || (t > last_increment_us && t - last_increment_us > max));
+  }
+  /// gap_at() for a scan, counting each gap once (when the first scan is held).
+  bool odometry_gap(uint64_t t) {
+    const bool gap = gap_at(t);
+    if (gap && !in_gap && last_increment_us != 0) ++odometry_gaps;
+    in_gap = gap;
+    return gap;
+  }
+
   void update_faults(uint64_t now) {
     const uint64_t e =
         encoder_faults(encoder->stats(), bus_open ? bus->stats() : hal::CanBusStats{}) +
-        bus_open_failures + bus_failures + wheel_ring_overflows;
+        bus_open_failures + bus_failures + wheel_ring_overflows + odometry_gaps;
     if (e != enc_fault_sum) {
       enc_fault_sum = e;
       enc_fault_at_us = now;
@@ -354,7 +372,9 @@ struct Daemon::Impl : runtime::Sink {
       s.status_bits |= pm::status_bits::kNeffLow;
     }
     if (e.landmark_count >= est::kMaxLandmarks) s.status_bits |= pm::status_bits::kMapFull;
-    if (bus_open && encoder->decoder().healthy()) s.status_bits |= pm::status_bits::kEncodersOk;
+    if (bus_open && encoder->decoder().healthy() && !gap_at(now)) {
+      s.status_bits |= pm::status_bits::kEncodersOk;
+    }
     const bool scan_fresh = last_scan_us != 0 && now - last_scan_us < cfg.lidar.timing.watchdog_us;
     if (scanner->streaming() && scan_fresh) s.status_bits |= pm::status_bits::kScannerOk;
     const auto hold = static_cast<uint64_t>(cfg.fault_hold_s * 1e6);
@@ -440,6 +460,10 @@ struct Daemon::Impl : runtime::Sink {
       const uint64_t stamp = frame.host_stamp_us != 0 ? frame.host_stamp_us : last_scan_us;
       read_encoders(now, 0);
       apply_wheels(stamp);  // increments of later instants wait for after this scan
+      if (odometry_gap(stamp)) {
+        ++scans_held;  // no motion known since the gap began: the scan would pull the pose back
+        return;
+      }
       pending_scan_rx_us = stamp;
       rt->on_raw_scan(frame, stamp);
       pending_scan_rx_us = 0;
@@ -499,6 +523,8 @@ struct Daemon::Impl : runtime::Sink {
                      {"ignored", e.ignored},
                      {"bus_errors", e.bus_errors},
                      {"ring_overflows", wheel_ring_overflows},
+                     {"odometry_gaps", odometry_gaps},
+                     {"scans_held_for_odometry", scans_held},
                      {"left", wheel_json(e.wheel[0])},
                      {"right", wheel_json(e.wheel[1])},
                      {"bus",

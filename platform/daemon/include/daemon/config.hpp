@@ -63,6 +63,11 @@ struct DaemonConfig {
   estimator::ReflectorConfig extraction;
   std::string backend = "cpu";  ///< cpu | cuda
   runtime::RuntimeConfig runtime;
+  /// runtime.max_odometry_gap_s: a scan that arrives when the newest wheel increment is older
+  /// than this is held back (counted, not applied): the filter would take the robot for standing
+  /// still. Drives send their positions at every SYNC even at rest, so a gap means lost
+  /// odometry. 0: never hold.
+  uint32_t max_odometry_gap_us = 100000;
   ModbusSettings modbus;
   std::string map_file;    ///< map.file: saved on command, SIGUSR1 and shutdown ("" = nowhere)
   std::string trajectory;  ///< logging.trajectory: TUM file of every published pose ("" = none)
