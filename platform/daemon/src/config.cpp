@@ -38,7 +38,8 @@ class Reader {
     throw ConfigError(where(n) + ": " + key + ": " + what);
   }
 
-  /// The mapping at `key` of `parent` (null node when absent); unknown keys are errors.
+  /// The mapping at `key` of `parent` (a null node, not a map, when absent); unknown keys are
+  /// errors.
   YAML::Node section(const YAML::Node& parent, const std::string& key, const std::string& dotted,
                      std::initializer_list<const char*> allowed) {
     const YAML::Node n = parent[key];
@@ -156,7 +157,7 @@ void read_wheel(Reader& r, const YAML::Node& enc, const char* side, ce::WheelCon
       r.section(enc, side, dotted,
                 {"node_id", "counts_per_rev", "gear_ratio", "direction", "position_bits",
                  "position_offset", "sequence_byte", "tpdo_cob_id"});
-  if (!s) return;
+  if (!s.IsMap()) return;
   r.integer(s, "node_id", dotted, 1, 127, &w->node_id);
   r.number(s, "counts_per_rev", dotted, 1.0, 1e9, &w->counts_per_rev);
   r.number(s, "gear_ratio", dotted, 1e-6, 1e6, &w->gear_ratio);
@@ -178,7 +179,7 @@ void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
                                  {"protocol", "device", "baud", "target_baud", "host", "port",
                                   "login", "rssi_reflective_threshold", "reply_timeout_s",
                                   "watchdog_s", "backoff_initial_s", "backoff_max_s"});
-  if (!s) throw ConfigError(r.file() + ": lidar: missing section (the scanner)");
+  if (!s.IsMap()) throw ConfigError(r.file() + ": lidar: missing section (the scanner)");
   std::string proto;
   if (!r.scalar(s, "protocol", "lidar", &proto)) {
     r.fail(s, "lidar.protocol", "missing (lms2xx, cola-a or cola-b)");
@@ -220,7 +221,7 @@ void read_encoders(Reader& r, const YAML::Node& root, EncoderSettings* e) {
       {"transport", "interface", "bind_address", "bind_port", "peer_address", "peer_port", "left",
        "right", "pairing", "sync_has_counter", "sync_counter_overflow", "produce_sync_period_s",
        "expected_period_s", "stale_timeout_s", "heartbeat_timeout_s", "max_wheel_speed_radps"});
-  if (!s) throw ConfigError(r.file() + ": encoders: missing section (the wheel encoders)");
+  if (!s.IsMap()) throw ConfigError(r.file() + ": encoders: missing section (the wheel encoders)");
   std::string t;
   if (!r.scalar(s, "transport", "encoders", &t)) {
     r.fail(s, "encoders.transport", "missing (socketcan or udp)");
@@ -264,7 +265,7 @@ void read_robot(Reader& r, const YAML::Node& root, estimator::FilterConfig* fc) 
   const YAML::Node s =
       r.section(root, "robot", "robot",
                 {"wheel_radius_m", "track_width_m", "mount_x_m", "mount_y_m", "mount_yaw_rad"});
-  if (!s) return;
+  if (!s.IsMap()) return;
   for (const auto& kv : s) {
     std::string err;
     const std::string key = kv.first.Scalar();
@@ -282,7 +283,7 @@ void read_extraction(Reader& r, const YAML::Node& root, estimator::ReflectorConf
       r.section(root, d, d,
                 {"pole_radius_m", "max_range_gap_m", "max_gap_beams", "width_tolerance_m",
                  "narrow_tolerance_m", "min_beams", "min_range_m", "max_range_m"});
-  if (!s) return;
+  if (!s.IsMap()) return;
   auto f = [&](const char* key, double lo, double hi, float* out) {
     double v = *out;
     r.number(s, key, d, lo, hi, &v);
@@ -305,7 +306,7 @@ void read_modbus(Reader& r, const YAML::Node& root, ModbusSettings* m, double* h
   const YAML::Node s = r.section(root, "modbus", "modbus",
                                  {"enabled", "bind_address", "port", "word_order", "max_clients",
                                   "stale_after_s", "idle_timeout_s", "fault_hold_s"});
-  if (!s) return;
+  if (!s.IsMap()) return;
   r.boolean(s, "enabled", "modbus", &m->enabled);
   r.text(s, "bind_address", "modbus", &m->server.bind_address);
   r.integer(s, "port", "modbus", 0, 65535, &m->server.port);
@@ -325,7 +326,7 @@ void read_modbus(Reader& r, const YAML::Node& root, ModbusSettings* m, double* h
 
 void read_start(Reader& r, const YAML::Node& root) {
   const YAML::Node s = r.section(root, "start", "start", {"mode", "map"});
-  if (!s) return;
+  if (!s.IsMap()) return;
   const int mode = r.choice(s, "mode", "start", {"slam", "localise"}, 0);
   if (mode == 1) {
     // Localisation on a saved map is an estimator mode being written; refuse it plainly.

@@ -1,0 +1,110 @@
+// poleslamd's configuration reader: every error names file:line:column and the dotted key, and
+// nothing is half-applied.
+#include <doctest/doctest.h>
+
+#include <string>
+
+#include "daemon/config.hpp"
+
+using poleslam::daemon::DaemonConfig;
+using poleslam::daemon::parse_config;
+
+namespace {
+
+const char* kBase =
+    "lidar: {protocol: cola-b, host: 10.0.0.2, port: 2112, rssi_reflective_threshold: 200}\n"
+    "encoders:\n"
+    "  transport: socketcan\n"
+    "  interface: can1\n"
+    "  left: {node_id: 3, counts_per_rev: 2048, gear_ratio: 12.5, direction: 1}\n"
+    "  right: {node_id: 4, counts_per_rev: 2048, gear_ratio: 12.5, direction: -1}\n";
+
+std::string error_of(const std::string& text) {
+  DaemonConfig c;
+  std::string err;
+  CHECK_FALSE(parse_config(text, "robot.yaml", &c, &err));
+  return err;
+}
+
+}  // namespace
+
+TEST_CASE("a minimal configuration reads with its values and the defaults") {
+  DaemonConfig c;
+  std::string err;
+  REQUIRE_MESSAGE(parse_config(std::string(kBase) + "robot: {mount_x_m: 0.3, track_width_m: 0.6}\n"
+                                                    "filter: {particles: 200}\n",
+                               "robot.yaml", &c, &err),
+                  err);
+  CHECK(c.lidar.protocol == poleslam::daemon::LidarProtocol::kColaB);
+  CHECK(c.lidar.host == "10.0.0.2");
+  CHECK(c.lidar.rssi_reflective_threshold == 200);
+  CHECK(c.encoders.interface == "can1");
+  CHECK(c.encoders.adapter.decoder.left.node_id == 3);
+  CHECK(c.encoders.adapter.decoder.right.direction == -1);
+  CHECK(c.encoders.adapter.decoder.left.gear_ratio == doctest::Approx(12.5));
+  CHECK(c.filter.sensor.mount_x_m == doctest::Approx(0.3f));
+  CHECK(c.filter.geometry.track_width_m == doctest::Approx(0.6f));
+  CHECK(c.filter.particles == 200);
+  CHECK(c.backend == "cpu");
+  CHECK(c.modbus.enabled);
+}
+
+TEST_CASE("the installed example configuration is valid") {
+  DaemonConfig c;
+  std::string err;
+  CHECK_MESSAGE(poleslam::daemon::load_config(POLESLAM_EXAMPLE_CONFIG, &c, &err), err);
+}
+
+TEST_CASE("an unknown key is an error naming the key and where it is") {
+  const std::string e = error_of(std::string(kBase) + "modbus: {prot: 502}\n");
+  CHECK(e.find("robot.yaml:7:") == 0);
+  CHECK(e.find("modbus.prot: unknown key") != std::string::npos);
+  CHECK(error_of(std::string(kBase) + "lidarr: {}\n").find("lidarr: unknown key") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "filter: {partikles: 3}\n").find("partikles") !=
+        std::string::npos);
+}
+
+TEST_CASE("a bad value is an error naming the key and the value") {
+  CHECK(error_of(std::string(kBase) + "modbus: {port: 70000}\n")
+            .find("modbus.port: expected an "
+                  "integer in [0, 65535], got "
+                  "'70000'") != std::string::npos);
+  CHECK(error_of(std::string(kBase) + "backend: gpu\n").find("backend: 'gpu' is not one of") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "runtime: {odometry_only_after_s: .nan}\n")
+            .find("runtime.odometry_only_after_s") != std::string::npos);
+  CHECK(error_of(std::string(kBase) + "robot: {track_width_m: -1}\n").find("track_width_m") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "modbus: {word_order: XYZW}\n").find("modbus.word_order") !=
+        std::string::npos);
+}
+
+TEST_CASE("a device the protocol needs but the file lacks is an error naming the key") {
+  CHECK(error_of("lidar: {protocol: lms2xx}\n").find("lidar.device: missing") != std::string::npos);
+  CHECK(error_of("lidar: {protocol: cola-a, port: 2111, rssi_reflective_threshold: 1}\n")
+            .find("lidar.host: missing") != std::string::npos);
+  CHECK(error_of("lidar: {protocol: cola-b, host: h, rssi_reflective_threshold: 1}\n")
+            .find("encoders: missing section") != std::string::npos);
+  CHECK(error_of("lidar: {protocol: cola-b, host: h, rssi_reflective_threshold: 1}\n"
+                 "encoders: {transport: udp}\n")
+            .find("encoders.peer_port: missing") != std::string::npos);
+  CHECK(error_of("encoders: {transport: udp}\n").find("lidar: missing section") !=
+        std::string::npos);
+}
+
+TEST_CASE("the same node id for both drives is refused") {
+  const std::string e = error_of(
+      "lidar: {protocol: cola-b, host: h, rssi_reflective_threshold: 1}\n"
+      "encoders: {transport: socketcan, left: {node_id: 5}, right: {node_id: 5}}\n");
+  CHECK(e.find("encoders.right.node_id") != std::string::npos);
+}
+
+TEST_CASE("localisation on a saved map says it is not supported yet") {
+  const std::string e = error_of(std::string(kBase) + "start: {mode: localise, map: a.map}\n");
+  CHECK(e.find("start.mode") != std::string::npos);
+  CHECK(e.find("not supported yet") != std::string::npos);
+  DaemonConfig c;
+  std::string err;
+  CHECK(parse_config(std::string(kBase) + "start: {mode: slam}\n", "robot.yaml", &c, &err));
+}

@@ -1,0 +1,90 @@
+// Hardware-in-the-loop: `poleslam hil` runs the unmodified poleslamd as a separate process
+// against the LIDAR and CAN emulators over loopback TCP and UDP, reads it over Modbus as a PLC
+// and scores its TUM trajectory against the simulator's truth. Short runs (real time), 300
+// particles, to stay light on shared CI cores.
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string output;
+  nlohmann::json j;
+};
+
+Run hil(const std::string& args) {
+  Run r;
+  const std::string cmd = std::string(POLESLAM_CLI_PATH) + " hil --daemon " + POLESLAMD_PATH +
+                          " --particles 300 --json " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = ::pclose(p);
+  if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+  size_t end = r.output.find_last_not_of('\n');
+  const size_t start = r.output.rfind('\n', end);
+  r.j = nlohmann::json::parse(r.output.substr(start == std::string::npos ? 0 : start + 1), nullptr,
+                              false);
+  return r;
+}
+
+bool seen(const nlohmann::json& j, const char* bit) {
+  const auto& b = j["modbus_status"]["bits_seen"];
+  return std::find(b.begin(), b.end(), bit) != b.end();
+}
+
+uint64_t reads_with(const nlohmann::json& j, const char* bit) {
+  const auto& r = j["modbus_status"]["reads_with_bit"];
+  return r.contains(bit) ? r[bit].get<uint64_t>() : 0;
+}
+
+}  // namespace
+
+TEST_CASE("hil without faults: the daemon tracks the truth and reports healthy devices") {
+  const Run r = hil("--duration 10");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["daemon_clean_shutdown"] == true);
+  CHECK(r.j["scored_poses"].get<int>() > 50);
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+  const auto& d = r.j["counters"]["daemon"];
+  CHECK(d["lidar"]["scans_ok"].get<int>() > 50);
+  CHECK(d["encoders"]["increments"].get<int>() > 300);
+  CHECK(d["latency_us"]["count"].get<int>() > 50);
+  CHECK(d["map"]["saves"].get<int>() >= 1);  // at shutdown
+  CHECK(r.j["landmarks_found"].get<int>() > 3);
+  CHECK(seen(r.j, "scanner_ok"));
+  CHECK(seen(r.j, "encoders_ok"));
+  CHECK(seen(r.j, "pose_valid"));
+}
+
+TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recovered") {
+  const Run r = hil("--duration 12 --faults lidar-unplug@4:2");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["counters"]["hil"]["lidar_unplugs"] == 1);
+  const auto& l = r.j["counters"]["daemon"]["lidar"];
+  CHECK(l["disconnects"].get<int>() + l["watchdog_trips"].get<int>() >= 1);
+  CHECK(l["reconnects"].get<int>() >= 1);
+  CHECK(l["streaming"] == true);  // back after the cable returned
+  CHECK(seen(r.j, "scanner_fault"));
+  // scanner_ok was cleared while unplugged and set again after.
+  CHECK(reads_with(r.j, "scanner_ok") < r.j["modbus_status"]["tallied"].get<uint64_t>());
+  CHECK(reads_with(r.j, "scanner_ok") > 20);
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+}
