@@ -549,7 +549,7 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     << "\n"
     << "backend: cpu\n"
     << "runtime:\n  motion: per_scan\n  odometry_only_after_s: "
-    << 3.0 * world.lidar.scan_period_s / speed << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
+    << 1.5 * period_s << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
     << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus << "\n  fault_hold_s: 1.0\n"
     << "map:\n  file: " << map_file << "\n"
     << "logging:\n  status_period_s: 5\n";
