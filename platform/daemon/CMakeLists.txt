@@ -9,5 +9,8 @@ target_link_libraries(poleslam_daemon
 add_executable(poleslamd src/main.cpp)
 target_link_libraries(poleslamd PRIVATE poleslam_daemon Threads::Threads poleslam_warnings)
 install(TARGETS poleslamd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES poleslamd.service DESTINATION ${CMAKE_INSTALL_LIBDIR}/systemd/system)
+include(GNUInstallDirs)
+configure_file(poleslamd.service.in ${CMAKE_CURRENT_BINARY_DIR}/poleslamd.service @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/poleslamd.service
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/systemd/system)
 install(FILES poleslamd.example.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/poleslam)

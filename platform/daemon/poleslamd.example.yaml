@@ -16,7 +16,8 @@ encoders:                   # the two CANopen drives
   interface: can0
   pairing: sync             # the drives latch their position on SYNC
   produce_sync_period_s: 0  # > 0: this daemon is the SYNC producer
-  stale_timeout_s: 0.1      # a wheel silent this long is stale (no increments invented)
+  stale_timeout_s: 0.1      # a wheel silent this long is stale and re-anchored (the gap's
+                            # rotation is lost); longer bridges a silence (32-bit positions)
   left:  {node_id: 1, counts_per_rev: 4096, gear_ratio: 1, direction: 1}
   right: {node_id: 2, counts_per_rev: 4096, gear_ratio: 1, direction: -1}
 
@@ -40,7 +41,9 @@ backend: cpu                # cpu | cuda
 
 runtime:
   motion: per_scan          # per_scan | per_input
-  odometry_only_after_s: 0.3  # no scan for this long: publish the odometry-only estimate
+  odometry_only_after_s: 0.03 # publish odometry this long after the last publish (PLC pose
+                              # at the encoder rate; 0.3: only when scans stop)
+  max_odometry_gap_s: 0.1     # scans are held while no wheel increment came for this long
 
 modbus:                     # the pose server for the PLC (docs/modbus.md)
   enabled: true
