@@ -14,3 +14,9 @@ configure_file(poleslamd.service.in ${CMAKE_CURRENT_BINARY_DIR}/poleslamd.servic
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/poleslamd.service
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/systemd/system)
 install(FILES poleslamd.example.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/poleslam)
+# Soak benchmark (not a test): a million scan steps through the runtime on the simulator's beams.
+if(TARGET poleslam_sim AND TARGET poleslam_pipeline)
+  add_executable(poleslam-soak bench/soak.cpp)
+  target_link_libraries(poleslam-soak PRIVATE poleslam_daemon poleslam_sim poleslam_pipeline
+    poleslam_runtime poleslam_estimator poleslam_warnings)
+endif()
