@@ -18,10 +18,10 @@ struct Outcome {
   std::string output;  // stdout + stderr
 };
 
-/// `poleslam ARGS 2>&1`.
-inline Outcome run_cli(const std::string& args) {
+/// `PROGRAM ARGS 2>&1`.
+inline Outcome run_program(const std::string& program, const std::string& args) {
   Outcome o;
-  const std::string cmd = std::string(POLESLAM_CLI_PATH) + " " + args + " 2>&1";
+  const std::string cmd = program + " " + args + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   REQUIRE(p != nullptr);
   std::array<char, 4096> buf{};
@@ -32,6 +32,13 @@ inline Outcome run_cli(const std::string& args) {
   if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
   return o;
 }
+
+#ifdef POLESLAM_CLI_PATH
+/// `poleslam ARGS 2>&1`.
+inline Outcome run_cli(const std::string& args) {
+  return run_program(POLESLAM_CLI_PATH, args);
+}
+#endif
 
 /// A file under /tmp named after this process, holding `content`.
 inline std::string temp_file(const std::string& name, const std::string& content) {

@@ -2,32 +2,17 @@
 // named, before any device is opened; --check accepts a valid file.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "integration/cli_run.hpp"
+
 namespace {
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;
-};
-
-Outcome run_daemon(const std::string& args) {
-  Outcome o;
-  const std::string cmd = std::string(POLESLAMD_PATH) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) o.output.append(buf.data(), n);
-  const int status = ::pclose(p);
-  if (WIFEXITED(status)) o.exit_code = WEXITSTATUS(status);
-  return o;
+poleslam::test::Outcome run_daemon(const std::string& args) {
+  return poleslam::test::run_program(POLESLAMD_PATH, args);
 }
 
 std::string config_file(const std::string& name, const std::string& text) {
@@ -46,7 +31,7 @@ const char* kDevices =
 }  // namespace
 
 TEST_CASE("poleslamd: an unknown key exits 2 naming the key") {
-  const Outcome o = run_daemon(
+  const poleslam::test::Outcome o = run_daemon(
       "--config " + config_file("unknown.yaml", std::string(kDevices) + "filter: {sigma: 1}\n"));
   CHECK(o.exit_code == 2);
   CHECK(o.output.find("sigma") != std::string::npos);
@@ -55,14 +40,14 @@ TEST_CASE("poleslamd: an unknown key exits 2 naming the key") {
 }
 
 TEST_CASE("poleslamd: a bad value exits 2 naming the key") {
-  const Outcome o = run_daemon(
+  const poleslam::test::Outcome o = run_daemon(
       "--config " + config_file("bad.yaml", std::string(kDevices) + "runtime: {motion: fast}\n"));
   CHECK(o.exit_code == 2);
   CHECK(o.output.find("runtime.motion: 'fast' is not one of") != std::string::npos);
 }
 
 TEST_CASE("poleslamd: a missing device key exits 2 naming it") {
-  const Outcome o =
+  const poleslam::test::Outcome o =
       run_daemon("--config " + config_file("missing.yaml",
                                            "lidar: {protocol: lms2xx}\nencoders: {transport: "
                                            "socketcan}\n"));
@@ -73,14 +58,15 @@ TEST_CASE("poleslamd: a missing device key exits 2 naming it") {
 TEST_CASE("poleslamd: a missing file, no --config and the localise start exit 2") {
   CHECK(run_daemon("--config /nonexistent/poleslamd.yaml").exit_code == 2);
   CHECK(run_daemon("").exit_code == 2);
-  const Outcome o = run_daemon(
+  const poleslam::test::Outcome o = run_daemon(
       "--config " + config_file("loc.yaml", std::string(kDevices) + "start: {mode: localise}\n"));
   CHECK(o.exit_code == 2);
   CHECK(o.output.find("not supported yet") != std::string::npos);
 }
 
 TEST_CASE("poleslamd --check accepts a valid file without opening anything") {
-  const Outcome o = run_daemon("--check --config " + config_file("ok.yaml", kDevices));
+  const poleslam::test::Outcome o =
+      run_daemon("--check --config " + config_file("ok.yaml", kDevices));
   CHECK(o.exit_code == 0);
   CHECK(o.output.find("configuration ok") != std::string::npos);
 }

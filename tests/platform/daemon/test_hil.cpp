@@ -6,12 +6,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <string>
+
+#include "integration/cli_run.hpp"
 
 namespace {
 
@@ -22,20 +20,11 @@ struct Run {
 };
 
 Run hil(const std::string& args) {
-  Run r;
-  const std::string cmd = std::string(POLESLAM_CLI_PATH) + " hil --daemon " + POLESLAMD_PATH +
-                          " --particles 300 --json " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = ::pclose(p);
-  if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  size_t end = r.output.find_last_not_of('\n');
-  const size_t start = r.output.rfind('\n', end);
-  r.j = nlohmann::json::parse(r.output.substr(start == std::string::npos ? 0 : start + 1), nullptr,
-                              false);
+  const poleslam::test::Outcome o =
+      poleslam::test::run_program(POLESLAM_CLI_PATH, "hil --daemon " + std::string(POLESLAMD_PATH) +
+                                                         " --particles 300 --json " + args);
+  Run r{o.exit_code, o.output,
+        nlohmann::json::parse(poleslam::test::last_line(o.output), nullptr, false)};
   return r;
 }
 
