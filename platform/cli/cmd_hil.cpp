@@ -526,7 +526,8 @@ struct DaemonPorts {
 };
 
 std::string daemon_config(const sim::WorldConfig& world, const estimator::FilterConfig& fc,
-                          const DaemonPorts& p, const std::string& map_file, double speed) {
+                          const DaemonPorts& p, const std::string& map_file, double speed,
+                          double odometry_publish_s) {
   const estimator::ReflectorConfig rc = pipeline::reflector_config_for_world(world);
   const double cpr = world.robot.encoder_counts_per_rev;
   const double period_s = world.robot.control_period_s / speed;
@@ -543,13 +544,19 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     // 32-bit positions are absolute: a drive silent for less than the stale timeout is bridged
     // by the next pair (the daemon holds scans meanwhile, runtime.max_odometry_gap_s).
     << "\n  stale_timeout_s: 2.0\n  heartbeat_timeout_s: 2.0\n"
+    // This process sends a late tick's frames at once, so SYNCs arrive bunched when the host is
+    // busy (a real bus has the producer's steady period): a slack of ~5 ticks of rotation keeps
+    // that from reading as a jump.
+    << "  jump_slack_rad: "
+    << 5.0 * world.robot.max_speed_mps / world.robot.wheel_radius_m * period_s << "\n"
     << "  left: {node_id: 1, counts_per_rev: " << cpr << ", direction: 1}\n"
     << "  right: {node_id: 2, counts_per_rev: " << cpr << ", direction: -1}\n"
     << "extraction:\n  pole_radius_m: " << rc.pole_radius_m << "\n  max_range_m: " << rc.max_range_m
     << "\n"
     << "backend: cpu\n"
     << "runtime:\n  motion: per_scan\n  odometry_only_after_s: "
-    << 1.5 * period_s << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
+    << (odometry_publish_s >= 0.0 ? odometry_publish_s : 1.5 * period_s)
+    << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
     << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus << "\n  fault_hold_s: 1.0\n"
     << "map:\n  file: " << map_file << "\n"
     << "logging:\n  status_period_s: 5\n";
@@ -569,7 +576,7 @@ int run_hil(int argc, char** argv) {
   std::string world_file, faults_spec, daemon_exe, workdir;
   uint64_t seed = 1;
   int particles = 0;
-  double duration_s = 0.0, speed = 1.0;
+  double duration_s = 0.0, speed = 1.0, odometry_publish_s = -1.0;
   bool json_out = false, keep = false;
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
   app.add_option("--faults", faults_spec,
@@ -580,6 +587,10 @@ int run_hil(int argc, char** argv) {
   app.add_option("--speed", speed, "simulated seconds per wall second")
       ->check(CLI::Range(0.1, 4.0));
   app.add_option("--seed", seed, "simulator and filter seed");
+  app.add_option("--odometry-publish", odometry_publish_s,
+                 "the daemon's runtime.odometry_only_after_s (default: 1.5 encoder periods, the "
+                 "PLC reads a pose at the encoder rate)")
+      ->check(CLI::Range(0.0, 60.0));
   app.add_option("--particles", particles, "filter particles (0: the setting's default)")
       ->check(CLI::Range(0, 100000));
   app.add_option("--daemon", daemon_exe, "poleslamd to run (default: next to this program)");
@@ -661,7 +672,8 @@ int run_hil(int argc, char** argv) {
   const std::string config_path = workdir + "/poleslamd.yaml";
   const std::string map_path = workdir + "/site.map";
   const std::string log_path = workdir + "/poleslamd.log";
-  if (!write_text(config_path, daemon_config(world, fc, ports, map_path, speed), &error)) {
+  if (!write_text(config_path, daemon_config(world, fc, ports, map_path, speed, odometry_publish_s),
+                  &error)) {
     return fail(kCmd, error);
   }
   std::vector<std::string> trajectories;
@@ -838,6 +850,13 @@ int run_hil(int argc, char** argv) {
   }
   const std::vector<eval::PosePair> pairs = eval::pair_by_time(truth, est, 100000);
   const eval::TrajectoryScore ts = eval::score_trajectory(pairs);
+  if (!temp_dir) {  // the truth next to the daemon's trajectories, same clock (TUM)
+    std::vector<logio::TumPose> tp;
+    tp.reserve(truth.size());
+    for (const eval::TimedPose& p : truth) tp.push_back({p.stamp_us, p.x_m, p.y_m, p.theta_rad});
+    (void)logio::write_tum_file(workdir + "/truth.tum", tp, 0,
+                                "poleslam hil truth, CLOCK_MONOTONIC", &error);
+  }
   const bool pose_scored = ts.count > 0;
   const eval::TrajectoryScore plc_score =
       eval::score_trajectory(eval::pair_by_time(truth, plc_poses, 100000));

@@ -216,11 +216,12 @@ void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
 }
 
 void read_encoders(Reader& r, const YAML::Node& root, EncoderSettings* e) {
-  const YAML::Node s = r.section(
-      root, "encoders", "encoders",
-      {"transport", "interface", "bind_address", "bind_port", "peer_address", "peer_port", "left",
-       "right", "pairing", "sync_has_counter", "sync_counter_overflow", "produce_sync_period_s",
-       "expected_period_s", "stale_timeout_s", "heartbeat_timeout_s", "max_wheel_speed_radps"});
+  const YAML::Node s =
+      r.section(root, "encoders", "encoders",
+                {"transport", "interface", "bind_address", "bind_port", "peer_address", "peer_port",
+                 "left", "right", "pairing", "sync_has_counter", "sync_counter_overflow",
+                 "produce_sync_period_s", "expected_period_s", "stale_timeout_s",
+                 "heartbeat_timeout_s", "max_wheel_speed_radps", "jump_slack_rad"});
   if (!s.IsMap()) throw ConfigError(r.file() + ": encoders: missing section (the wheel encoders)");
   std::string t;
   if (!r.scalar(s, "transport", "encoders", &t)) {
@@ -254,6 +255,7 @@ void read_encoders(Reader& r, const YAML::Node& root, EncoderSettings* e) {
   r.micros(s, "stale_timeout_s", "encoders", 0.001, 60.0, &d.stale_timeout_us);
   r.micros(s, "heartbeat_timeout_s", "encoders", 0.0, 60.0, &d.heartbeat_timeout_us);
   r.number(s, "max_wheel_speed_radps", "encoders", 0.1, 1e4, &d.max_wheel_speed_radps);
+  r.number(s, "jump_slack_rad", "encoders", 0.0, 100.0, &d.jump_slack_rad);
   const char* why = nullptr;
   if (ce::EncoderDecoder::validate(d, &why) != hal::Status::kOk) {
     r.fail(s, "encoders", std::string("invalid: ") + (why != nullptr ? why : "?"));
