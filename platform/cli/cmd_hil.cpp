@@ -721,6 +721,7 @@ int run_hil(int argc, char** argv) {
   std::vector<eval::TimedPose> truth, plc_poses;
   truth.reserve(20000);
   uint64_t can_sent = 0, can_dropped = 0, can_send_failures = 0, ticks = 0, scans = 0;
+  uint64_t late_ticks = 0, max_late_us = 0;
   uint64_t plc_status_or = 0, plc_bits[16] = {}, plc_tallied = 0;
   constexpr double kWarmupS = 2.0;
   bool unplug_done = false, silent_done = false, kill_done = false;
@@ -734,8 +735,12 @@ int run_hil(int argc, char** argv) {
   hal::CanFrame frames[em::CanEncoderEmulator::kMaxFramesPerStep];
   const uint64_t t0 = mono_us();
   for (uint64_t k = 0;; ++k) {
-    sleep_until_us(t0 + k * wall_period_us);
+    const uint64_t due_us = t0 + k * wall_period_us;
+    sleep_until_us(due_us);
     const uint64_t now = mono_us();
+    // A busy host can wake this process late: then a late tick goes out at once (counted).
+    if (now - due_us > wall_period_us) ++late_ticks;
+    if (now - due_us > max_late_us) max_late_us = now - due_us;
     if (!frozen) {
       if (!simulator.next(&tick)) break;
       have_tick = true;

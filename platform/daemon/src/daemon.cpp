@@ -151,6 +151,7 @@ struct Daemon::Impl : runtime::Sink {
   bool enc_fault_seen = false, scan_fault_seen = false;
 
   uint64_t start_us = 0;
+  uint64_t max_turn_us = 0;  // longest loop turn (a stalled process shows here)
 
   bool init(std::string* error) {
     std::string why;
@@ -577,6 +578,7 @@ struct Daemon::Impl : runtime::Sink {
            {"commands", commands}};
     }
     j["modbus"] = m;
+    j["max_loop_turn_us"] = max_turn_us;
     j["publishes"] = publishes;
     j["trajectory_poses"] = tum_poses;
     j["map"] = {{"saves", map_saves}, {"failures", map_save_failures}};
@@ -612,8 +614,11 @@ int Daemon::run(Signals& signals) {
                          std::to_string(m.server.port()));
   }
   m.publish_snapshot();
+  uint64_t turn_start = m.clock.now_us();
   while (!signals.stop.load()) {
     uint64_t now = m.clock.now_us();
+    if (now - turn_start > m.max_turn_us) m.max_turn_us = now - turn_start;
+    turn_start = now;
     m.open_bus(now);
     // While the scanner streams, its poll is the loop's wait; otherwise the encoders' is.
     m.read_encoders(now, m.scanner->streaming() ? 0 : kScanPollUs / 2);
