@@ -923,6 +923,8 @@ int run_hil(int argc, char** argv) {
                         {"bits_seen", seen},           {"reads_with_bit", bits}};
   j["counters"] = {{"hil",
                     {{"ticks", ticks},
+                     {"late_ticks", late_ticks},
+                     {"max_late_us", max_late_us},
                      {"scans", scans},
                      {"can_frames_sent", can_sent},
                      {"can_frames_dropped", can_dropped},
