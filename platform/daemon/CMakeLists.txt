@@ -19,4 +19,6 @@ if(TARGET poleslam_sim AND TARGET poleslam_pipeline)
   add_executable(poleslam-soak bench/soak.cpp)
   target_link_libraries(poleslam-soak PRIVATE poleslam_daemon poleslam_sim poleslam_pipeline
     poleslam_runtime poleslam_estimator poleslam_warnings)
+  # The allocation tests' counting allocator (tests/fakes), shared rather than copied.
+  target_include_directories(poleslam-soak PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()

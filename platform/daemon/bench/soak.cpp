@@ -23,34 +23,9 @@
 #include "runtime/runtime.hpp"
 #include "sim/simulator.hpp"
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<uint64_t> g_allocations{0};
-}  // namespace
-
-// Counting replacements of the global allocation functions (this executable only). They pair
-// malloc with free on purpose; GCC cannot see that operator new is ours.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// The counting replacements of the global allocation functions the allocation tests use (one
+// translation unit of this executable), with their self-check.
+#include "fakes/counting_allocator.hpp"
 
 namespace {
 
@@ -94,6 +69,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (!counting_allocator_sees_new()) {
+    std::fprintf(stderr, "poleslam-soak: the allocation counter does not see operator new\n");
+    return 1;
+  }
   const sim::WorldConfig world = sim::default_world();
   estimator::FilterConfig fc = pipeline::filter_config_for_world(world);
   fc.particles = particles;
@@ -113,7 +92,9 @@ int main(int argc, char** argv) {
   auto window_hist = std::make_unique<daemon::LatencyHistogram>();
   auto total_hist = std::make_unique<daemon::LatencyHistogram>();
 
-  uint64_t done = 0, offset_us = 0, laps = 0, last_stamp = 0, window_alloc = 0;
+  uint64_t done = 0, offset_us = 0, laps = 0, last_stamp = 0;
+  long window_alloc = 0;
+  g_allocations = 0;  // the self-check counted one
   const uint64_t t_start = now_ns();
   std::printf("poleslam-soak: %llu scan steps, %d particles, window %llu\n",
               static_cast<unsigned long long>(steps), particles,
@@ -126,7 +107,7 @@ int main(int argc, char** argv) {
       if (!sim->next(&t)) return 1;
     }
     last_stamp = offset_us + t.stamp_us;
-    const uint64_t a0 = g_allocations.load();
+    const long a0 = g_allocations.load();
     g_counting.store(true);
     rt.on_wheels(last_stamp, t.left_increment_rad, t.right_increment_rad);
     g_counting.store(false);
@@ -161,7 +142,7 @@ int main(int argc, char** argv) {
     }
   }
   const double wall_s = static_cast<double>(now_ns() - t_start) * 1e-9;
-  const uint64_t allocs = g_allocations.load();
+  const long allocs = g_allocations.load();
   std::printf(
       "{\"steps\":%llu,\"particles\":%d,\"wall_s\":%.1f,\"p50_us\":%llu,\"p99_us\":%llu,"
       "\"max_us\":%llu,\"allocations_after_init\":%llu,\"non_finite\":%llu,\"laps\":%llu,"
