@@ -15,9 +15,11 @@
 //   can-drop[:P]          each CAN frame lost with probability P (default 0.10)
 //   lidar-corrupt[:P]     each LIDAR byte replaced with probability P (default 0.05)
 //   drive-silent[@T][:D]  the left drive sends nothing (TPDO, heartbeat) for D s (default 1)
-//   daemon-kill[@T]       SIGKILL the daemon and start it again (see docs/hil.md: no
-//                         localisation mode yet, so it restarts fresh and the PLC re-seeds its
-//                         pose over Modbus while the robot waits)
+//   daemon-kill[@T]       SIGKILL the daemon and start it again, localising on the map it saved
+//                         last (map.save_period_s) from the pose the PLC read last; the robot
+//                         waits until the new daemon answers (docs/hil.md)
+// --localise-map FILE [--global]: the daemon localises on a saved map instead of mapping.
+// --switch-to-localise-at T: at T the PLC sends "save map", then "localise on the saved map".
 #include <modbus.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -405,6 +407,16 @@ class Plc {
     }
     return true;
   }
+  /// Writes a command without arguments (save map, localise on the saved map).
+  bool command(pm::CommandCode code) {
+    if (!connect()) return false;
+    if (modbus_write_register(ctx_, pm::hr::kCommand, static_cast<uint16_t>(code)) != 1) {
+      ++failures;
+      close();
+      return false;
+    }
+    return true;
+  }
   void close() {
     if (ctx_ != nullptr) {
       modbus_close(ctx_);
@@ -525,9 +537,16 @@ struct DaemonPorts {
   uint16_t lidar = 0, can_daemon = 0, can_hil = 0, modbus = 0;
 };
 
+/// How the daemon starts: SLAM, or localisation on `map_file` (tracking from the filter's
+/// initial pose, or global).
+struct DaemonStart {
+  std::string map_file;  ///< empty: SLAM
+  bool global = false;
+};
+
 std::string daemon_config(const sim::WorldConfig& world, const estimator::FilterConfig& fc,
                           const DaemonPorts& p, const std::string& map_file, double speed,
-                          double odometry_publish_s) {
+                          double odometry_publish_s, const DaemonStart& start) {
   const estimator::ReflectorConfig rc = pipeline::reflector_config_for_world(world);
   const double cpr = world.robot.encoder_counts_per_rev;
   const double period_s = world.robot.control_period_s / speed;
@@ -558,8 +577,13 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     << (odometry_publish_s >= 0.0 ? odometry_publish_s : 1.5 * period_s)
     << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
     << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus << "\n  fault_hold_s: 1.0\n"
-    << "map:\n  file: " << map_file << "\n"
+    // Saved every 5 s too: a daemon killed without warning restarts on a recent map.
+    << "map:\n  file: " << map_file << "\n  save_period_s: 5\n"
     << "logging:\n  status_period_s: 5\n";
+  if (!start.map_file.empty()) {
+    y << "start:\n  mode: localise\n  map_file: " << start.map_file
+      << "\n  global: " << (start.global ? "true" : "false") << "\n";
+  }
   // The filter: every setting, through the same writer `poleslam config --yaml` uses.
   y << settings::to_yaml(fc);
   return y.str();
@@ -574,6 +598,8 @@ int run_hil(int argc, char** argv) {
       "against truth (docs/hil.md)",
       "poleslam hil"};
   std::string world_file, faults_spec, daemon_exe, workdir;
+  DaemonStart start;
+  double switch_at_s = -1.0;
   uint64_t seed = 1;
   int particles = 0;
   double duration_s = 0.0, speed = 1.0, odometry_publish_s = -1.0;
@@ -598,6 +624,14 @@ int run_hil(int argc, char** argv) {
                  "folder for the generated config, logs, trajectories, map (kept; default: a "
                  "temporary folder, removed)");
   app.add_flag("--keep", keep, "keep the temporary folder");
+  app.add_option("--localise-map", start.map_file,
+                 "the daemon localises on this saved map (start.mode: localise) instead of "
+                 "mapping; e.g. from `poleslam sim --save-map`");
+  app.add_flag("--global", start.global, "with --localise-map: unknown start pose (start.global)");
+  app.add_option("--switch-to-localise-at", switch_at_s,
+                 "at this simulated second the PLC sends \"save map\", then \"localise on the "
+                 "saved map\" (Modbus commands 2 and 3)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", json_out, "print one JSON object as the last line of stdout");
   try {
     app.parse(argc, argv);
@@ -607,6 +641,9 @@ int run_hil(int argc, char** argv) {
 
   FaultPlan faults;
   std::string error;
+  if (start.global && start.map_file.empty()) {
+    return fail(kCmd, "--global needs --localise-map", kExitUsage);
+  }
   if (!parse_faults(faults_spec, &faults, &error)) return fail(kCmd, error, kExitUsage);
   sim::WorldConfig world = sim::default_world();
   if (!world_file.empty() && !sim::load_world(world_file, &world, &error)) {
@@ -672,7 +709,8 @@ int run_hil(int argc, char** argv) {
   const std::string config_path = workdir + "/poleslamd.yaml";
   const std::string map_path = workdir + "/site.map";
   const std::string log_path = workdir + "/poleslamd.log";
-  if (!write_text(config_path, daemon_config(world, fc, ports, map_path, speed, odometry_publish_s),
+  if (!write_text(config_path,
+                  daemon_config(world, fc, ports, map_path, speed, odometry_publish_s, start),
                   &error)) {
     return fail(kCmd, error);
   }
@@ -729,6 +767,12 @@ int run_hil(int argc, char** argv) {
   uint64_t frozen_ticks = 0, restart_ready_us = 0, reseed_seq = 0;
   double kill_pose[3] = {0, 0, 0};
   int restarts = 0;
+  bool restart_on_map = false;
+  size_t restart_map_poles = 0;
+  // The PLC's switch to localisation: 0 not yet, 1 save sent, 2 localise sent, 3 done.
+  int switch_state = 0;
+  uint16_t switch_seq = 0, switch_save_result = 0, switch_result = 0;
+  uint64_t switch_done_us = 0;
   sim::SimTick tick;
   hal::ScanFrame last_scan;
   bool have_tick = false;
@@ -795,8 +839,36 @@ int run_hil(int argc, char** argv) {
       (void)::kill(daemon, SIGKILL);
       (void)::waitpid(daemon, &daemon_status, 0);
       plc.close();
+      // The new daemon localises on the map the killed one saved last (periodically), from the
+      // PLC's last pose; with no map saved yet it starts fresh and the PLC re-seeds it.
+      restart_on_map = ::access(map_path.c_str(), R_OK) == 0;
+      std::string restart_config = config_path;
+      if (restart_on_map) {
+        estimator::FilterConfig rc = fc;
+        rc.initial_pose.x_m = static_cast<float>(kill_pose[0]);
+        rc.initial_pose.y_m = static_cast<float>(kill_pose[1]);
+        rc.initial_pose.theta_rad = static_cast<float>(kill_pose[2]);
+        restart_config = workdir + "/poleslamd.restart.yaml";
+        const std::string restart_map = workdir + "/site.restart.map";
+        // A copy: the new daemon saves to map.file too, over the map it started from.
+        std::string copy_error;
+        mapio::PoleMap last;
+        if (mapio::load_map_file(map_path, &last, &copy_error) != mapio::LoadStatus::kOk ||
+            !mapio::save_map_file(restart_map, last, &copy_error) ||
+            !write_text(restart_config,
+                        daemon_config(world, rc, ports, map_path, speed, odometry_publish_s,
+                                      DaemonStart{restart_map, false}),
+                        &copy_error)) {
+          std::fprintf(stderr, "poleslam hil: restart on the saved map: %s\n",
+                       copy_error.c_str());
+          restart_on_map = false;
+          restart_config = config_path;
+        } else {
+          restart_map_poles = last.poles.size();
+        }
+      }
       trajectories.push_back(workdir + "/trajectory." + std::to_string(++restarts) + ".tum");
-      daemon = spawn_daemon(daemon_exe, config_path, trajectories.back(), log_path);
+      daemon = spawn_daemon(daemon_exe, restart_config, trajectories.back(), log_path);
       kill_done = true;
       frozen = true;
       frozen_ticks = 0;
@@ -804,14 +876,35 @@ int run_hil(int argc, char** argv) {
     }
     if (frozen && k % 5 == 0 && plc.read(&rd) &&
         (rd.status & pm::status_bits::kNeverPublished) == 0) {
-      // The restarted daemon is up: re-seed it where the robot stands (the PLC's last pose).
-      if (reseed_seq == 0) {
+      // The restarted daemon is up. On the saved map it started from the PLC's last pose and
+      // the robot drives on; a fresh one is re-seeded where the robot stands first.
+      if (restart_on_map) {
+        frozen = false;
+        restart_ready_us = mono_us();
+      } else if (reseed_seq == 0) {
         if (plc.reset_at(kill_pose[0], kill_pose[1], kill_pose[2]) && plc.read(&rd)) {
           reseed_seq = rd.cmd_accepted;
         }
       } else if (rd.cmd_done == reseed_seq && rd.cmd_result == 1) {
         frozen = false;
         restart_ready_us = mono_us();
+      }
+    }
+    if (switch_at_s >= 0.0 && !frozen && switch_state < 3 && sim_s >= switch_at_s &&
+        plc.read(&rd)) {
+      // Each command is sent once the previous one is done (cmd_done_seq caught up).
+      if (switch_state == 0 || rd.cmd_done == switch_seq) {
+        if (switch_state == 1) switch_save_result = rd.cmd_result;
+        if (switch_state == 2) {
+          switch_result = rd.cmd_result;
+          switch_done_us = mono_us();
+          switch_state = 3;
+        } else if (plc.command(switch_state == 0 ? pm::CommandCode::kSaveMap
+                                                 : pm::CommandCode::kLocaliseOnSavedMap) &&
+                   plc.read(&rd)) {
+          switch_seq = rd.cmd_accepted;
+          ++switch_state;
+        }
       }
     }
     if (!frozen && k % 5 == 0 && plc.read(&rd)) {  // the PLC's 10 Hz poll
@@ -837,8 +930,16 @@ int run_hil(int argc, char** argv) {
   can.close();
 
   // Score the published trajectory (every daemon instance's file).
-  std::vector<eval::TimedPose> est;
+  std::vector<eval::TimedPose> est, est_after_restart, est_converged, est_after_switch;
   uint64_t unscored_before_reseed = 0;
+  const json health = last_health(log_path);
+  // A localising daemon's poses from its first converged update on (global start: the
+  // convergence is scored apart from the tracking).
+  uint64_t converged_us = 0;
+  const bool localised = health.contains("filter") && health["filter"].contains("localisation");
+  if (localised && restarts == 0 && health["filter"]["localisation"]["ever_converged"] == true) {
+    converged_us = health["filter"]["localisation"]["converged_stamp_us"].get<uint64_t>();
+  }
   for (size_t i = 0; i < trajectories.size(); ++i) {
     std::ifstream in(trajectories[i]);
     std::vector<logio::TumLine> lines;
@@ -851,6 +952,9 @@ int run_hil(int argc, char** argv) {
         continue;
       }
       est.push_back({us, l.x, l.y, logio::tum_yaw_rad(l)});
+      if (i > 0) est_after_restart.push_back(est.back());
+      if (converged_us != 0 && us >= converged_us) est_converged.push_back(est.back());
+      if (switch_done_us != 0 && us >= switch_done_us) est_after_switch.push_back(est.back());
     }
   }
   const std::vector<eval::PosePair> pairs = eval::pair_by_time(truth, est, 100000);
@@ -875,14 +979,15 @@ int run_hil(int argc, char** argv) {
     est_lm.push_back({p.x_m, p.y_m, p.cov_xx_m2, p.cov_xy_m2, p.cov_yy_m2, p.id});
   }
   const eval::MapScore ms = eval::score_map(truth_lm, est_lm, nullptr);
-  const json health = last_health(log_path);
 
   auto num = [](bool ok, double v) { return ok && std::isfinite(v) ? json(v) : json(nullptr); };
   json j;
   j["world"] = world.name;
   j["seed"] = seed;
   j["particles"] = fc.particles;
-  j["mode"] = settings::value_text(*estimator::find_setting("mode"), fc);
+  j["mode"] = !start.map_file.empty()
+                  ? json(start.global ? "localisation-global" : "localisation")
+                  : json(settings::value_text(*estimator::find_setting("mode"), fc));
   j["backend"] = "cpu";
   j["faults"] = faults.names;
   j["speed"] = speed;
@@ -906,12 +1011,40 @@ int run_hil(int argc, char** argv) {
   j["daemon_exited_on_its_own"] = daemon_died;
   j["daemon_clean_shutdown"] = clean;
   j["daemon_restarts"] = restarts;
-  j["restart"] = restarts > 0 ? json{{"mode",
-                                      "fresh (no localisation mode on main): PLC re-seeds "
-                                      "the pose over Modbus, robot stopped meanwhile"},
-                                     {"frozen_ticks", frozen_ticks},
-                                     {"unscored_before_reseed", unscored_before_reseed}}
-                              : json(nullptr);
+  const eval::TrajectoryScore after =
+      eval::score_trajectory(eval::pair_by_time(truth, est_after_restart, 100000));
+  j["restart"] = restarts > 0
+                     ? json{{"mode", restart_on_map
+                                         ? "localise on the map saved periodically before the "
+                                           "kill, from the PLC's last pose"
+                                         : "fresh (no map saved before the kill): the PLC "
+                                           "re-seeds the pose over Modbus"},
+                            {"map_poles", restart_map_poles},
+                            {"frozen_ticks", frozen_ticks},
+                            {"unscored_before_reseed", unscored_before_reseed},
+                            {"scored_poses", after.count},
+                            {"pose_rmse_m", num(after.count > 0, after.pose_rmse_m)},
+                            {"max_error_m", num(after.count > 0, after.max_error_m)}}
+                     : json(nullptr);
+  if (switch_at_s >= 0.0) {
+    const eval::TrajectoryScore sw =
+        eval::score_trajectory(eval::pair_by_time(truth, est_after_switch, 100000));
+    j["switch"] = {{"at_s", switch_at_s},
+                   {"save_result", switch_save_result},
+                   {"result", switch_result},
+                   {"done", switch_state == 3},
+                   {"scored_poses", sw.count},
+                   {"pose_rmse_m", num(sw.count > 0, sw.pose_rmse_m)}};
+  }
+  if (localised) {
+    json l = health["filter"]["localisation"];
+    const eval::TrajectoryScore conv =
+        eval::score_trajectory(eval::pair_by_time(truth, est_converged, 100000));
+    l["pose_rmse_after_converged_m"] = num(conv.count > 0, conv.pose_rmse_m);
+    l["max_error_after_converged_m"] = num(conv.count > 0, conv.max_error_m);
+    l["scored_after_converged"] = conv.count;
+    j["localisation"] = l;
+  }
   json bits = json::object();
   json seen = json::array();
   for (int b = 0; b < 16; ++b) {
@@ -956,13 +1089,27 @@ int run_hil(int argc, char** argv) {
                 health["latency_us"]["max"].dump().c_str());
   }
   std::printf("modbus status bits seen: %s\n", seen.dump().c_str());
+  if (restarts > 0 && after.count > 0) {
+    std::printf("after the restart (%s): pose RMSE %.4f m, max %.4f m, %lld poses\n",
+                restart_on_map ? "on the saved map" : "fresh", after.pose_rmse_m,
+                after.max_error_m, static_cast<long long>(after.count));
+  }
+  if (localised) {
+    const json& l = j["localisation"];
+    std::printf("localisation on %s poles: converged %s, time to converge %s s\n",
+                l["map_poles"].dump().c_str(), l["ever_converged"].dump().c_str(),
+                l["time_to_converge_s"].dump().c_str());
+  }
   if (daemon_died)
     std::fprintf(stderr, "poleslam hil: the daemon exited on its own (log: %s)\n",
                  log_path.c_str());
   if (json_out) std::printf("%s\n", j.dump().c_str());
   if (temp_dir) {
     for (const std::string& t : trajectories) (void)::unlink(t.c_str());
-    for (const std::string& f : {config_path, map_path, log_path}) (void)::unlink(f.c_str());
+    for (const std::string& f : {config_path, map_path, log_path, workdir + "/poleslamd.restart.yaml",
+                                 workdir + "/site.restart.map"}) {
+      (void)::unlink(f.c_str());
+    }
     (void)::rmdir(workdir.c_str());
   }
   if (daemon_died) return kExitFailure;

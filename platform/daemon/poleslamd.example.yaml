@@ -54,10 +54,14 @@ modbus:                     # the pose server for the PLC (docs/modbus.md)
 
 map:
   file: /var/lib/poleslam/site.map   # saved on Modbus "save map", SIGUSR1 and shutdown
+  save_period_s: 30         # and this often (0: never), so that a killed daemon leaves a map
 
 logging:
   status_period_s: 10       # a health line (JSON) on stdout this often
   # trajectory: /var/lib/poleslam/trajectory.tum
 
 start:
-  mode: slam                # slam; localise (on a saved map) is not supported yet
+  mode: slam                # slam: map and localise; localise: on a saved map, fixed
+  # map_file: /var/lib/poleslam/site.map   # localise: the saved map (read and checked at start)
+  # global: false           # localise: true = unknown start pose; false = from filter.initial_*
+                            # (or the PLC's "reset at pose" command)

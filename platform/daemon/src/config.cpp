@@ -326,17 +326,40 @@ void read_modbus(Reader& r, const YAML::Node& root, ModbusSettings* m, double* h
   r.number(s, "fault_hold_s", "modbus", 0.0, 3600.0, hold_s);
 }
 
-void read_start(Reader& r, const YAML::Node& root) {
-  const YAML::Node s = r.section(root, "start", "start", {"mode", "map"});
+void read_start(Reader& r, const YAML::Node& root, const estimator::FilterConfig& filter,
+                const std::string& backend, StartSettings* st) {
+  const YAML::Node s = r.section(root, "start", "start", {"mode", "map_file", "global"});
   if (!s.IsMap()) return;
-  const int mode = r.choice(s, "mode", "start", {"slam", "localise"}, 0);
-  if (mode == 1) {
-    // Localisation on a saved map is an estimator mode being written; refuse it plainly.
-    r.fail(s["mode"], "start.mode",
-           "'localise' (localisation on a saved map) is not supported yet by this build; use "
-           "'slam'");
+  st->localise = r.choice(s, "mode", "start", {"slam", "localise"}, 0) == 1;
+  if (!st->localise) {
+    for (const char* k : {"map_file", "global"}) {
+      if (s[k]) r.fail(s[k], std::string("start.") + k, "only with start.mode: localise");
+    }
+    return;
   }
-  if (s["map"]) r.fail(s["map"], "start.map", "only with start.mode: localise (not supported yet)");
+  if (backend != "cpu") {
+    r.fail(s["mode"], "start.mode", "'localise' runs on the cpu backend only (backend: " + backend + ")");
+  }
+  r.boolean(s, "global", "start", &st->global);
+  r.text(s, "map_file", "start", &st->map_file);
+  if (st->map_file.empty()) {
+    r.fail(s, "start.map_file", "missing (the saved map to localise on, docs/map_format.md)");
+  }
+  // The map is read here, so that a missing or damaged file is a configuration error (exit 2,
+  // `--check` sees it) and not a failure after the devices are open.
+  std::string err;
+  if (mapio::load_map_file(st->map_file, &st->map, &err) != mapio::LoadStatus::kOk) {
+    r.fail(s["map_file"], "start.map_file", err);
+  }
+  if (st->map.poles.empty()) {
+    r.fail(s["map_file"], "start.map_file", st->map_file + ": the map has no poles to localise on");
+  }
+  if (static_cast<int64_t>(st->map.poles.size()) > filter.localisation.map_capacity) {
+    r.fail(s["map_file"], "start.map_file",
+           st->map_file + ": " + std::to_string(st->map.poles.size()) +
+               " poles, more than filter.loc_map_capacity " +
+               std::to_string(filter.localisation.map_capacity));
+  }
 }
 
 }  // namespace
@@ -387,12 +410,16 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     r.micros(rt, "odometry_only_after_s", "runtime", 0.0, 60.0, &c.runtime.odometry_only_after_us);
     r.micros(rt, "max_odometry_gap_s", "runtime", 0.0, 60.0, &c.max_odometry_gap_us);
     read_modbus(r, root, &c.modbus, &c.fault_hold_s);
-    const YAML::Node m = r.section(root, "map", "map", {"file"});
+    const YAML::Node m = r.section(root, "map", "map", {"file", "save_period_s"});
     r.text(m, "file", "map", &c.map_file);
+    r.number(m, "save_period_s", "map", 0.0, 86400.0, &c.map_save_period_s);
+    if (c.map_save_period_s > 0.0 && c.map_file.empty()) {
+      r.fail(m["save_period_s"], "map.save_period_s", "needs map.file");
+    }
     const YAML::Node lg = r.section(root, "logging", "logging", {"trajectory", "status_period_s"});
     r.text(lg, "trajectory", "logging", &c.trajectory);
     r.number(lg, "status_period_s", "logging", 0.0, 86400.0, &c.status_period_s);
-    read_start(r, root);
+    read_start(r, root, c.filter, c.backend, &c.start);
   } catch (const ConfigError& e) {
     if (error) *error = e.what();
     return false;

@@ -14,6 +14,7 @@
 
 #include "backend_factory.hpp"
 #include "can_encoder/can_wheel_encoder.hpp"
+#include "estimator/localizer.hpp"
 #include "logio/tum.hpp"
 #include "mapio/map_file.hpp"
 #include "modbus_server/pose_server.hpp"
@@ -81,6 +82,29 @@ uint64_t scanner_faults(const sick::SickDriverStats& s) {
          s.reply_timeouts + s.naks + s.decode_errors;
 }
 
+/// A localiser on `map`: tracking from `pose` (spread by initial_sigma_*), or global. The map was
+/// checked by mapio; the localiser's own checks (float range, covariances) are the last word.
+std::unique_ptr<est::Localizer> make_localiser(est::FilterConfig fc, const mapio::PoleMap& map,
+                                               bool global, const est::Pose2& pose,
+                                               std::string* error) {
+  fc.localisation.global_start = global;
+  fc.initial_pose = pose;
+  auto loc = std::make_unique<est::Localizer>();
+  est::Status st = loc->init(fc);
+  if (st != est::Status::kOk) {
+    *error = std::string("localiser init: ") + est::to_string(st);
+    return nullptr;
+  }
+  const std::vector<est::SiteLandmark> poles = mapio::site_landmarks(map);
+  st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
+  if (st != est::Status::kOk) {
+    *error = std::string("the localiser refused the map (") + est::to_string(st) +
+             "; a pole's values out of float range?)";
+    return nullptr;
+  }
+  return loc;
+}
+
 json wheel_json(const ce::WheelStats& w) {
   return {{"tpdo_frames", w.tpdo_frames},
           {"samples_used", w.samples_used},
@@ -105,6 +129,7 @@ struct Daemon::Impl : runtime::Sink {
   DaemonConfig cfg;
   platform::PosixClock clock;
   std::unique_ptr<est::Filter> filter;
+  est::Localizer* localiser = nullptr;  // `filter` when localising on a saved map, else null
   std::unique_ptr<runtime::Runtime> rt;
   pm::PoseServer server;
   bool modbus_up = false;
@@ -145,6 +170,7 @@ struct Daemon::Impl : runtime::Sink {
   uint64_t commands = 0;
   bool map_saved = false;
   uint64_t map_saves = 0, map_save_failures = 0;
+  uint64_t filter_switches = 0;  // Modbus "localise on the saved map" commands carried out
   // Fault bits: the counter sums at the last change and when they changed.
   uint64_t enc_fault_sum = 0, scan_fault_sum = 0;
   uint64_t enc_fault_at_us = 0, scan_fault_at_us = 0;
@@ -155,15 +181,30 @@ struct Daemon::Impl : runtime::Sink {
 
   bool init(std::string* error) {
     std::string why;
-    filter = bench::make_filter(cfg.backend, &why);
-    if (!filter) {
-      *error = "backend: " + why;
-      return false;
-    }
-    const est::Status st = filter->init(cfg.filter);
-    if (st != est::Status::kOk) {
-      *error = std::string("filter init: ") + est::to_string(st);
-      return false;
+    if (cfg.start.localise) {
+      auto loc = make_localiser(cfg.filter, cfg.start.map, cfg.start.global,
+                                cfg.filter.initial_pose, &why);
+      if (!loc) {
+        *error = "start.map_file: " + cfg.start.map_file + ": " + why;
+        return false;
+      }
+      localiser = loc.get();
+      filter = std::move(loc);
+      log_line("info", std::string("localising on ") + cfg.start.map_file + " (" +
+                           std::to_string(cfg.start.map.poles.size()) + " poles, " +
+                           (cfg.start.global ? "global start" : "tracking from the start pose") +
+                           ")");
+    } else {
+      filter = bench::make_filter(cfg.backend, &why);
+      if (!filter) {
+        *error = "backend: " + why;
+        return false;
+      }
+      const est::Status st = filter->init(cfg.filter);
+      if (st != est::Status::kOk) {
+        *error = std::string("filter init: ") + est::to_string(st);
+        return false;
+      }
     }
     rt = std::make_unique<runtime::Runtime>(filter.get(), cfg.runtime, this);
     if (!cfg.trajectory.empty()) {
@@ -365,7 +406,7 @@ struct Daemon::Impl : runtime::Sink {
     s.var_theta_rad2 = e.cov[2][2];
     s.neff = e.neff;
     s.landmark_count = static_cast<uint32_t>(e.landmark_count < 0 ? 0 : e.landmark_count);
-    s.mode = pm::FilterMode::kSlam;
+    s.mode = localiser != nullptr ? pm::FilterMode::kLocalisation : pm::FilterMode::kSlam;
     const bool finite = std::isfinite(s.x_m) && std::isfinite(s.y_m) && std::isfinite(s.theta_rad);
     if (filter_ok && finite)
       s.status_bits |= pm::status_bits::kPoseValid | pm::status_bits::kFilterOk;
@@ -394,7 +435,8 @@ struct Daemon::Impl : runtime::Sink {
   bool save_map(const char* why) {
     if (cfg.map_file.empty()) return false;
     std::string err;
-    const mapio::PoleMap m = mapio::map_from_filter(*filter, "slam");
+    const mapio::PoleMap m =
+        mapio::map_from_filter(*filter, localiser != nullptr ? "localisation" : "slam");
     if (!mapio::save_map_file(cfg.map_file, m, &err)) {
       ++map_save_failures;
       log_line("error", std::string("map save (") + why + "): " + err);
@@ -405,6 +447,39 @@ struct Daemon::Impl : runtime::Sink {
     log_line("info", std::string("map saved (") + why + "): " + cfg.map_file + ", " +
                          std::to_string(m.poles.size()) + " poles");
     return true;
+  }
+
+  /// The Modbus "localise on the saved map" command: the map last saved to map.file replaces the
+  /// running filter with a localiser tracking from the current pose (the saved map and the pose
+  /// are in the same frame when this daemon saved it). The runtime applies the old filter's
+  /// pending motion first. Unsupported without map.file or on the cuda backend; failed (the
+  /// running filter kept) when the file is missing or damaged.
+  pm::CommandResult localise_on_saved_map() {
+    if (cfg.map_file.empty() || cfg.backend != "cpu") return pm::CommandResult::kUnsupported;
+    mapio::PoleMap map;
+    std::string err;
+    if (mapio::load_map_file(cfg.map_file, &map, &err) != mapio::LoadStatus::kOk ||
+        map.poles.empty() ||
+        static_cast<int64_t>(map.poles.size()) > cfg.filter.localisation.map_capacity) {
+      log_line("error", "localise on the saved map: " +
+                            (err.empty() ? cfg.map_file + ": no poles or more than loc_map_capacity"
+                                         : err));
+      return pm::CommandResult::kFailed;
+    }
+    rt->finish();
+    const est::Pose2 pose = filter->estimate().pose;
+    auto loc = make_localiser(cfg.filter, map, false, pose, &err);
+    if (!loc) {
+      log_line("error", "localise on the saved map: " + cfg.map_file + ": " + err);
+      return pm::CommandResult::kFailed;
+    }
+    localiser = loc.get();
+    rt->set_filter(loc.get());
+    filter = std::move(loc);  // the old filter goes only after the runtime stopped using it
+    ++filter_switches;
+    log_line("info", "localising on " + cfg.map_file + " (" + std::to_string(map.poles.size()) +
+                         " poles) from the current pose");
+    return pm::CommandResult::kOk;
   }
 
   void run_commands() {
@@ -438,8 +513,7 @@ struct Daemon::Impl : runtime::Sink {
                                                     : pm::CommandResult::kFailed;
           break;
         case pm::CommandCode::kLocaliseOnSavedMap:
-          // Localisation on a saved map is an estimator mode not in this build yet.
-          cmd_result = pm::CommandResult::kUnsupported;
+          cmd_result = localise_on_saved_map();
           break;
         case pm::CommandCode::kNone:
           break;
@@ -561,7 +635,30 @@ struct Daemon::Impl : runtime::Sink {
                    {"rejected_observations", f.rejected_observations},
                    {"map_full_drops", f.map_full_drops},
                    {"map_full_evictions", f.map_full_evictions},
-                   {"landmarks", filter->estimate().landmark_count}};
+                   {"landmarks", filter->estimate().landmark_count},
+                   {"mode", localiser != nullptr ? "localisation" : "slam"},
+                   {"switches", filter_switches}};
+    if (localiser != nullptr) {
+      const est::LocalizerState& ls = localiser->state();
+      const est::LocalizerStats& lk = localiser->localizer_stats();
+      j["filter"]["localisation"] = {
+          {"global", ls.global},
+          {"converged", ls.converged},
+          {"ever_converged", ls.ever_converged},
+          {"start_stamp_us", ls.start_stamp_us},
+          {"converged_stamp_us", ls.converged_stamp_us},
+          {"time_to_converge_s",
+           ls.ever_converged
+               ? json(static_cast<double>(ls.converged_stamp_us - ls.start_stamp_us) * 1e-6)
+               : json(nullptr)},
+          {"map_poles", ls.map_poles},
+          {"match_fraction", ls.match_fraction},
+          {"observations", lk.observations},
+          {"matched_observations", lk.matched_observations},
+          {"outlier_observations", lk.outlier_observations},
+          {"restarts", lk.restarts},
+          {"relocalisations", lk.relocalisations}};
+    }
     j["latency_us"] = {{"count", latency.count()},
                        {"p50", latency.quantile_us(0.5)},
                        {"p99", latency.quantile_us(0.99)},
@@ -609,6 +706,8 @@ int Daemon::run(Signals& signals) {
   m.start_us = m.clock.now_us();
   const auto status_us = static_cast<uint64_t>(m.cfg.status_period_s * 1e6);
   uint64_t next_status = m.start_us + status_us;
+  const auto save_us = static_cast<uint64_t>(m.cfg.map_save_period_s * 1e6);
+  uint64_t next_save = m.start_us + save_us;
   if (m.modbus_up) {
     log_line("info", "modbus: listening on " + m.cfg.modbus.server.bind_address + ":" +
                          std::to_string(m.server.port()));
@@ -628,6 +727,10 @@ int Daemon::run(Signals& signals) {
     m.rt->on_tick(now);
     m.run_commands();
     if (signals.save_map.exchange(false)) m.save_map("SIGUSR1");
+    if (save_us > 0 && now >= next_save) {
+      next_save = now + save_us;
+      m.save_map("periodic");
+    }
     if (now - m.last_publish_us >= kHeartbeatPublishUs) m.publish_snapshot();
     if (status_us > 0 && now >= next_status) {
       next_status = now + status_us;

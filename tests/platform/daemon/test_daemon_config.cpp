@@ -2,9 +2,14 @@
 // nothing is half-applied.
 #include <doctest/doctest.h>
 
+#include <stdlib.h>
+
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "daemon/config.hpp"
+#include "mapio/map_file.hpp"
 
 using poleslam::daemon::DaemonConfig;
 using poleslam::daemon::parse_config;
@@ -100,11 +105,89 @@ TEST_CASE("the same node id for both drives is refused") {
   CHECK(e.find("encoders.right.node_id") != std::string::npos);
 }
 
-TEST_CASE("localisation on a saved map says it is not supported yet") {
-  const std::string e = error_of(std::string(kBase) + "start: {mode: localise, map: a.map}\n");
-  CHECK(e.find("start.mode") != std::string::npos);
-  CHECK(e.find("not supported yet") != std::string::npos);
+namespace {
+
+/// A saved map of `n` poles in a fresh temporary folder; returns its path.
+std::string write_map(int n) {
+  char tmpl[] = "/tmp/poleslam_daemon_cfg_XXXXXX";
+  REQUIRE(mkdtemp(tmpl) != nullptr);
+  poleslam::mapio::PoleMap m;
+  m.source = "slam";
+  for (int i = 0; i < n; ++i) {
+    poleslam::mapio::MapPole p;
+    p.id = i;
+    p.x_m = 1.5 * i;
+    p.y_m = 2.0 - 0.5 * i;
+    p.cov_xx_m2 = p.cov_yy_m2 = 1e-4;
+    p.seen_count = 3;
+    m.poles.push_back(p);
+  }
+  const std::string path = std::string(tmpl) + "/site.map";
+  std::string err;
+  REQUIRE(poleslam::mapio::save_map_file(path, m, &err));
+  return path;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream t;
+  t << in.rdbuf();
+  return t.str();
+}
+
+}  // namespace
+
+TEST_CASE("start.mode localise reads and checks the saved map") {
+  const std::string map = write_map(5);
   DaemonConfig c;
   std::string err;
-  CHECK(parse_config(std::string(kBase) + "start: {mode: slam}\n", "robot.yaml", &c, &err));
+  REQUIRE_MESSAGE(parse_config(std::string(kBase) + "start: {mode: localise, map_file: " + map +
+                                   ", global: true}\n",
+                               "robot.yaml", &c, &err),
+                  err);
+  CHECK(c.start.localise);
+  CHECK(c.start.global);
+  CHECK(c.start.map_file == map);
+  REQUIRE(c.start.map.poles.size() == 5);
+  CHECK(c.start.map.poles[4].x_m == doctest::Approx(6.0));
+  // Tracking is the default.
+  DaemonConfig t;
+  REQUIRE(parse_config(std::string(kBase) + "start: {mode: localise, map_file: " + map + "}\n",
+                       "robot.yaml", &t, &err));
+  CHECK_FALSE(t.start.global);
+  // SLAM stays the default and takes no map.
+  DaemonConfig d;
+  REQUIRE(parse_config(std::string(kBase) + "start: {mode: slam}\n", "robot.yaml", &d, &err));
+  CHECK_FALSE(d.start.localise);
+  std::string e = error_of(std::string(kBase) + "start: {mode: slam, map_file: " + map + "}\n");
+  CHECK(e.find("start.map_file") != std::string::npos);
+}
+
+TEST_CASE("start.mode localise: a missing, absent, damaged or empty map names start.map_file") {
+  std::string e = error_of(std::string(kBase) + "start: {mode: localise}\n");
+  CHECK(e.find("start.map_file: missing") != std::string::npos);
+  e = error_of(std::string(kBase) + "start: {mode: localise, map_file: /nonexistent/site.map}\n");
+  CHECK(e.find("start.map_file") != std::string::npos);
+  CHECK(e.find("/nonexistent/site.map") != std::string::npos);
+  // One changed digit: the CRC no longer matches.
+  const std::string map = write_map(3);
+  std::string text = slurp(map);
+  const size_t at = text.find("1.5");
+  REQUIRE(at != std::string::npos);
+  text[at] = '2';
+  {
+    std::ofstream out(map, std::ios::binary | std::ios::trunc);
+    out << text;
+  }
+  e = error_of(std::string(kBase) + "start: {mode: localise, map_file: " + map + "}\n");
+  CHECK(e.find("start.map_file") != std::string::npos);
+  CHECK(e.find("checksum mismatch") != std::string::npos);
+  const std::string empty = write_map(0);
+  e = error_of(std::string(kBase) + "start: {mode: localise, map_file: " + empty + "}\n");
+  CHECK(e.find("no poles") != std::string::npos);
+  e = error_of(std::string(kBase) + "backend: cuda\nstart: {mode: localise, map_file: " + empty +
+               "}\n");
+  CHECK(e.find("cpu backend only") != std::string::npos);
+  e = error_of(std::string(kBase) + "map: {save_period_s: 5}\n");
+  CHECK(e.find("map.save_period_s") != std::string::npos);
 }

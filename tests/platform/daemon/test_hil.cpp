@@ -77,3 +77,43 @@ TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recov
   CHECK(reads_with(r.j, "scanner_ok") > 20);
   CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
 }
+
+TEST_CASE("hil daemon-kill: the restarted daemon localises on the map saved before the kill") {
+  // The map is saved every 5 s (map.save_period_s of the generated config); the kill at 7 s
+  // finds one saved at about 5 s, and the new daemon tracks on it from the PLC's last pose.
+  const Run r = hil("--duration 14 --faults daemon-kill@7");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["daemon_restarts"] == 1);
+  const auto& s = r.j["restart"];
+  REQUIRE(s.is_object());
+  CHECK(s["mode"].get<std::string>().rfind("localise on the map", 0) == 0);
+  CHECK(s["map_poles"].get<int>() > 3);
+  CHECK(s["unscored_before_reseed"] == 0);  // no re-seed: it started from the PLC's pose
+  CHECK(s["scored_poses"].get<int>() > 50);
+  CHECK(s["pose_rmse_m"].get<double>() < 0.05);
+  // The final health line is the restarted daemon's.
+  const auto& f = r.j["counters"]["daemon"]["filter"];
+  CHECK(f["mode"] == "localisation");
+  CHECK(f["localisation"]["map_poles"].get<int>() == s["map_poles"].get<int>());
+  CHECK(f["localisation"]["matched_observations"].get<int>() > 100);
+}
+
+TEST_CASE("hil: the PLC's \"localise on the saved map\" switches a mapping daemon") {
+  const Run r = hil("--duration 12 --switch-to-localise-at 6");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  const auto& s = r.j["switch"];
+  CHECK(s["done"] == true);
+  CHECK(s["save_result"] == 1);
+  CHECK(s["result"] == 1);
+  CHECK(s["scored_poses"].get<int>() > 50);
+  CHECK(s["pose_rmse_m"].get<double>() < 0.05);
+  const auto& f = r.j["counters"]["daemon"]["filter"];
+  CHECK(f["mode"] == "localisation");
+  CHECK(f["switches"] == 1);
+  CHECK(f["localisation"]["matched_observations"].get<int>() > 100);
+}

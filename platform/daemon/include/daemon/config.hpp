@@ -17,6 +17,7 @@
 #include "can_encoder/can_wheel_encoder.hpp"
 #include "estimator/config.hpp"
 #include "estimator/reflector_extraction.hpp"
+#include "mapio/map_file.hpp"
 #include "modbus_server/pose_server.hpp"
 #include "runtime/runtime.hpp"
 #include "sick_lidar/scanner.hpp"
@@ -55,6 +56,16 @@ struct ModbusSettings {
   platform::modbus::ServerConfig server;
 };
 
+/// The `start` section: SLAM from the configured pose, or localisation on a saved map.
+struct StartSettings {
+  bool localise = false;  ///< start.mode: localise
+  /// start.global: unknown start pose (global localisation over the map); false: tracking from
+  /// the filter's initial_* pose (or the pose a Modbus "reset at pose" gives).
+  bool global = false;
+  std::string map_file;  ///< start.map_file: the saved map (required with localise)
+  mapio::PoleMap map;    ///< its content, read and checked (CRC, values) by the config reader
+};
+
 struct DaemonConfig {
   std::string file;  ///< where it was read from
   LidarSettings lidar;
@@ -70,6 +81,10 @@ struct DaemonConfig {
   uint32_t max_odometry_gap_us = 100000;
   ModbusSettings modbus;
   std::string map_file;    ///< map.file: saved on command, SIGUSR1 and shutdown ("" = nowhere)
+  /// map.save_period_s: the map is also saved this often (0: never), so that a daemon killed
+  /// without warning leaves a recent map for the next start.
+  double map_save_period_s = 0.0;
+  StartSettings start;
   std::string trajectory;  ///< logging.trajectory: TUM file of every published pose ("" = none)
   double status_period_s = 10.0;  ///< logging.status_period_s: health line period (0: only at exit)
   double fault_hold_s = 1.0;      ///< modbus.fault_hold_s: fault bits stay set this long

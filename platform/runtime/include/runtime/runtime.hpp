@@ -97,6 +97,9 @@ class Runtime {
   const RuntimeConfig& config() const { return config_; }
   estimator::Filter& filter() { return *filter_; }
   void set_sink(Sink* sink) { sink_ = sink; }
+  /// Drives another initialised filter from now on (the daemon's switch from SLAM to
+  /// localisation). Call finish() first: motion pending for the old filter is not carried over.
+  void set_filter(estimator::Filter* filter) { filter_ = filter; }
   /// RuntimeConfig::odometry_only_after_us, changed between calls (0: never).
   void set_odometry_only_after_us(uint32_t us) { config_.odometry_only_after_us = us; }
 
