@@ -576,7 +576,8 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     << "runtime:\n  motion: per_scan\n  odometry_only_after_s: "
     << (odometry_publish_s >= 0.0 ? odometry_publish_s : 1.5 * period_s)
     << "\n  max_odometry_gap_s: " << 5 * period_s << "\n"
-    << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus << "\n  fault_hold_s: 1.0\n"
+    << "modbus:\n  bind_address: 127.0.0.1\n  port: " << p.modbus
+    << "\n  fault_hold_s: 1.0\n"
     // Saved every 5 s too: a daemon killed without warning restarts on a recent map.
     << "map:\n  file: " << map_file << "\n  save_period_s: 5\n"
     << "logging:\n  status_period_s: 5\n";
@@ -859,8 +860,7 @@ int run_hil(int argc, char** argv) {
                         daemon_config(world, rc, ports, map_path, speed, odometry_publish_s,
                                       DaemonStart{restart_map, false}),
                         &copy_error)) {
-          std::fprintf(stderr, "poleslam hil: restart on the saved map: %s\n",
-                       copy_error.c_str());
+          std::fprintf(stderr, "poleslam hil: restart on the saved map: %s\n", copy_error.c_str());
           restart_on_map = false;
           restart_config = config_path;
         } else {
@@ -1013,28 +1013,25 @@ int run_hil(int argc, char** argv) {
   j["daemon_restarts"] = restarts;
   const eval::TrajectoryScore after =
       eval::score_trajectory(eval::pair_by_time(truth, est_after_restart, 100000));
-  j["restart"] = restarts > 0
-                     ? json{{"mode", restart_on_map
-                                         ? "localise on the map saved periodically before the "
+  j["restart"] =
+      restarts > 0
+          ? json{{"mode", restart_on_map ? "localise on the map saved periodically before the "
                                            "kill, from the PLC's last pose"
                                          : "fresh (no map saved before the kill): the PLC "
                                            "re-seeds the pose over Modbus"},
-                            {"map_poles", restart_map_poles},
-                            {"frozen_ticks", frozen_ticks},
-                            {"unscored_before_reseed", unscored_before_reseed},
-                            {"scored_poses", after.count},
-                            {"pose_rmse_m", num(after.count > 0, after.pose_rmse_m)},
-                            {"max_error_m", num(after.count > 0, after.max_error_m)}}
-                     : json(nullptr);
+                 {"map_poles", restart_map_poles},
+                 {"frozen_ticks", frozen_ticks},
+                 {"unscored_before_reseed", unscored_before_reseed},
+                 {"scored_poses", after.count},
+                 {"pose_rmse_m", num(after.count > 0, after.pose_rmse_m)},
+                 {"max_error_m", num(after.count > 0, after.max_error_m)}}
+          : json(nullptr);
   if (switch_at_s >= 0.0) {
     const eval::TrajectoryScore sw =
         eval::score_trajectory(eval::pair_by_time(truth, est_after_switch, 100000));
-    j["switch"] = {{"at_s", switch_at_s},
-                   {"save_result", switch_save_result},
-                   {"result", switch_result},
-                   {"done", switch_state == 3},
-                   {"scored_poses", sw.count},
-                   {"pose_rmse_m", num(sw.count > 0, sw.pose_rmse_m)}};
+    j["switch"] = {{"at_s", switch_at_s},      {"save_result", switch_save_result},
+                   {"result", switch_result},  {"done", switch_state == 3},
+                   {"scored_poses", sw.count}, {"pose_rmse_m", num(sw.count > 0, sw.pose_rmse_m)}};
   }
   if (localised) {
     json l = health["filter"]["localisation"];
@@ -1091,8 +1088,8 @@ int run_hil(int argc, char** argv) {
   std::printf("modbus status bits seen: %s\n", seen.dump().c_str());
   if (restarts > 0 && after.count > 0) {
     std::printf("after the restart (%s): pose RMSE %.4f m, max %.4f m, %lld poses\n",
-                restart_on_map ? "on the saved map" : "fresh", after.pose_rmse_m,
-                after.max_error_m, static_cast<long long>(after.count));
+                restart_on_map ? "on the saved map" : "fresh", after.pose_rmse_m, after.max_error_m,
+                static_cast<long long>(after.count));
   }
   if (localised) {
     const json& l = j["localisation"];
@@ -1106,8 +1103,9 @@ int run_hil(int argc, char** argv) {
   if (json_out) std::printf("%s\n", j.dump().c_str());
   if (temp_dir) {
     for (const std::string& t : trajectories) (void)::unlink(t.c_str());
-    for (const std::string& f : {config_path, map_path, log_path, workdir + "/poleslamd.restart.yaml",
-                                 workdir + "/site.restart.map"}) {
+    for (const std::string& f :
+         {config_path, map_path, log_path, workdir + "/poleslamd.restart.yaml",
+          workdir + "/site.restart.map"}) {
       (void)::unlink(f.c_str());
     }
     (void)::rmdir(workdir.c_str());

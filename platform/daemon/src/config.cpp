@@ -338,7 +338,8 @@ void read_start(Reader& r, const YAML::Node& root, const estimator::FilterConfig
     return;
   }
   if (backend != "cpu") {
-    r.fail(s["mode"], "start.mode", "'localise' runs on the cpu backend only (backend: " + backend + ")");
+    r.fail(s["mode"], "start.mode",
+           "'localise' runs on the cpu backend only (backend: " + backend + ")");
   }
   r.boolean(s, "global", "start", &st->global);
   r.text(s, "map_file", "start", &st->map_file);

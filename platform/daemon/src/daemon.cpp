@@ -461,9 +461,9 @@ struct Daemon::Impl : runtime::Sink {
     if (mapio::load_map_file(cfg.map_file, &map, &err) != mapio::LoadStatus::kOk ||
         map.poles.empty() ||
         static_cast<int64_t>(map.poles.size()) > cfg.filter.localisation.map_capacity) {
-      log_line("error", "localise on the saved map: " +
-                            (err.empty() ? cfg.map_file + ": no poles or more than loc_map_capacity"
-                                         : err));
+      log_line("error",
+               "localise on the saved map: " +
+                   (err.empty() ? cfg.map_file + ": no poles or more than loc_map_capacity" : err));
       return pm::CommandResult::kFailed;
     }
     rt->finish();

@@ -80,7 +80,7 @@ struct DaemonConfig {
   /// odometry. 0: never hold.
   uint32_t max_odometry_gap_us = 100000;
   ModbusSettings modbus;
-  std::string map_file;    ///< map.file: saved on command, SIGUSR1 and shutdown ("" = nowhere)
+  std::string map_file;  ///< map.file: saved on command, SIGUSR1 and shutdown ("" = nowhere)
   /// map.save_period_s: the map is also saved this often (0: never), so that a daemon killed
   /// without warning leaves a recent map for the next start.
   double map_save_period_s = 0.0;
