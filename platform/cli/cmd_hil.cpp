@@ -849,6 +849,11 @@ int run_hil(int argc, char** argv) {
         rc.initial_pose.x_m = static_cast<float>(kill_pose[0]);
         rc.initial_pose.y_m = static_cast<float>(kill_pose[1]);
         rc.initial_pose.theta_rad = static_cast<float>(kill_pose[2]);
+        // The PLC's pose is older than the kill (a publish period plus the latency; more when
+        // the host stalls): start the cloud spread so that the map can pull it onto the truth
+        // (with no spread a standing robot's particles never move off a wrong start).
+        rc.initial_sigma_xy_m = std::max(rc.initial_sigma_xy_m, 0.05f);
+        rc.initial_sigma_theta_rad = std::max(rc.initial_sigma_theta_rad, 0.02f);
         restart_config = workdir + "/poleslamd.restart.yaml";
         const std::string restart_map = workdir + "/site.restart.map";
         // A copy: the new daemon saves to map.file too, over the map it started from.
