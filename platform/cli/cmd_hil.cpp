@@ -951,8 +951,9 @@ int run_hil(int argc, char** argv) {
     if (!in || !logio::read_tum(&in, trajectories[i], &lines, &error)) continue;
     for (const logio::TumLine& l : lines) {
       const auto us = static_cast<uint64_t>(std::llround(l.t_s * 1e6));
-      // A restarted daemon's poses before the PLC re-seeded it are in no frame at all.
-      if (i > 0 && (restart_ready_us == 0 || us < restart_ready_us)) {
+      // A fresh restarted daemon's poses before the PLC re-seeded it are in no frame at all
+      // (one on the saved map is in the map's frame from its first pose).
+      if (i > 0 && !restart_on_map && (restart_ready_us == 0 || us < restart_ready_us)) {
         ++unscored_before_reseed;
         continue;
       }
