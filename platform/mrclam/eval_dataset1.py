@@ -16,11 +16,11 @@ Standard library only. Exit status 0 when every run succeeded (the target need n
 import argparse
 import json
 import os
-import resource
 import shlex
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -46,17 +46,21 @@ def replay(args, robot, extra):
     cmd = [args.poleslam, "replay", "--format", "mrclam", args.data, "--robot", str(robot),
            "--estimate-period", str(args.estimate_period), "--json"] + extra + args.extra
     start = time.monotonic()
-    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    wall = time.monotonic() - start
-    # Children's CPU time: the replay's own, when replays run one at a time (--jobs 1).
-    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(cmd, stdout=out, stderr=err, text=True)
+        # wait4: this replay's own CPU time, also when several run at once (--jobs 2).
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        wall = time.monotonic() - start
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read(), err.read()
+    cpu = usage.ru_utime + usage.ru_stime
     # 3: the run completed but no pose was scored (a robot without pose truth): maps still are.
     if proc.returncode not in (0, 3):
         raise RuntimeError("failed (%d): %s\n%s" % (proc.returncode, shlex.join(cmd),
-                                                   proc.stderr.strip()))
-    result = json.loads(proc.stdout.strip().splitlines()[-1])
+                                                   stderr.strip()))
+    result = json.loads(stdout.strip().splitlines()[-1])
     return shlex.join(cmd), result, wall, cpu
 
 
@@ -123,6 +127,8 @@ def main():
                 jobs.append((mode, args.robot_particles, s, r,
                              ["--mode", mode, "--particles", str(args.robot_particles),
                               "--seed", str(s)]))
+    # The cheap cells first, the largest particle count last (a shared machine sees results early).
+    jobs = jobs[:1] + sorted(jobs[1:], key=lambda j: j[1])
     runs = []
 
     def work(job):
@@ -132,7 +138,7 @@ def main():
               ("robot %d %s %d particles seed %d" % (robot, mode, n, s), wall, cpu),
               file=sys.stderr, flush=True)
         return {"robot": robot, "mode": mode, "particles": n, "seed": s, "command": cmd,
-                "wall_s": wall, "cpu_s": cpu if args.jobs == 1 else None, "result": res}
+                "wall_s": wall, "cpu_s": cpu, "result": res}
 
     if args.from_json:
         with open(args.from_json) as f:
@@ -149,7 +155,7 @@ def main():
     print("## Dataset 1, Robot 1, unknown association (%d seeds: %s)\n" %
           (len(seeds), ",".join(map(str, seeds))))
     print("median (worst) over seeds; found/spurious: median [range]; time: median wall and CPU s "
-          "of one replay (CPU: with --jobs 1). Target: pose and map RMSE <= %.2f m and %.0fx better than dead reckoning on "
+          "of one replay. Target: pose and map RMSE <= %.2f m and %.0fx better than dead reckoning on "
           "every seed.\n" % (TARGET_POSE_M, TARGET_VS_DEAD_RECKONING))
     print("| mode | particles | pose RMSE m | aligned m | heading rad | map RMSE m | found of 15 "
           "| spurious | time s (wall / CPU) | target met |")
