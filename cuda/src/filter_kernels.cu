@@ -326,6 +326,7 @@ __global__ void __launch_bounds__(kThreads)
     // The update's sigmas come with the step (noise adaptation, noise_adapt.hpp).
     estimator::UpdateParams us = u;
     us.sigma_range_m = b.in->sigma_range_m;
+    us.sigma_range_rel = b.in->sigma_range_rel;
     us.sigma_bearing_rad = b.in->sigma_bearing_rad;
     estimator::ParticleUpdateStats ps{};
     if (kMode == Mode::kThesis) {

@@ -106,6 +106,7 @@ struct StepIn {
   uint32_t sys_lo;       ///< {seed, update_step, 0, kResample}, block 0, words 0 and 1)
   uint64_t update_step;  ///< RNG step of the update
   float sigma_range_m;   ///< the update's measurement sigmas (noise adaptation: these change)
+  float sigma_range_rel;
   float sigma_bearing_rad;
   MotionIn motion[kMaxPendingMotions];
   estimator::ScanContext sc;

@@ -389,6 +389,7 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
                estimate_.map, estimate_.landmark_count, &in->sc.recall);
   const estimator::UpdateParams scaled = noise_.scaled(dev_->st.params);
   in->sigma_range_m = scaled.sigma_range_m;
+  in->sigma_range_rel = scaled.sigma_range_rel;
   in->sigma_bearing_rad = scaled.sigma_bearing_rad;
   const bool timed_predict = pending_motions_ > 0;
   const Status s = run_graph(pending_motions_ > 0 ? kGraphPredictUpdate : kGraphUpdate);

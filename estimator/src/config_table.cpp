@@ -128,6 +128,7 @@ const Setting kRows[] = {
   PS_FLOAT("mount_y_m", sensor.mount_y_m, "m", PS_IN(-100.0, 100.0), "scanner origin in the robot frame, y (left)"),
   PS_FLOAT("mount_yaw_rad", sensor.mount_yaw_rad, "rad", PS_IN(-6.2832, 6.2832), "scanner x axis relative to the robot's x axis, CCW"),
   PS_FLOAT("sigma_range_m", sensor.sigma_range_m, "m", PS_GT(0.0), "sd of an observed pole centre's range"),
+  PS_FLOAT("sigma_range_rel", sensor.sigma_range_rel, "1", PS_IN(0.0, 1.0), "sd of the range per metre of observed range, added to sigma_range_m (0: constant)"),
   PS_FLOAT("sigma_bearing_rad", sensor.sigma_bearing_rad, "rad", PS_GT(0.0), "sd of an observed pole centre's bearing"),
   PS_FLOAT("max_range_m", sensor.max_range_m, "m", PS_GT(0.0), "observations beyond are rejected, landmarks beyond not expected"),
   PS_FLOAT("min_range_m", sensor.min_range_m, "m", PS_GE(0.0), "observations nearer are rejected (< max_range_m)"),

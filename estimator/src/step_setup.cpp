@@ -15,6 +15,7 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.mount_cos = c.sensor.mount_yaw_rad == 0.0f ? 1.0f : cosf(c.sensor.mount_yaw_rad);
   u.mount_sin = c.sensor.mount_yaw_rad == 0.0f ? 0.0f : sinf(c.sensor.mount_yaw_rad);
   u.sigma_range_m = c.sensor.sigma_range_m;
+  u.sigma_range_rel = c.sensor.sigma_range_rel;
   u.sigma_bearing_rad = c.sensor.sigma_bearing_rad;
   u.min_range_m = c.sensor.min_range_m;
   u.max_range_m = c.sensor.max_range_m;

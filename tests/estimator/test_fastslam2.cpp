@@ -93,8 +93,18 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
   FilterConfig cfg;
   cfg.sensor.sigma_range_m = 0.02f;
   cfg.sensor.sigma_bearing_rad = 0.01f;
+  // (the range sd constant, or mostly proportional to the range: 0.005 m + 0.5 % of 3.6-3.7 m,
+  // which the brute force below evaluates at each observation's range)
+  SUBCASE("constant range sd") {
+    cfg.sensor.sigma_range_rel = 0.0f;
+  }
+  SUBCASE("range sd growing with the range") {
+    cfg.sensor.sigma_range_m = 0.005f;
+    cfg.sensor.sigma_range_rel = 0.005f;
+  }
   const UpdateParams u = make_update_params(cfg);
-  const float sr2 = u.sigma_range_m * u.sigma_range_m;
+  const float sr = u.sigma_range_m;
+  const float sr_rel = u.sigma_range_rel;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const double mu0[3] = {1.0, 2.0, 0.4};
   const float qw[6] = {0.03f * 0.03f, 0.0002f, 0.0001f, 0.04f * 0.04f, -0.0001f, 0.02f * 0.02f};
@@ -121,7 +131,7 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
     const PairEval e =
         pair_evaluate<true>(c * wx + s * wy, -s * wx + c * wy, wx, wy, Sym2{lm_var, 0.0f, lm_var},
                             static_cast<float>(z[j][0]), static_cast<float>(std::cos(z[j][1])),
-                            static_cast<float>(std::sin(z[j][1])), sr2, sb2);
+                            static_cast<float>(std::sin(z[j][1])), sr, sr_rel, sb2);
     REQUIRE(e.state == 1);
     log_det_s += std::log(static_cast<double>(det(e.s)));
     pose_info_add(&info, e.nr, e.nb, e.s, e.h, 0.0f, 0.0f);
@@ -161,7 +171,8 @@ TEST_CASE("the FastSLAM 2.0 proposal and weight match a brute-force posterior") 
           const double dx = lm[j][0] - x, dy = lm[j][1] - y;
           const double r2 = dx * dx + dy * dy, r = std::sqrt(r2);
           // S = H P H^T + R with P = lm_var I: H H^T = diag(1, 1 / r^2)
-          const double s_rr = lm_var + sr2, s_bb = lm_var / r2 + sb2;
+          const double sr_j = double(sr) + double(sr_rel) * z[j][0];  // at the observed range
+          const double s_rr = lm_var + sr_j * sr_j, s_bb = lm_var / r2 + sb2;
           const double nr = z[j][0] - r;
           const double nb =
               std::remainder(z[j][1] - (std::atan2(dy, dx) - th), 2.0 * poleslam::units::kPi);

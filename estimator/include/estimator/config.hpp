@@ -56,8 +56,8 @@ struct MotionNoise {
 /// of the inputs, learnt from the estimate and applied to the inputs.
 struct OdometryCalibrationParams {
   bool enabled = true;
-  float max_rel = 0.05f;   ///< the factors stay within 1 +- this
-  float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
+  float max_rel = 0.05f;  ///< the factors stay within 1 +- this
+  float window_m = 2.0f;  ///< travel per comparison of estimate and odometry
   /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
   /// shrinking with the travel (OdometryCalibrator::uncertainty_rel). 0 by default: on the suite
   /// (docs/eval.md) 0.02 helped the world with a 0.5 % radius error a little and widened the
@@ -79,6 +79,11 @@ struct SensorModel {
   /// (0.5 deg steps, 1 cm resolution) as 1.0 cm and 0.0019 rad r.m.s., inflated ~1.5x.
   float sigma_range_m = 0.015f;
   float sigma_bearing_rad = 0.003f;
+  /// Range sd per metre of range, added to sigma_range_m: sd(r) = sigma_range_m +
+  /// sigma_range_rel r (r the observed range). 0: a constant sd, right for a LIDAR; a camera
+  /// that ranges from a target's apparent size is worse far away (docs/mrclam.md: 0.038 m +
+  /// 2.3 % of the range).
+  float sigma_range_rel = 0.0f;
   float max_range_m = 8.0f;  ///< from the scanner: landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
   float fov_rad = units::kPiF;  ///< full field of view, centred on the scanner's x axis

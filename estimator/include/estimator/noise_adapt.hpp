@@ -60,6 +60,7 @@ class NoiseAdapter {
     UpdateParams u = base;
     if (enabled_) {
       u.sigma_range_m = base.sigma_range_m * range_scale();
+      u.sigma_range_rel = base.sigma_range_rel * range_scale();
       u.sigma_bearing_rad = base.sigma_bearing_rad * bearing_scale();
     }
     return u;

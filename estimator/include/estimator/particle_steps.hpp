@@ -241,25 +241,33 @@ PS_HD_INLINE Sym2 pose_term_cov(const Mat2& h, const PoseTerm& pt) {
               jb[0] * qb0 + jb[1] * qb1 + jb[2] * qb2};
 }
 
+/// The range variance of an observation at range r: (sigma_range_m + sigma_range_rel r)^2
+/// (SensorModel). With sigma_range_rel 0 it is sigma_range_m^2, bit for bit.
+PS_HD_INLINE float observation_range_var(float sr_m, float sr_rel, float range_m) {
+  const float sr = sr_m + sr_rel * range_m;
+  return sr * sr;
+}
+
 /// Predicted range and bearing, Jacobian (world frame), innovation covariance S = H P H^T + R,
 /// its inverse and determinant, innovation, Mahalanobis distance and EKF step of one pair: the
 /// landmark at (lrx, lry) in the scanner frame and (wx, wy) from the scanner in the world frame
 /// with covariance pk, the observation at range zr along the unit vector (ux, uy) of the scanner
-/// frame. kExact: the bearing from atan2; otherwise from a series where that is exact (state 1)
-/// or not at all (state 2: evaluate again with kExact). kPose (FastSLAM 2.0): the distance and
-/// determinant are those of S + J Q J^T, the observation's spread with the motion prior's pose
-/// uncertainty (`pose`); s stays S, and no EKF step is computed (it is made at the drawn pose).
+/// frame, whose range sd is sr_m + sr_rel zr. kExact: the bearing from atan2; otherwise from a
+/// series where that is exact (state 1) or not at all (state 2: evaluate again with kExact). kPose
+/// (FastSLAM 2.0): the distance and determinant are those of S + J Q J^T, the observation's spread
+/// with the motion prior's pose uncertainty (`pose`); s stays S, and no EKF step is computed (it is
+/// made at the drawn pose).
 template <bool kExact, bool kPose = false>
 PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, const Sym2& pk,
-                                    float zr, float ux, float uy, float sr2, float sb2,
-                                    const PoseTerm* pose = nullptr) {
+                                    float zr, float ux, float uy, float sr_m, float sr_rel,
+                                    float sb2, const PoseTerm* pose = nullptr) {
   const float q = lrx * lrx + lry * lry;
   const float r = sqrtf(q);
   const float inv_r = 1.0f / r;
   const float inv_q = inv_r * inv_r;
   const Mat2 h{wx * inv_r, wy * inv_r, -wy * inv_q, wx * inv_q};
   Sym2 sm = congruence(h, pk);
-  sm.a += sr2;
+  sm.a += observation_range_var(sr_m, sr_rel, zr);
   sm.c += sb2;
   const float d = det(sm);
   const float inv = 1.0f / d;  // as inverse(); used only where d > 0
@@ -312,11 +320,11 @@ PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, co
 
 /// pair_evaluate of table entry i.
 template <bool kExact, bool kPose>
-PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float sb2,
+PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr_m, float sr_rel, float sb2,
                                      const PoseTerm* pose) {
   const PairEval e = pair_evaluate<kExact, kPose>(t->rx[i], t->ry[i], t->wx[i], t->wy[i],
                                                   Sym2{t->pa[i], t->pb[i], t->pc[i]}, t->zr[i],
-                                                  t->ux[i], t->uy[i], sr2, sb2, pose);
+                                                  t->ux[i], t->uy[i], sr_m, sr_rel, sb2, pose);
   t->state[i] = e.state;
   t->d2[i] = e.d2;
   t->det[i] = e.det;
@@ -338,7 +346,8 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr2, float s
 
 /// Evaluates the waiting entries [gated, count).
 template <bool kPose>
-PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2, const PoseTerm* pose) {
+PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr_m, float sr_rel, float sb2,
+                                      const PoseTerm* pose) {
   // Whole groups of four, so the host compiler's vector loop leaves no scalar remainder. The
   // padding rows get a harmless landmark 1 m ahead (no inf, NaN or subnormal to slow the lanes).
   const int32_t end = t->gated + ((t->count - t->gated + 3) & ~3);
@@ -354,10 +363,11 @@ PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr2, float sb2, const 
     t->ux[i] = 1.0f;
     t->uy[i] = 0.0f;
   }
-  for (int32_t i = t->gated; i < end; ++i) pair_table_predict<false, kPose>(t, i, sr2, sb2, pose);
+  for (int32_t i = t->gated; i < end; ++i)
+    pair_table_predict<false, kPose>(t, i, sr_m, sr_rel, sb2, pose);
   // The rare entries outside the series' range: exact bearing, then their distance.
   for (int32_t i = t->gated; i < t->count; ++i) {
-    if (t->state[i] == 2) pair_table_predict<true, kPose>(t, i, sr2, sb2, pose);
+    if (t->state[i] == 2) pair_table_predict<true, kPose>(t, i, sr_m, sr_rel, sb2, pose);
   }
 }
 
@@ -655,9 +665,10 @@ PS_HD_INLINE RecallMask recall_present(const Particle& p, const RecallList& rl) 
 PS_HD_INLINE int32_t recall_best(const SensorPose& sp, const ScanContext& sc, int32_t j,
                                  const UpdateParams& u, RecallMask present, PairEval* ev) {
   const RecallList& rl = sc.recall;
-  const float sr2 = u.sigma_range_m * u.sigma_range_m;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
-  const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
+  const float bound =
+      u.new_d2 * (observation_range_var(u.sigma_range_m, u.sigma_range_rel, sc.range_m[j]) +
+                  sc.range_m[j] * sc.range_m[j] * sb2);
   int32_t best = -1;
   float best_d2 = 3.0e38f;
   for (int32_t r = 0; r < rl.count; ++r) {
@@ -674,8 +685,9 @@ PS_HD_INLINE int32_t recall_best(const SensorPose& sp, const ScanContext& sc, in
     const float e2 = ox * ox + oy * oy;
     const float reach = bound + u.new_d2 * (rl.pxx[r] + rl.pyy[r]);
     if (!by_id && e2 > (reach > u.same_pole2 ? reach : u.same_pole2)) continue;
-    const PairEval e = pair_evaluate<true>(lrx, lry, wx, wy, Sym2{rl.pxx[r], rl.pxy[r], rl.pyy[r]},
-                                           sc.range_m[j], sc.ux[j], sc.uy[j], sr2, sb2);
+    const PairEval e =
+        pair_evaluate<true>(lrx, lry, wx, wy, Sym2{rl.pxx[r], rl.pxy[r], rl.pyy[r]}, sc.range_m[j],
+                            sc.ux[j], sc.uy[j], u.sigma_range_m, u.sigma_range_rel, sb2);
     if (e.state == 0 || (!by_id && !(e.d2 < u.gate_d2) && !(e2 < u.same_pole2))) continue;
     if (e.d2 < best_d2) {
       best_d2 = e.d2;
@@ -729,7 +741,8 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
     prior.dsx = dsx;
     prior.dsy = dsy;
   }
-  const float sr2 = u.sigma_range_m * u.sigma_range_m;
+  const float sr_m = u.sigma_range_m;  // range sd sr_m + sr_rel r (observation_range_var)
+  const float sr_rel = u.sigma_range_rel;
   const float sb2 = u.sigma_bearing_rad * u.sigma_bearing_rad;
   const int32_t n0 = p->n;
 
@@ -752,7 +765,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
   }
 
   // Candidate pairs. A Euclidean pre-test skips the full prediction: the Mahalanobis distance is
-  // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr2 + r^2 sb2, so a
+  // at least |offset|^2 / trace(S_world) with trace(S_world) = trace(P) + sr^2 + r^2 sb2, so a
   // pair failing it cannot be within new_d2. Candidates are evaluated in batches (PairTable),
   // in discovery order: observation by observation, landmarks by increasing slot. At most
   // kPairsPerObservation of each observation stay gated, so the gated entries never exceed
@@ -776,7 +789,8 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       }
     } else {
       // Within reach of new_d2, or of same_pole_m.
-      const float bound = u.new_d2 * (sr2 + sc.range_m[j] * sc.range_m[j] * sb2);
+      const float bound = u.new_d2 * (observation_range_var(sr_m, sr_rel, sc.range_m[j]) +
+                                      sc.range_m[j] * sc.range_m[j] * sb2);
       cand = near_mask(rx, ry, tr_p, n0, sc.cx_m[j], sc.cy_m[j],
                        bound > u.same_pole2 ? bound : u.same_pole2);
     }
@@ -804,12 +818,12 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       pt.e2[i] = ox * ox + oy * oy;
       pt.conf[i] = static_cast<uint8_t>(p->seen[k] >= u.confirm_seen);
       if (pt.count == kPairSlots) {
-        pair_table_evaluate<kFs2>(&pt, sr2, sb2, &prior);
+        pair_table_evaluate<kFs2>(&pt, sr_m, sr_rel, sb2, &prior);
         pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
       }
     }
   }
-  pair_table_evaluate<kFs2>(&pt, sr2, sb2, &prior);
+  pair_table_evaluate<kFs2>(&pt, sr_m, sr_rel, sb2, &prior);
   pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
   const int32_t pairs = pt.gated;
 
@@ -898,7 +912,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       const float wy = p->ly[k] - pose.y_m;
       const PairEval ev = pair_evaluate<true>(c * wx + s * wy, -s * wx + c * wy, wx, wy,
                                               Sym2{p->pxx[k], p->pxy[k], p->pyy[k]}, sc.range_m[j],
-                                              sc.ux[j], sc.uy[j], sr2, sb2);
+                                              sc.ux[j], sc.uy[j], sr_m, sr_rel, sb2);
       if (ev.state != 0) {
         p->lx[k] += ev.dmx;
         p->ly[k] += ev.dmy;
@@ -1022,7 +1036,8 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
     // hand): no sincos per new landmark.
     invert_observation_dir(pose, sc.range_m[j], c * sc.ux[j] - s * sc.uy[j],
                            s * sc.ux[j] + c * sc.uy[j], &lx, &ly, &g);
-    const Sym2 pk = congruence(g, Sym2{sr2, 0.0f, sb2});
+    const Sym2 pk =
+        congruence(g, Sym2{observation_range_var(sr_m, sr_rel, sc.range_m[j]), 0.0f, sb2});
     particle_set_landmark(p, k, lx, ly, pk.a, pk.b, pk.c, sc.scan_index, sc.known_id[j],
                           landmark_uid(sc.scan_index, j));
   }

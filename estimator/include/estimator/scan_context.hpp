@@ -50,6 +50,7 @@ struct UpdateParams {
   float mount_cos;
   float mount_sin;
   float sigma_range_m;
+  float sigma_range_rel;  ///< range sd per metre of observed range (observation_range_var)
   float sigma_bearing_rad;
   float min_range_m;
   float max_range_m;
