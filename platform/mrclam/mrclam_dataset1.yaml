@@ -6,8 +6,12 @@
 # the reasoning.
 filter:
   # Camera detections against the truth (4771 landmark detections, the 2.5 % beyond 5 robust sd
-  # left out): range sd 0.114 m (0.068 m at 1-2 m, 0.16 m at 4-6 m), bearing sd 0.029 rad.
-  sigma_range_m: 0.115
+  # left out): range sd 0.114 m overall, growing with the range (0.068 m at 1-2 m, 0.16 m at
+  # 4-6 m; a camera ranges from the barcode's apparent size): the least-squares line over the
+  # range bins with 30 or more detections is 0.038 m + 0.023 x range. Bearing sd 0.029 rad,
+  # independent of the range.
+  sigma_range_m: 0.038
+  sigma_range_rel: 0.023
   sigma_bearing_rad: 0.029
   # The camera is aligned with the robot body frame (the data set's documentation); fitting its
   # pose on the robot to the detections gives x -1.8 mm, y -1.6 mm, yaw +0.005 rad: zero.
