@@ -113,10 +113,25 @@ std::string render_svg(const PlotData& d) {
     if (pts.empty()) return;
     o << "<polyline id=\"" << id << "\" fill=\"none\" stroke=\"" << colour
       << "\" stroke-width=\"1.5\"" << dash << " points=\"";
-    for (const Point2& p : pts) {
+    // A vertex less than a pixel from the last one drawn adds nothing visible (the line is 1.5 px
+    // wide): skipped (the last vertex is always drawn), so the path of a long real log (MRCLAM:
+    // 80,000 truth poses) does not make a file of megabytes.
+    double last_x = 0.0;
+    double last_y = 0.0;
+    bool any = false;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const Point2& p = pts[i];
       if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) continue;
-      std::snprintf(b, sizeof b, "%.2f,%.2f ", X(p.x_m), Y(p.y_m));
+      const double px = X(p.x_m);
+      const double py = Y(p.y_m);
+      const bool last = i + 1 == pts.size();
+      if (any && !last && (px - last_x) * (px - last_x) + (py - last_y) * (py - last_y) < 1.0)
+        continue;
+      std::snprintf(b, sizeof b, "%.2f,%.2f ", px, py);
       o << b;
+      last_x = px;
+      last_y = py;
+      any = true;
     }
     o << "\"/>\n";
   };

@@ -1,6 +1,7 @@
 // Scoring: RMSE and alignment on constructed trajectories with answers worked out here.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -177,6 +178,32 @@ TEST_CASE("landmarks_from copies the estimate's map") {
   CHECK(l[1].cov_xx == doctest::Approx(0.01));
   e.landmark_count = 1000;  // corrupt count is clamped
   CHECK(landmarks_from(e).size() == static_cast<size_t>(poleslam::estimator::kMaxLandmarks));
+}
+
+TEST_CASE("SVG: a dense path is thinned to visible vertices, its ends kept") {
+  // GIVEN a 10 m straight path of 100,001 poses (0.1 mm apart) in a 1000 px wide plot
+  PlotData d;
+  d.walls = {{{0, 0}, {10, 0}, false}, {{10, 0}, {10, 5}, false}};
+  for (int i = 0; i <= 100000; ++i) d.truth_path.push_back({1e-4 * i, 2.0});
+  // AND a sparse path (1 m steps, tens of pixels apart)
+  for (int i = 0; i <= 10; ++i) d.estimated_path.push_back({1.0 * i, 3.0});
+  // WHEN it is drawn
+  const std::string s = render_svg(d);
+  auto vertices = [&](const char* id) {
+    const size_t at = s.find("points=\"", s.find(std::string("id=\"") + id + "\""));
+    const std::string pts = s.substr(at + 8, s.find('"', at + 8) - at - 8);
+    return std::count(pts.begin(), pts.end(), ',');
+  };
+  // THEN the dense path keeps about one vertex per pixel (10 m = ~900 px), the
+  // sparse one every vertex; both start and end where the data do
+  CHECK(vertices("truth_path") < 2000);
+  CHECK(vertices("truth_path") > 400);
+  CHECK(vertices("estimated_path") == 11);
+  const double scale = 1000.0 / 11.0;  // 0..10 m plus 5 % margins
+  char last[64];
+  std::snprintf(last, sizeof last, "%.2f,", (10.0 + 0.5) * scale);
+  const size_t tp = s.find("id=\"truth_path\"");
+  CHECK(s.find(last, tp) < s.find("/>", tp));
 }
 
 TEST_CASE("SVG: all layers present, ellipses for covariances, file errors reported") {
