@@ -65,6 +65,10 @@ TEST_CASE("a short replay of real data stays within its committed score") {
   //     0.180-0.270 m (median 0.20); dead reckoning 0.202 m
   //   thesis (both): pose RMSE 0.147-0.213 m (median 0.165)
   //   fastslam2 at 57be011: pose RMSE 0.127-0.228 m (median 0.20)
+  // and at 9ea1715 (range sd 0.038 m + 2.3 % of the range; 60 s are too short to show what it
+  // does over the whole run, docs/mrclam.md): fastslam1 0.186-0.246 m (median 0.23; 0.161-0.232 m
+  // at 47255da), thesis unchanged, fastslam2 0.176-0.284 m (median 0.22; 0.150-0.237 m at
+  // 47255da). Still within the bounds, which are kept.
   // Bounds: the worst seed plus 40 %. A filter that loses track on real data goes far beyond.
   struct Case {
     const char* mode;
