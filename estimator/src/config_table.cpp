@@ -151,6 +151,13 @@ const Setting kRows[] = {
   PS_ENUM("map_full_policy", map_full, kMapFullWords, "what a particle does with a new landmark when all its slots are taken"),
   PS_INT("site_capacity", site.capacity, "poles", PS_IN(0, 1 << 20), "poles the site map holds (every confirmed pole; 0: off, no recall)"),
   PS_FLOAT("site_recall_margin_m", site.recall_margin_m, "m", PS_IN(0.0, 100.0), "archived poles within max_range_m + this of the scanner are offered back to the particles"),
+  PS_INT("loc_map_capacity", localisation.map_capacity, "poles", PS_IN(1, 1 << 20), "localisation: poles the shared map can hold"),
+  PS_FLOAT("loc_outlier_log_likelihood", localisation.outlier_log_likelihood, "1", PS_IN(-100.0, 0.0), "localisation: log likelihood of an observation that matches no map pole (the floor: clutter never kills a particle)"),
+  PS_BOOL("loc_global_start", localisation.global_start, "localisation: start unknown (particles uniform over the map's box, every heading) instead of at initial_*"),
+  PS_FLOAT("loc_global_margin_m", localisation.global_margin_m, "m", PS_IN(0.0, 1000.0), "localisation: the global start's box is the map's bounding box plus this"),
+  PS_FLOAT("loc_converged_sigma_xy_m", localisation.converged_sigma_xy_m, "m", PS_GT(0.0), "localisation: converged when the cloud's sd in x and y are below this ..."),
+  PS_FLOAT("loc_converged_sigma_theta_rad", localisation.converged_sigma_theta_rad, "rad", PS_GT(0.0), "... and its heading sd below this"),
+  PS_FLOAT("loc_anneal_max_m", localisation.anneal_max_m, "m", PS_IN(0.0, 10.0), "localisation: while not converged, observations are widened by the cloud's spread up to this (0: never)"),
   PS_FLOAT("thesis_gate_m", thesis.association_gate_m, "m", PS_GT(0.0), "Euclidean distance for 'same landmark'"),
   PS_FLOAT("thesis_sigma_bearing_rad", thesis.weight_sigma_bearing_rad, "rad", PS_GT(0.0), "bearing sd of the weight function"),
   PS_FLOAT("thesis_sigma_range_m", thesis.weight_sigma_range_m, "m", PS_GT(0.0), "range sd of the weight function"),
@@ -189,6 +196,7 @@ const Group kGroups[] = {
     {"mount_x_m", "Sensor model"},
     {"gate_mahalanobis2", "FastSLAM 1.0"},
     {"site_capacity", "Site map"},
+    {"loc_map_capacity", "Localisation on a saved map"},
     {"thesis_gate_m", "Thesis mode"},
 };
 

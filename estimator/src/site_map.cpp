@@ -76,6 +76,19 @@ void SiteMap::clear() {
   }
 }
 
+Status SiteMap::assign(const SiteLandmark* poles, int32_t count) {
+  clear();
+  const int32_t n = count < capacity_ ? count : capacity_;
+  for (int32_t i = 0; i < n; ++i) {
+    SiteLandmark l = poles[i];
+    if (l.uid == 0) l.uid = static_cast<uint32_t>(i) + 1u;
+    entries_[i] = l;
+    index_insert(l.uid, i);
+    count_ = i + 1;
+  }
+  return n == count ? Status::kOk : Status::kCapacity;
+}
+
 int32_t SiteMap::find(uint32_t uid) const {
   if (capacity_ == 0) return -1;
   const int32_t bits = bits_for(index_mask_ + 1);

@@ -1,6 +1,6 @@
 # build/bin/poleslam: every cmd_*.cpp in this folder is one subcommand.
 file(GLOB _cmds CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(poleslam main.cpp report.cpp trajectory_out.cpp ${_cmds})
+add_executable(poleslam main.cpp report.cpp trajectory_out.cpp localise.cpp ${_cmds})
 target_link_libraries(poleslam PRIVATE poleslam_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
   Threads::Threads)
 # Link whichever rooms exist (each room is optional while the product grows).

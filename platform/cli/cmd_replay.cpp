@@ -12,6 +12,7 @@
 #include "backend_factory.hpp"
 #include "command.hpp"
 #include "eval/dead_reckoning.hpp"
+#include "localise.hpp"
 #include "logio/log.hpp"
 #include "mrclam/dataset.hpp"
 #include "mrclam/start_pose.hpp"
@@ -98,6 +99,7 @@ int run(int argc, char** argv) {
   bool json = false, known_ids = false, dead_reckoning = false;
   double estimate_period_s = 0.0, start_window_s = 20.0;
   FilterOptions opts;
+  LocaliseOptions loc;
   app.add_option("LOG", input, "log file (--format text) or MRCLAM_DatasetN folder (mrclam)")
       ->required();
   app.add_option("--format", format, "text | mrclam")->check(CLI::IsMember({"text", "mrclam"}));
@@ -126,6 +128,7 @@ int run(int argc, char** argv) {
   app.add_option("--write-log", write_log_file,
                  "also write the input as a text log (docs/log_format.md): converts a data set");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  loc.add_to(&app);
   app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
@@ -133,6 +136,13 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
   const bool is_mrclam = format == "mrclam";
+  {
+    std::string why;
+    if (!loc.check(backend, &why)) return fail(kCmd, why, kExitUsage);
+    if (dead_reckoning && loc.localising()) {
+      return fail(kCmd, "--dead-reckoning and --localise-map exclude each other", kExitUsage);
+    }
+  }
   if (!is_mrclam && (known_ids || !groundtruth_file.empty() || app.count("--robot") > 0)) {
     return fail(kCmd, "--robot, --known-ids and --groundtruth need --format mrclam", kExitUsage);
   }
@@ -224,13 +234,18 @@ int run(int argc, char** argv) {
   }
   std::string why;
   std::unique_ptr<estimator::Filter> filter;
-  if (dead_reckoning) {
-    filter = std::make_unique<eval::DeadReckoning>();
-  } else {
-    filter = bench::make_filter(backend, &why);
+  if (loc.localising()) {
+    filter = make_localizer(loc, cfg, &why);
     if (!filter) return fail(kCmd, why, 1);
+  } else {
+    if (dead_reckoning) {
+      filter = std::make_unique<eval::DeadReckoning>();
+    } else {
+      filter = bench::make_filter(backend, &why);
+      if (!filter) return fail(kCmd, why, 1);
+    }
+    if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
   }
-  if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;
   if (!write_log_file.empty()) {
@@ -330,6 +345,7 @@ int run(int argc, char** argv) {
     if (!start_json.is_null()) report.json["mrclam"]["start_pose_fit"] = start_json;
     print_mrclam_summary(dataset.stats());
   }
+  report_localisation(*filter, &report);
   print_summary(report);
   if (!have_truth && !truth_lm.empty()) {
     // A data set without pose truth still has a landmark truth: besides the map in the frame
@@ -359,6 +375,7 @@ int run(int argc, char** argv) {
       !write_plot(plot_file, "poleslam replay: " + input, {}, runner, *filter, truth_lm, &err)) {
     return fail(kCmd, err, 1);
   }
+  if (!save_map_if_asked(loc, *filter, &err)) return fail(kCmd, err, 1);
   if (json) std::printf("%s\n", report.json.dump().c_str());
   return exit_code(report);
 }

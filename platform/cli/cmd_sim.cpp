@@ -10,6 +10,7 @@
 #include "backend_factory.hpp"
 #include "command.hpp"
 #include "estimator/reflector_extraction.hpp"
+#include "localise.hpp"
 #include "logio/log.hpp"
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
@@ -36,6 +37,7 @@ int run(int argc, char** argv) {
   std::string trajectory_file, truth_trajectory_file;
   bool json = false;
   FilterOptions opts;
+  LocaliseOptions loc;
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
   opts.add_to(&app, "seed of the simulator and the filter (default 1)");
   app.add_option("--backend", backend, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
@@ -45,6 +47,7 @@ int run(int argc, char** argv) {
   app.add_option("--truth-trajectory", truth_trajectory_file,
                  "write the ground-truth trajectory (TUM format)");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  loc.add_to(&app);
   app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
@@ -52,14 +55,14 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
 
+  std::string err;
+  if (!loc.check(backend, &err)) return fail(kCmd, err, kExitUsage);
   sim::WorldConfig world;
   if (world_file.empty()) {
     world = sim::default_world();
-  } else {
-    std::string err;
-    if (!sim::load_world(world_file, &world, &err)) return fail(kCmd, err, kExitUsage);
+  } else if (!sim::load_world(world_file, &world, &err)) {
+    return fail(kCmd, err, kExitUsage);
   }
-  std::string err;
   if (!sim::validate_world(world, &err)) return fail(kCmd, "world: " + err, kExitUsage);
 
   // --seed seeds the simulator too; it is parsed as the filter's seed setting is.
@@ -87,9 +90,15 @@ int run(int argc, char** argv) {
   }
   const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
   std::string why;
-  std::unique_ptr<estimator::Filter> filter = bench::make_filter(backend, &why);
-  if (!filter) return fail(kCmd, why, 1);
-  if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
+  std::unique_ptr<estimator::Filter> filter;
+  if (loc.localising()) {
+    filter = make_localizer(loc, cfg, &why);
+    if (!filter) return fail(kCmd, why, 1);
+  } else {
+    filter = bench::make_filter(backend, &why);
+    if (!filter) return fail(kCmd, why, 1);
+    if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
+  }
 
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;
@@ -160,6 +169,7 @@ int run(int argc, char** argv) {
   RunReport report = make_report(runner, *filter, truth_lm);
   report.json["world"] = world.name;
   report.json["ticks"] = ticks;
+  report_localisation(*filter, &report);
   print_summary(report);
   print_warnings(report, kCmd);
   if (!write_trajectories(runner, trajectory_file, truth_trajectory_file, 0,
@@ -176,6 +186,7 @@ int run(int argc, char** argv) {
       return fail(kCmd, err, 1);
     }
   }
+  if (!save_map_if_asked(loc, *filter, &err)) return fail(kCmd, err, 1);
   if (json) std::printf("%s\n", report.json.dump().c_str());
   return exit_code(report);
 }

@@ -131,6 +131,29 @@ struct SiteMapParams {
   float recall_margin_m = 1.0f;
 };
 
+/// Localisation on a fixed, saved map (estimator::Localizer, docs/localisation.md). The SLAM
+/// filters ignore these.
+struct LocalisationParams {
+  int32_t map_capacity = 4096;  ///< poles the shared map can hold (storage fixed at init)
+  /// Log likelihood of an observation that matches no map pole (clutter, an unmapped pole): the
+  /// floor of every observation's term, so one stray reflector never kills a particle. An
+  /// observation farther than sqrt(-2 this) Mahalanobis from every pole gets the floor.
+  float outlier_log_likelihood = -4.6f;
+  /// Start mode: false tracks from initial_pose (spread by initial_sigma_*); true is global
+  /// localisation: particles uniform over the map's bounding box plus global_margin_m, every
+  /// heading.
+  bool global_start = false;
+  float global_margin_m = 1.0f;
+  /// Converged: the cloud's sd in x and in y below converged_sigma_xy_m and in heading below
+  /// converged_sigma_theta_rad.
+  float converged_sigma_xy_m = 0.1f;
+  float converged_sigma_theta_rad = 0.05f;
+  /// While not converged, each observation's position sd is widened by the cloud's own spread
+  /// (position sd + range x heading sd), capped at this: a coarse likelihood that a sparse cloud
+  /// can climb, narrowing as the cloud does (0: never widened).
+  float anneal_max_m = 0.3f;
+};
+
 struct FilterConfig {
   Mode mode = Mode::kFastSlam1;
   int32_t particles = 1000;
@@ -146,6 +169,7 @@ struct FilterConfig {
   ThesisParams thesis;
   FastSlamParams fastslam;
   SiteMapParams site;
+  LocalisationParams localisation;
   MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
 };
 

@@ -60,6 +60,10 @@ class SiteMap {
   Status init(int32_t capacity);
   /// Empties the map and its statistics (no allocation).
   void clear();
+  /// Replaces the content with `poles[0, count)` in order (a fixed map: localisation reports
+  /// the map it was given). Entries whose uid is 0 get uid = index + 1. No allocation.
+  /// @return kOk, or kCapacity (only the first capacity() poles are kept).
+  Status assign(const SiteLandmark* poles, int32_t count);
 
   int32_t capacity() const { return capacity_; }
   int32_t count() const { return count_; }

@@ -1,0 +1,543 @@
+#include "estimator/localizer.hpp"
+
+#include <cmath>
+#include <limits>
+#include <new>
+
+#include "estimator/particle_steps.hpp"
+#include "estimator/resample.hpp"
+#include "estimator/step_setup.hpp"
+
+namespace poleslam::estimator {
+namespace {
+
+// Reductions per block of this many particles, then over blocks in order: the floating-point
+// result does not depend on the thread count (as in ParticleFilterCpu).
+constexpr int32_t kBlock = 1024;
+constexpr float kMaxWheelIncrementRad = 1000.0f;
+constexpr float kMaxTwistDtS = 10.0f;
+// Grid cells per pole of capacity (and a floor): sparse enough to stay small, dense enough that
+// a cell holds a few poles on any site up to the capacity.
+constexpr int32_t kCellsPerPole = 4;
+constexpr int32_t kMinCells = 1024;
+
+bool finite_pole(const SiteLandmark& l) {
+  const bool fin = std::isfinite(l.x_m) && std::isfinite(l.y_m) && std::isfinite(l.cov_xx) &&
+                   std::isfinite(l.cov_xy) && std::isfinite(l.cov_yy);
+  return fin && l.cov_xx >= 0.0f && l.cov_yy >= 0.0f &&
+         l.cov_xy * l.cov_xy <= l.cov_xx * l.cov_yy * 1.0001f;
+}
+
+}  // namespace
+
+struct Localizer::Block {
+  float max_lw;
+  int32_t argmax;
+  uint64_t sum_q;
+  U128 sum_q2;
+  double sum_w;
+  double sx, sy, st;
+  double cxx, cxy, cxt, cyy, cyt, ctt;
+};
+
+Localizer::Localizer() = default;
+Localizer::~Localizer() = default;
+
+Status Localizer::init(const FilterConfig& config) {
+  const char* why = nullptr;
+  if (validate(config, &why) != Status::kOk) return Status::kInvalidArgument;
+  initialized_ = false;
+  config_ = config;
+  params_ = make_update_params(config);
+  odometry_.configure(config.odometry);
+  const int32_t m = config.particles;
+  block_count_ = (m + kBlock - 1) / kBlock;
+  capacity_ = config.localisation.map_capacity;
+  cell_capacity_ = capacity_ * kCellsPerPole > kMinCells ? capacity_ * kCellsPerPole : kMinCells;
+  particles_.reset(new (std::nothrow) LocParticle[m]());
+  weights_.reset(new (std::nothrow) double[m]);
+  fixed_.reset(new (std::nothrow) uint64_t[m]);
+  copy_count_.reset(new (std::nothrow) int32_t[m]);
+  copy_src_.reset(new (std::nothrow) int32_t[m]);
+  copy_dst_.reset(new (std::nothrow) int32_t[m]);
+  matched_.reset(new (std::nothrow) int32_t[m]);
+  blocks_.reset(new (std::nothrow) Block[block_count_]);
+  px_.reset(new (std::nothrow) float[capacity_]);
+  py_.reset(new (std::nothrow) float[capacity_]);
+  pxx_.reset(new (std::nothrow) float[capacity_]);
+  pxy_.reset(new (std::nothrow) float[capacity_]);
+  pyy_.reset(new (std::nothrow) float[capacity_]);
+  pole_cell_.reset(new (std::nothrow) int32_t[capacity_]);
+  sorted_.reset(new (std::nothrow) SiteLandmark[capacity_]);
+  cell_start_.reset(new (std::nothrow) int32_t[cell_capacity_ + 1]);
+  if (!particles_ || !weights_ || !fixed_ || !copy_count_ || !copy_src_ || !copy_dst_ ||
+      !matched_ || !blocks_ || !px_ || !py_ || !pxx_ || !pxy_ || !pyy_ || !pole_cell_ || !sorted_ ||
+      !cell_start_) {
+    return Status::kOutOfMemory;
+  }
+  if (site_.init(capacity_) != Status::kOk) return Status::kOutOfMemory;
+  if (!pool_.init(config.threads)) return Status::kBackendError;
+  stats_ = FilterStats{};
+  lstats_ = LocalizerStats{};
+  map_ = LocMapView{};
+  map_.x_m = px_.get();
+  map_.y_m = py_.get();
+  map_.pxx = pxx_.get();
+  map_.pxy = pxy_.get();
+  map_.pyy = pyy_.get();
+  map_.cell_start = cell_start_.get();
+  build_grid(0.0f);  // the empty map: one cell, no pole
+  initialized_ = true;
+  // Without a map there is no box to spread over: an empty map always tracks.
+  return reset(config.initial_pose);
+}
+
+void Localizer::build_grid(float max_pole_var) {
+  const int32_t n = map_.count;
+  float x0 = 0.0f, y0 = 0.0f, x1 = 0.0f, y1 = 0.0f;
+  for (int32_t i = 0; i < n; ++i) {
+    const SiteLandmark& l = sorted_[i];
+    x0 = (i == 0 || l.x_m < x0) ? l.x_m : x0;
+    y0 = (i == 0 || l.y_m < y0) ? l.y_m : y0;
+    x1 = (i == 0 || l.x_m > x1) ? l.x_m : x1;
+    y1 = (i == 0 || l.y_m > y1) ? l.y_m : y1;
+  }
+  box_[0] = x0;
+  box_[1] = y0;
+  box_[2] = x1;
+  box_[3] = y1;
+  // Cells at least as wide as the largest gate radius: the widest observation (at max range,
+  // widened as far as annealing goes) plus the most uncertain pole.
+  const SensorModel& sm = config_.sensor;
+  const float cap = config_.localisation.anneal_max_m;
+  const float obs_var =
+      sm.sigma_range_m * sm.sigma_range_m +
+      sm.max_range_m * sm.max_range_m * sm.sigma_bearing_rad * sm.sigma_bearing_rad +
+      2.0f * cap * cap + max_pole_var;
+  const float gate_d2 = -2.0f * config_.localisation.outlier_log_likelihood;
+  float cell = std::sqrt(gate_d2 * obs_var);
+  if (!(cell > 0.01f)) cell = 0.01f;
+  const double w = static_cast<double>(x1) - x0;
+  const double h = static_cast<double>(y1) - y0;
+  // Grow the cells until the grid fits its fixed storage.
+  while ((std::floor(w / cell) + 1.0) * (std::floor(h / cell) + 1.0) >
+         static_cast<double>(cell_capacity_)) {
+    cell *= 1.5f;
+  }
+  map_.x0_m = x0;
+  map_.y0_m = y0;
+  map_.inv_cell_m = 1.0f / cell;
+  map_.nx = static_cast<int32_t>(std::floor(w / cell)) + 1;
+  map_.ny = static_cast<int32_t>(std::floor(h / cell)) + 1;
+  const int32_t cells = map_.nx * map_.ny;
+  int32_t* start = cell_start_.get();
+  for (int32_t c = 0; c <= cells; ++c) start[c] = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    int32_t ix = static_cast<int32_t>(std::floor((sorted_[i].x_m - x0) * map_.inv_cell_m));
+    int32_t iy = static_cast<int32_t>(std::floor((sorted_[i].y_m - y0) * map_.inv_cell_m));
+    ix = ix < 0 ? 0 : (ix >= map_.nx ? map_.nx - 1 : ix);
+    iy = iy < 0 ? 0 : (iy >= map_.ny ? map_.ny - 1 : iy);
+    pole_cell_[i] = iy * map_.nx + ix;
+    start[pole_cell_[i] + 1]++;
+  }
+  for (int32_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  // Counting sort, stable (input order within a cell): the layout depends on the map alone.
+  // start[c] is used as the cursor of cell c, then restored.
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t k = start[pole_cell_[i]]++;
+    px_[k] = sorted_[i].x_m;
+    py_[k] = sorted_[i].y_m;
+    pxx_[k] = sorted_[i].cov_xx;
+    pxy_[k] = sorted_[i].cov_xy;
+    pyy_[k] = sorted_[i].cov_yy;
+  }
+  for (int32_t c = cells; c > 0; --c) start[c] = start[c - 1];
+  start[0] = 0;
+}
+
+Status Localizer::set_map(const SiteLandmark* poles, int32_t count) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (count < 0 || count > capacity_) {
+    lstats_.rejected_maps++;
+    return Status::kCapacity;
+  }
+  if (count > 0 && poles == nullptr) {
+    lstats_.rejected_maps++;
+    return Status::kInvalidArgument;
+  }
+  float max_var = 0.0f;
+  for (int32_t i = 0; i < count; ++i) {
+    if (!finite_pole(poles[i])) {
+      lstats_.rejected_maps++;
+      return Status::kInvalidArgument;
+    }
+    max_var = poles[i].cov_xx > max_var ? poles[i].cov_xx : max_var;
+    max_var = poles[i].cov_yy > max_var ? poles[i].cov_yy : max_var;
+  }
+  for (int32_t i = 0; i < count; ++i) sorted_[i] = poles[i];
+  map_.count = count;
+  build_grid(max_var);
+  (void)site_.assign(poles, count);  // count <= capacity: always kOk
+  if (config_.localisation.global_start && count > 0) return reset_global();
+  return reset(config_.initial_pose);
+}
+
+void Localizer::restart_common(bool global) {
+  step_ = 0;
+  scan_index_ = 0;
+  const int32_t m = config_.particles;
+  const double w0 = 1.0 / m;
+  for (int32_t i = 0; i < m; ++i) weights_[i] = w0;
+  estimate_ = Estimate{};
+  estimate_.neff = m;
+  estimate_dirty_ = false;
+  compute_estimate();
+  odometry_.reset();
+  state_ = LocalizerState{};
+  state_.global = global;
+  state_.map_poles = map_.count;
+  lstats_.restarts++;
+  note_convergence(0);
+}
+
+Status Localizer::reset(const Pose2& pose) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(pose.x_m) || !std::isfinite(pose.y_m) || !std::isfinite(pose.theta_rad)) {
+    return Status::kInvalidArgument;
+  }
+  Pose2 start = pose;
+  start.theta_rad = wrap_angle(pose.theta_rad);
+  const uint64_t restart = lstats_.restarts;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      // The SLAM filters' initial draws at the first start; a restart draws afresh.
+      const RngKey key{config_.seed, restart << 40, static_cast<uint32_t>(i), RngStream::kInit};
+      loc_init_around(&particles_[i], start, config_.initial_sigma_xy_m,
+                      config_.initial_sigma_theta_rad, key);
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  restart_common(false);
+  return Status::kOk;
+}
+
+Status Localizer::reset_global() {
+  if (!initialized_) return Status::kNotInitialized;
+  if (map_.count == 0) return Status::kInvalidArgument;
+  const float g = config_.localisation.global_margin_m;
+  const float x0 = box_[0] - g, y0 = box_[1] - g, x1 = box_[2] + g, y1 = box_[3] + g;
+  const uint64_t restart = lstats_.restarts;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, restart << 40, static_cast<uint32_t>(i), RngStream::kInit};
+      loc_init_uniform(&particles_[i], x0, y0, x1, y1, key);
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  restart_common(true);
+  return Status::kOk;
+}
+
+template <typename Motion>
+Status Localizer::run_motion(uint64_t stamp_us, Motion motion) {
+  ++step_;
+  if (state_.start_stamp_us == 0) state_.start_stamp_us = stamp_us;
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
+      motion(&particles_[i], particle_motion_noise(key));
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
+  stats_.predictions++;
+  estimate_.stamp_us = stamp_us;
+  estimate_.resampled = false;
+  estimate_dirty_ = true;
+  return Status::kOk;
+}
+
+Status Localizer::predict(const WheelInput& in) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(in.left_rad) || !std::isfinite(in.right_rad) ||
+      std::fabs(in.left_rad) > kMaxWheelIncrementRad ||
+      std::fabs(in.right_rad) > kMaxWheelIncrementRad) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  float left = 0.0f;
+  float right = 0.0f;
+  odometry_.correct_wheels(in.left_rad, in.right_rad, config_.geometry, &left, &right);
+  const MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  return run_motion(in.stamp_us, [&](LocParticle* p, const NormalPair& q) {
+    loc_apply_wheels(p, left, right, config_.geometry, noise, q);
+  });
+}
+
+Status Localizer::predict(const TwistInput& in) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (!std::isfinite(in.v_mps) || !std::isfinite(in.omega_radps) || !std::isfinite(in.dt_s) ||
+      in.dt_s <= 0.0f || in.dt_s > kMaxTwistDtS) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  float v = 0.0f;
+  float w = 0.0f;
+  odometry_.correct_twist(in.v_mps, in.omega_radps, in.dt_s, &v, &w);
+  const MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  return run_motion(in.stamp_us, [&](LocParticle* p, const NormalPair& q) {
+    loc_apply_twist(p, v, w, in.dt_s, noise, q);
+  });
+}
+
+Status Localizer::update(const Scan& scan) {
+  if (!initialized_) return Status::kNotInitialized;
+  if (scan.count < 0) {
+    stats_.rejected_inputs++;
+    return Status::kInvalidArgument;
+  }
+  ++step_;
+  ++scan_index_;
+  const int32_t skipped = make_scan_context(scan, config_.sensor, scan_index_, &scan_);
+  stats_.rejected_observations += static_cast<uint64_t>(skipped);
+  if (scan.count > kMaxObservations) {
+    stats_.rejected_observations += static_cast<uint64_t>(scan.count - kMaxObservations);
+  }
+  loc_scan_from_context(scan_, config_.sensor.sigma_range_m, config_.sensor.sigma_bearing_rad,
+                        &loc_scan_);
+  if (state_.start_stamp_us == 0) state_.start_stamp_us = scan.stamp_us;
+  const int32_t m = config_.particles;
+  const Estimate& prior = estimate();  // the cloud before this scan (annealing)
+
+  // 1. Weights: while not converged, observations widened by the cloud's spread (capped).
+  LocWeighParams wp{};
+  wp.outlier_ll = config_.localisation.outlier_log_likelihood;
+  wp.gate_d2 = -2.0f * wp.outlier_ll;
+  if (!state_.converged) {
+    const float cap = config_.localisation.anneal_max_m;
+    const float sxy = static_cast<float>(std::sqrt(0.5 * (prior.cov[0][0] + prior.cov[1][1])));
+    const float sth = static_cast<float>(std::sqrt(prior.cov[2][2]));
+    const float cap_th = cap / config_.sensor.max_range_m;
+    const float exy = sxy < cap ? sxy : cap;
+    const float eth = sth < cap_th ? sth : cap_th;
+    wp.extra_var_m2 = exy * exy;
+    wp.extra_theta_var = eth * eth;
+  }
+  auto weigh = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      particles_[i].log_w +=
+          loc_scan_log_likelihood(particles_[i].pose, loc_scan_, map_, params_, wp, &matched_[i]);
+    }
+  };
+  pool_.for_ranges(m, weigh);
+
+  // 2. Max log weight, then relative weights and their fixed-point sums, in block order.
+  auto block_max = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      Block& bk = blocks_[blk];
+      bk.max_lw = -std::numeric_limits<float>::infinity();
+      bk.argmax = lo;
+      for (int32_t i = lo; i < hi; ++i) {
+        if (particles_[i].log_w > bk.max_lw) {
+          bk.max_lw = particles_[i].log_w;
+          bk.argmax = i;
+        }
+      }
+    }
+  };
+  pool_.for_ranges(block_count_, block_max);
+  float max_lw = blocks_[0].max_lw;
+  int32_t best = blocks_[0].argmax;
+  for (int32_t blk = 1; blk < block_count_; ++blk) {
+    if (blocks_[blk].max_lw > max_lw) {
+      max_lw = blocks_[blk].max_lw;
+      best = blocks_[blk].argmax;
+    }
+  }
+  if (!std::isfinite(max_lw)) {
+    for (int32_t i = 0; i < m; ++i) particles_[i].log_w = 0.0f;
+    max_lw = 0.0f;
+    best = 0;
+  }
+  const int32_t frac_bits = weight_fixed_bits(m);
+  auto block_exp = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      double sum = 0.0;
+      uint64_t sum_q = 0;
+      U128 sum_q2{0, 0};
+      for (int32_t i = lo; i < hi; ++i) {
+        particles_[i].log_w -= max_lw;
+        const double w = relative_weight(particles_[i].log_w);
+        const uint64_t q = weight_to_fixed(w, frac_bits);
+        weights_[i] = w;
+        fixed_[i] = q;
+        sum += w;
+        sum_q += q;
+        sum_q2 = u128_add(sum_q2, u128_mul(q, q));
+      }
+      blocks_[blk].sum_w = sum;
+      blocks_[blk].sum_q = sum_q;
+      blocks_[blk].sum_q2 = sum_q2;
+    }
+  };
+  pool_.for_ranges(block_count_, block_exp);
+  double total = 0.0;
+  uint64_t total_q = 0;
+  U128 total_q2{0, 0};
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    total += blocks_[blk].sum_w;
+    total_q += blocks_[blk].sum_q;
+    total_q2 = u128_add(total_q2, blocks_[blk].sum_q2);
+  }
+  const double inv_total = 1.0 / total;
+  auto norm = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) weights_[i] *= inv_total;
+  };
+  pool_.for_ranges(m, norm);
+
+  estimate_.stamp_us = scan.stamp_us;
+  estimate_.neff = neff_from_fixed(total_q, total_q2);
+  estimate_.best_particle = best;
+  compute_estimate();
+  estimate_dirty_ = false;
+  odometry_.observe(particles_[best].pose);
+  estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
+  estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
+  state_.observations_last = loc_scan_.count;
+  state_.matched_last = matched_[best];
+  lstats_.observations += static_cast<uint64_t>(loc_scan_.count);
+  lstats_.matched_observations += static_cast<uint64_t>(matched_[best]);
+  lstats_.outlier_observations += static_cast<uint64_t>(loc_scan_.count - matched_[best]);
+  note_convergence(scan.stamp_us);
+
+  estimate_.resampled =
+      estimate_.neff < static_cast<double>(config_.fastslam.resample_neff_ratio) * m;
+  if (estimate_.resampled) resample();
+  stats_.updates++;
+  return Status::kOk;
+}
+
+void Localizer::note_convergence(uint64_t stamp_us) {
+  const double sxy = config_.localisation.converged_sigma_xy_m;
+  const double sth = config_.localisation.converged_sigma_theta_rad;
+  const Estimate& e = estimate_;
+  state_.converged = e.cov[0][0] < sxy * sxy && e.cov[1][1] < sxy * sxy && e.cov[2][2] < sth * sth;
+  if (stamp_us == 0) return;  // a restart: no update yet
+  state_.updates_to_converge += state_.ever_converged ? 0 : 1;
+  if (state_.converged && !state_.ever_converged) {
+    state_.ever_converged = true;
+    state_.converged_stamp_us = stamp_us;
+  }
+}
+
+void Localizer::resample() {
+  const int32_t m = config_.particles;
+  uint64_t* cdf = fixed_.get();
+  const uint64_t total = fixed_cdf(cdf, m, cdf);
+  int32_t* count = copy_count_.get();
+  const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
+  const r123::Philox4x32::ctr_type r = rng_block(key, 0);
+  systematic_counts(cdf, m, systematic_grid(total, m, r.v[0], r.v[1]), count);
+  const int32_t copies = resample_copy_plan(count, m, copy_src_.get(), copy_dst_.get(), nullptr);
+  auto copy = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) particles_[copy_dst_[i]] = particles_[copy_src_[i]];
+  };
+  pool_.for_ranges(copies, copy);
+  const double w0 = 1.0 / m;
+  auto reset_w = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      particles_[i].log_w = 0.0f;
+      weights_[i] = w0;
+    }
+  };
+  pool_.for_ranges(m, reset_w);
+  if (count[estimate_.best_particle] == 0) estimate_.best_particle = 0;
+  stats_.resamples++;
+}
+
+const Estimate& Localizer::estimate() const {
+  if (estimate_dirty_) {
+    // Logically const: a cache of the particle state, computed on the driving thread.
+    auto* self = const_cast<Localizer*>(this);
+    self->compute_estimate();
+    self->estimate_dirty_ = false;
+  }
+  return estimate_;
+}
+
+void Localizer::compute_estimate() {
+  const int32_t m = config_.particles;
+  // Heading mean on the circle as the weighted mean of offsets from the best particle's heading
+  // (exact for clouds narrower than pi; a global cloud reports a wide covariance either way).
+  const float ref = particles_[estimate_.best_particle].pose.theta_rad;
+  auto pass_a = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      double sx = 0.0, sy = 0.0, st = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        const double w = weights_[i];
+        sx += w * particles_[i].pose.x_m;
+        sy += w * particles_[i].pose.y_m;
+        st += w * wrap_angle(particles_[i].pose.theta_rad - ref);
+      }
+      blocks_[blk].sx = sx;
+      blocks_[blk].sy = sy;
+      blocks_[blk].st = st;
+    }
+  };
+  pool_.for_ranges(block_count_, pass_a);
+  double mx = 0.0, my = 0.0, mt = 0.0;
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    mx += blocks_[blk].sx;
+    my += blocks_[blk].sy;
+    mt += blocks_[blk].st;
+  }
+  const double mean_theta = wrap_angle(static_cast<double>(ref) + mt);
+  auto pass_b = [&](int32_t b, int32_t e) {
+    for (int32_t blk = b; blk < e; ++blk) {
+      const int32_t lo = blk * kBlock;
+      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
+      Block& bk = blocks_[blk];
+      bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
+      for (int32_t i = lo; i < hi; ++i) {
+        const double w = weights_[i];
+        const double dx = particles_[i].pose.x_m - mx;
+        const double dy = particles_[i].pose.y_m - my;
+        const double dt =
+            wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
+        bk.cxx += w * dx * dx;
+        bk.cxy += w * dx * dy;
+        bk.cxt += w * dx * dt;
+        bk.cyy += w * dy * dy;
+        bk.cyt += w * dy * dt;
+        bk.ctt += w * dt * dt;
+      }
+    }
+  };
+  pool_.for_ranges(block_count_, pass_b);
+  double c[6] = {0, 0, 0, 0, 0, 0};
+  for (int32_t blk = 0; blk < block_count_; ++blk) {
+    c[0] += blocks_[blk].cxx;
+    c[1] += blocks_[blk].cxy;
+    c[2] += blocks_[blk].cxt;
+    c[3] += blocks_[blk].cyy;
+    c[4] += blocks_[blk].cyt;
+    c[5] += blocks_[blk].ctt;
+  }
+  estimate_.pose.x_m = static_cast<float>(mx);
+  estimate_.pose.y_m = static_cast<float>(my);
+  estimate_.pose.theta_rad = static_cast<float>(mean_theta);
+  estimate_.cov[0][0] = c[0];
+  estimate_.cov[0][1] = estimate_.cov[1][0] = c[1];
+  estimate_.cov[0][2] = estimate_.cov[2][0] = c[2];
+  estimate_.cov[1][1] = c[3];
+  estimate_.cov[1][2] = estimate_.cov[2][1] = c[4];
+  estimate_.cov[2][2] = c[5];
+  estimate_.landmark_count = 0;  // the map is the shared one (site_map())
+}
+
+}  // namespace poleslam::estimator

@@ -1,0 +1,114 @@
+#include "localise.hpp"
+
+#include <cstdio>
+#include <vector>
+
+#include "estimator/localizer.hpp"
+#include "mapio/map_file.hpp"
+
+namespace poleslam::cli {
+
+void LocaliseOptions::add_to(CLI::App* app) {
+  app->add_option("--localise-map", map_file,
+                  "localise on this saved map (docs/map_format.md) instead of SLAM");
+  app->add_flag("--global", global,
+                "with --localise-map: unknown start (global localisation over the map's box)");
+  app->add_option("--save-map", save_map, "write the map at the end of the run (map file)");
+}
+
+bool LocaliseOptions::check(const std::string& backend, std::string* error) const {
+  if (global && !localising()) {
+    *error = "--global needs --localise-map";
+    return false;
+  }
+  if (localising() && backend != "cpu") {
+    *error = "localisation on a saved map runs on the cpu backend only (--backend " + backend + ")";
+    return false;
+  }
+  return true;
+}
+
+std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
+                                                  estimator::FilterConfig cfg, std::string* error) {
+  if (!o.localising()) return nullptr;
+  mapio::PoleMap map;
+  if (mapio::load_map_file(o.map_file, &map, error) != mapio::LoadStatus::kOk) return nullptr;
+  if (map.poles.empty()) {
+    *error = o.map_file + ": the map has no poles to localise on";
+    return nullptr;
+  }
+  if (static_cast<int64_t>(map.poles.size()) > cfg.localisation.map_capacity) {
+    *error = o.map_file + ": " + std::to_string(map.poles.size()) +
+             " poles, more than loc_map_capacity " + std::to_string(cfg.localisation.map_capacity);
+    return nullptr;
+  }
+  if (o.global) cfg.localisation.global_start = true;
+  std::vector<estimator::SiteLandmark> poles;
+  poles.reserve(map.poles.size());
+  for (const mapio::MapPole& p : map.poles) {
+    estimator::SiteLandmark l;
+    l.x_m = static_cast<float>(p.x_m);
+    l.y_m = static_cast<float>(p.y_m);
+    l.cov_xx = static_cast<float>(p.cov_xx_m2);
+    l.cov_xy = static_cast<float>(p.cov_xy_m2);
+    l.cov_yy = static_cast<float>(p.cov_yy_m2);
+    l.seen_count = p.seen_count;
+    l.id = p.id;
+    poles.push_back(l);
+  }
+  auto loc = std::make_unique<estimator::Localizer>();
+  estimator::Status st = loc->init(cfg);
+  if (st != estimator::Status::kOk) {
+    *error = std::string("localiser init failed: ") + estimator::to_string(st);
+    return nullptr;
+  }
+  st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
+  if (st != estimator::Status::kOk) {
+    *error = o.map_file + ": the localiser refused the map (" + estimator::to_string(st) +
+             "; a pole's values out of float range?)";
+    return nullptr;
+  }
+  return loc;
+}
+
+void report_localisation(const estimator::Filter& filter, RunReport* report) {
+  const auto* loc = dynamic_cast<const estimator::Localizer*>(&filter);
+  if (loc == nullptr) return;
+  const estimator::LocalizerState& s = loc->state();
+  const estimator::LocalizerStats& k = loc->localizer_stats();
+  const bool done = s.ever_converged;
+  const double t_s =
+      done ? static_cast<double>(s.converged_stamp_us - s.start_stamp_us) * 1e-6 : 0.0;
+  report->json["mode"] = s.global ? "localisation-global" : "localisation";
+  report->json["localisation"] = {
+      {"global", s.global},
+      {"converged", s.converged},
+      {"ever_converged", done},
+      {"time_to_converge_s", done ? nlohmann::json(t_s) : nlohmann::json(nullptr)},
+      {"updates_to_converge", done ? nlohmann::json(s.updates_to_converge) : nullptr},
+      {"map_poles", s.map_poles},
+      {"grid_cell_m", loc->grid_cell_m()},
+      {"observations", k.observations},
+      {"matched_observations", k.matched_observations},
+      {"outlier_observations", k.outlier_observations},
+      {"rejected_maps", k.rejected_maps},
+      {"restarts", k.restarts}};
+  std::printf(
+      "localisation%s on %d poles: %s (converged %s), %llu observations, %llu matched, %llu "
+      "outliers\n",
+      s.global ? " (global start)" : "", s.map_poles, s.converged ? "converged" : "not converged",
+      done ? (std::to_string(t_s) + " s after the start").c_str() : "never",
+      static_cast<unsigned long long>(k.observations),
+      static_cast<unsigned long long>(k.matched_observations),
+      static_cast<unsigned long long>(k.outlier_observations));
+}
+
+bool save_map_if_asked(const LocaliseOptions& o, const estimator::Filter& filter,
+                       std::string* error) {
+  if (o.save_map.empty()) return true;
+  const bool loc = dynamic_cast<const estimator::Localizer*>(&filter) != nullptr;
+  return mapio::save_map_file(o.save_map,
+                              mapio::map_from_filter(filter, loc ? "localisation" : "slam"), error);
+}
+
+}  // namespace poleslam::cli
