@@ -56,8 +56,8 @@ struct MotionNoise {
 /// of the inputs, learnt from the estimate and applied to the inputs.
 struct OdometryCalibrationParams {
   bool enabled = true;
-  float max_rel = 0.05f;  ///< the factors stay within 1 +- this
-  float window_m = 2.0f;  ///< travel per comparison of estimate and odometry
+  float max_rel = 0.05f;   ///< the factors stay within 1 +- this
+  float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
   /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
   /// shrinking with the travel (OdometryCalibrator::uncertainty_rel). 0 by default: on the suite
   /// (docs/eval.md) 0.02 helped the world with a 0.5 % radius error a little and widened the
