@@ -20,6 +20,13 @@ constexpr float kMaxTwistDtS = 10.0f;
 // a cell holds a few poles on any site up to the capacity.
 constexpr int32_t kCellsPerPole = 4;
 constexpr int32_t kMinCells = 1024;
+// Not converged: resampled particles are spread by this fraction of the observation widening.
+constexpr float kJitterFraction = 0.25f;
+// "Converged" also needs the best particle to explain at least this fraction of the
+// observations with the sharp likelihood, smoothed over scans by this factor (clutter and
+// occlusions make single scans noisy).
+constexpr float kMinMatchFraction = 0.5f;
+constexpr float kMatchSmoothing = 0.2f;
 
 bool finite_pole(const SiteLandmark& l) {
   const bool fin = std::isfinite(l.x_m) && std::isfinite(l.y_m) && std::isfinite(l.cov_xx) &&
@@ -195,6 +202,7 @@ void Localizer::restart_common(bool global) {
   odometry_.reset();
   state_ = LocalizerState{};
   state_.global = global;
+  state_.match_fraction = global ? 0.0f : 1.0f;
   state_.map_poles = map_.count;
   lstats_.restarts++;
   note_convergence(0);
@@ -219,6 +227,19 @@ Status Localizer::reset(const Pose2& pose) {
   pool_.for_ranges(config_.particles, body);
   restart_common(false);
   return Status::kOk;
+}
+
+void Localizer::relocalise() {
+  // As reset_global, but the step counter runs on (no draw repeats) and the run's start and
+  // relocalisation count are kept: the time to converge counts from the first start.
+  const uint64_t start = state_.start_stamp_us;
+  const int32_t count = state_.relocalisations + 1;
+  const uint64_t step = step_;
+  (void)reset_global();
+  step_ = step;
+  state_.start_stamp_us = start;
+  state_.relocalisations = count;
+  lstats_.relocalisations++;
 }
 
 Status Localizer::reset_global() {
@@ -308,19 +329,26 @@ Status Localizer::update(const Scan& scan) {
   const int32_t m = config_.particles;
   const Estimate& prior = estimate();  // the cloud before this scan (annealing)
 
-  // 1. Weights: while not converged, observations widened by the cloud's spread (capped).
-  LocWeighParams wp{};
-  wp.outlier_ll = config_.localisation.outlier_log_likelihood;
-  wp.gate_d2 = -2.0f * wp.outlier_ll;
-  if (!state_.converged) {
-    const float cap = config_.localisation.anneal_max_m;
+  // 1. Weights. While not converged, observations are widened by the cloud's spread, at least
+  // the convergence thresholds (a collapsed cloud in the wrong place still sees the poles near
+  // it) and at most anneal_max_m.
+  const LocWeighParams sharp = weigh_params(0.0f, 0.0f);
+  LocWeighParams wp = sharp;
+  float jitter_xy = 0.0f;
+  float jitter_th = 0.0f;
+  if (!state_.converged && config_.localisation.anneal_max_m > 0.0f) {
+    const LocalisationParams& lp = config_.localisation;
+    const float cap = lp.anneal_max_m;
+    const float cap_th = cap / config_.sensor.max_range_m;
     const float sxy = static_cast<float>(std::sqrt(0.5 * (prior.cov[0][0] + prior.cov[1][1])));
     const float sth = static_cast<float>(std::sqrt(prior.cov[2][2]));
-    const float cap_th = cap / config_.sensor.max_range_m;
-    const float exy = sxy < cap ? sxy : cap;
-    const float eth = sth < cap_th ? sth : cap_th;
-    wp.extra_var_m2 = exy * exy;
-    wp.extra_theta_var = eth * eth;
+    const float exy = std::fmin(std::fmax(sxy, lp.converged_sigma_xy_m), cap);
+    const float eth = std::fmin(std::fmax(sth, lp.converged_sigma_theta_rad), cap_th);
+    wp = weigh_params(exy * exy, eth * eth);
+    // Resampled copies are spread by a fraction of the widening, so the cloud can move to
+    // where the coarse likelihood points.
+    jitter_xy = kJitterFraction * exy;
+    jitter_th = kJitterFraction * eth;
   }
   auto weigh = [&](int32_t b, int32_t e) {
     for (int32_t i = b; i < e; ++i) {
@@ -406,8 +434,19 @@ Status Localizer::update(const Scan& scan) {
   odometry_.observe(particles_[best].pose);
   estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
   estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
+  // How well the best pose explains the scan with the sharp likelihood: part of "converged", so
+  // that a tight cloud in the wrong place (every observation an outlier) is not converged.
+  int32_t sharp_matched = matched_[best];
+  if (wp.extra_var_m2 > 0.0f || wp.extra_theta_var > 0.0f) {
+    (void)loc_scan_log_likelihood(particles_[best].pose, loc_scan_, map_, params_, sharp,
+                                  &sharp_matched);
+  }
+  if (loc_scan_.count > 0) {
+    const float frac = static_cast<float>(sharp_matched) / static_cast<float>(loc_scan_.count);
+    state_.match_fraction += kMatchSmoothing * (frac - state_.match_fraction);
+  }
   state_.observations_last = loc_scan_.count;
-  state_.matched_last = matched_[best];
+  state_.matched_last = sharp_matched;
   lstats_.observations += static_cast<uint64_t>(loc_scan_.count);
   lstats_.matched_observations += static_cast<uint64_t>(matched_[best]);
   lstats_.outlier_observations += static_cast<uint64_t>(loc_scan_.count - matched_[best]);
@@ -415,8 +454,18 @@ Status Localizer::update(const Scan& scan) {
 
   estimate_.resampled =
       estimate_.neff < static_cast<double>(config_.fastslam.resample_neff_ratio) * m;
-  if (estimate_.resampled) resample();
+  if (estimate_.resampled) {
+    resample();
+    if (jitter_xy > 0.0f) roughen(jitter_xy, jitter_th);
+  }
   stats_.updates++;
+  // A globally started cloud that converged and then stopped explaining the scans (the
+  // half-turn twin of a near-symmetric site, a wrong place): localise globally again.
+  const bool lost = state_.ever_converged && !state_.converged &&
+                    state_.match_fraction < kMinMatchFraction;
+  state_.lost_scans = lost ? state_.lost_scans + 1 : 0;
+  const int32_t after = config_.localisation.relocalise_after_scans;
+  if (state_.global && after > 0 && state_.lost_scans >= after) relocalise();
   return Status::kOk;
 }
 
@@ -424,13 +473,39 @@ void Localizer::note_convergence(uint64_t stamp_us) {
   const double sxy = config_.localisation.converged_sigma_xy_m;
   const double sth = config_.localisation.converged_sigma_theta_rad;
   const Estimate& e = estimate_;
-  state_.converged = e.cov[0][0] < sxy * sxy && e.cov[1][1] < sxy * sxy && e.cov[2][2] < sth * sth;
+  state_.converged = e.cov[0][0] < sxy * sxy && e.cov[1][1] < sxy * sxy &&
+                     e.cov[2][2] < sth * sth && state_.match_fraction >= kMinMatchFraction;
   if (stamp_us == 0) return;  // a restart: no update yet
   state_.updates_to_converge += state_.ever_converged ? 0 : 1;
   if (state_.converged && !state_.ever_converged) {
     state_.ever_converged = true;
     state_.converged_stamp_us = stamp_us;
   }
+}
+
+LocWeighParams Localizer::weigh_params(float extra_var_m2, float extra_theta_var) const {
+  LocWeighParams w{};
+  w.outlier_ll = config_.localisation.outlier_log_likelihood;
+  w.gate_d2 = -2.0f * w.outlier_ll;
+  w.extra_var_m2 = extra_var_m2;
+  w.extra_theta_var = extra_theta_var;
+  return w;
+}
+
+void Localizer::roughen(float sigma_xy, float sigma_th) {
+  // Keyed by the update's step on the motion stream, block 1: no motion step uses that step
+  // number, so these draws never coincide with a motion draw.
+  auto body = [&](int32_t b, int32_t e) {
+    for (int32_t i = b; i < e; ++i) {
+      const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kMotion};
+      const NormalQuad q = rng_normals4(key, 1);
+      Pose2& p = particles_[i].pose;
+      p.x_m += sigma_xy * q.n[0];
+      p.y_m += sigma_xy * q.n[1];
+      p.theta_rad = wrap_angle(p.theta_rad + sigma_th * q.n[2]);
+    }
+  };
+  pool_.for_ranges(config_.particles, body);
 }
 
 void Localizer::resample() {

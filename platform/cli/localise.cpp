@@ -92,7 +92,8 @@ void report_localisation(const estimator::Filter& filter, RunReport* report) {
       {"matched_observations", k.matched_observations},
       {"outlier_observations", k.outlier_observations},
       {"rejected_maps", k.rejected_maps},
-      {"restarts", k.restarts}};
+      {"restarts", k.restarts},
+      {"relocalisations", k.relocalisations}};
   std::printf(
       "localisation%s on %d poles: %s (converged %s), %llu observations, %llu matched, %llu "
       "outliers\n",

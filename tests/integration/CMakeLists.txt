@@ -1,6 +1,9 @@
 # End-to-end tests: simulator -> extraction -> filter -> scoring, golden trace, CLI contract.
 poleslam_add_test(NAME test_accuracy SOURCES test_accuracy.cpp
   LIBS poleslam_sim poleslam_pipeline poleslam_estimator poleslam_eval LABELS accuracy)
+poleslam_add_test(NAME test_localisation SOURCES test_localisation.cpp
+  LIBS poleslam_sim poleslam_pipeline poleslam_estimator poleslam_eval poleslam_mapio
+  LABELS accuracy)
 poleslam_add_test(NAME test_suite_short SOURCES test_suite_short.cpp LIBS poleslam_suite
   LABELS accuracy)
 target_compile_definitions(test_suite_short PRIVATE

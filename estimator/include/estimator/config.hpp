@@ -152,6 +152,10 @@ struct LocalisationParams {
   /// (position sd + range x heading sd), capped at this: a coarse likelihood that a sparse cloud
   /// can climb, narrowing as the cloud does (0: never widened).
   float anneal_max_m = 0.3f;
+  /// A global start that converged and then explains under half the observations for this many
+  /// scans in a row starts global localisation again (0: never). A tracking start is never
+  /// restarted: it reports converged = false.
+  int32_t relocalise_after_scans = 20;
 };
 
 struct FilterConfig {

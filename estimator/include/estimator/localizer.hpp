@@ -41,7 +41,13 @@ struct LocalizerState {
   uint64_t converged_stamp_us = 0;  ///< stamp of the first converged update (0: not yet)
   int32_t updates_to_converge = 0;  ///< updates until then (0: not yet)
   int32_t map_poles = 0;            ///< poles of the map in use
-  int32_t matched_last = 0;         ///< observations of the latest scan the best particle matched
+  /// Observations of the latest scan the best particle matched with the sharp likelihood (no
+  /// widening), and that fraction smoothed over scans.
+  int32_t matched_last = 0;
+  float match_fraction = 0.0f;
+  int32_t lost_scans = 0;        ///< consecutive updates converged-then-lost
+  int32_t relocalisations = 0;   ///< automatic global restarts since the last reset
+
   int32_t observations_last = 0;
 };
 
@@ -50,7 +56,8 @@ struct LocalizerStats {
   uint64_t matched_observations = 0;  ///< of those, matched to a pole by the best particle
   uint64_t outlier_observations = 0;  ///< of those, the best particle's outliers (clutter)
   uint64_t rejected_maps = 0;         ///< set_map() calls refused (bad values, capacity)
-  uint64_t restarts = 0;              ///< reset() / reset_global() calls
+  uint64_t restarts = 0;              ///< reset() / reset_global() calls (and relocalisations)
+  uint64_t relocalisations = 0;       ///< automatic global restarts (loc_relocalise_after_scans)
 };
 
 class Localizer final : public Filter {
@@ -87,6 +94,8 @@ class Localizer final : public Filter {
   const LocalizerStats& localizer_stats() const { return lstats_; }
   const LocParticle* particles() const { return particles_.get(); }
   int32_t particle_count() const { return config_.particles; }
+  /// The map as the per-particle code sees it (poles sorted by grid cell).
+  const LocMapView& map_view() const { return map_; }
   /// The grid's cell width for the current map (m).
   float grid_cell_m() const { return map_.inv_cell_m > 0.0f ? 1.0f / map_.inv_cell_m : 0.0f; }
 
@@ -96,8 +105,11 @@ class Localizer final : public Filter {
   Status run_motion(uint64_t stamp_us, Motion motion);
   void compute_estimate();
   void resample();
+  void roughen(float sigma_xy, float sigma_th);
+  LocWeighParams weigh_params(float extra_var_m2, float extra_theta_var) const;
   void build_grid(float max_pole_var);
   void restart_common(bool global);
+  void relocalise();
   void note_convergence(uint64_t stamp_us);
 
   FilterConfig config_;
