@@ -158,7 +158,7 @@ const Setting kRows[] = {
   PS_FLOAT("loc_converged_sigma_xy_m", localisation.converged_sigma_xy_m, "m", PS_GT(0.0), "localisation: converged when the cloud's sd in x and y are below this ..."),
   PS_FLOAT("loc_converged_sigma_theta_rad", localisation.converged_sigma_theta_rad, "rad", PS_GT(0.0), "... and its heading sd below this"),
   PS_FLOAT("loc_anneal_max_m", localisation.anneal_max_m, "m", PS_IN(0.0, 10.0), "localisation: while not converged, observations are widened by the cloud's spread up to this (0: never)"),
-  PS_INT("loc_relocalise_after_scans", localisation.relocalise_after_scans, "scans", PS_IN(0, 2147483647), "localisation: a global start lost for this many scans after converging starts over (0: never)"),
+  PS_INT("loc_relocalise_after_scans", localisation.relocalise_after_scans, "scans", PS_IN(0, 2147483647), "localisation: a global start that converged, then explains under half the observations this many scans in a row, starts over (0: never)"),
   PS_FLOAT("thesis_gate_m", thesis.association_gate_m, "m", PS_GT(0.0), "Euclidean distance for 'same landmark'"),
   PS_FLOAT("thesis_sigma_bearing_rad", thesis.weight_sigma_bearing_rad, "rad", PS_GT(0.0), "bearing sd of the weight function"),
   PS_FLOAT("thesis_sigma_range_m", thesis.weight_sigma_range_m, "m", PS_GT(0.0), "range sd of the weight function"),

@@ -461,8 +461,8 @@ Status Localizer::update(const Scan& scan) {
   stats_.updates++;
   // A globally started cloud that converged and then stopped explaining the scans (the
   // half-turn twin of a near-symmetric site, a wrong place): localise globally again.
-  const bool lost = state_.ever_converged && !state_.converged &&
-                    state_.match_fraction < kMinMatchFraction;
+  const bool lost =
+      state_.ever_converged && !state_.converged && state_.match_fraction < kMinMatchFraction;
   state_.lost_scans = lost ? state_.lost_scans + 1 : 0;
   const int32_t after = config_.localisation.relocalise_after_scans;
   if (state_.global && after > 0 && state_.lost_scans >= after) relocalise();

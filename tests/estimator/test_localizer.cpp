@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "estimator/localizer.hpp"
+#include "estimator/step_setup.hpp"
 #include "fakes/synthetic_world.hpp"
 
 using namespace poleslam;
@@ -38,7 +39,7 @@ struct Drive {
   double speed = 0.5, dt = 0.1;
   double mount_x = 0.2, mount_y = 0.05, mount_yaw = 0.1;
   double sigma_r = 0.01, sigma_b = 0.003, max_range = 8.0;
-  double miss_prob = 0.0;   ///< each visible pole is missed with this probability
+  double miss_prob = 0.0;    ///< each visible pole is missed with this probability
   int clutter_per_scan = 0;  ///< stray reflectors anywhere in the field
 };
 
@@ -363,4 +364,81 @@ TEST_CASE("localizer: bad maps and bad inputs are refused with a status and coun
   nan_cfg.localisation.outlier_log_likelihood = std::nanf("");
   CHECK(g.init(nan_cfg) == Status::kInvalidArgument);
   CHECK(f.reset(Pose2{std::nanf(""), 0.0f, 0.0f}) == Status::kInvalidArgument);
+}
+
+TEST_CASE("localizer: an observation explains a pole by -d2/2, clutter costs exactly the floor") {
+  std::vector<SiteLandmark> map(2);
+  map[0].x_m = 3.0f;
+  map[0].y_m = 0.0f;
+  map[1].x_m = 0.0f;
+  map[1].y_m = 4.0f;
+  map[0].cov_xx = map[0].cov_yy = map[1].cov_xx = map[1].cov_yy = 1e-4f;
+  FilterConfig c;
+  c.particles = 1;
+  c.sensor.sigma_range_m = 0.02f;
+  c.sensor.sigma_bearing_rad = 0.005f;
+  c.localisation.outlier_log_likelihood = -3.0f;
+  Localizer f;
+  REQUIRE(f.init(c) == Status::kOk);
+  REQUIRE(f.set_map(map.data(), 2) == Status::kOk);
+  // A robot at the origin heading +x: pole 0 at range 3 ahead, 2 cm long (d2 = 1 in range
+  // alone, with the pole's variance added); a stray reflector at (1, -2): no pole near it.
+  Scan s;
+  s.count = 2;
+  s.obs[0] = Observation{3.02f, 0.0f, -1};
+  s.obs[1] = Observation{std::hypot(1.0f, 2.0f), std::atan2(-2.0f, 1.0f), -1};
+  ScanContext sc;
+  REQUIRE(make_scan_context(s, c.sensor, 1, &sc) == 0);
+  LocScan ls;
+  loc_scan_from_context(sc, c.sensor.sigma_range_m, c.sensor.sigma_bearing_rad, &ls);
+  const UpdateParams u = make_update_params(c);
+  LocWeighParams w{};
+  w.outlier_ll = -3.0f;
+  w.gate_d2 = 6.0f;
+  int32_t matched = -1;
+  const float ll = loc_scan_log_likelihood(Pose2{}, ls, f.map_view(), u, w, &matched);
+  const double d2 = 0.02 * 0.02 / (0.02 * 0.02 + 1e-4);
+  CHECK(matched == 1);
+  CHECK(ll == doctest::Approx(-0.5 * d2 - 3.0).epsilon(1e-4));
+}
+
+TEST_CASE(
+    "localizer: a lost global start relocalises (kidnapped robot), a tracking start does not") {
+  const auto map = grid_map(6, 4.0, 3, 2.5);
+  Drive a;
+  a.cx = 10.0;
+  a.cy = 10.0;
+  a.radius = 5.0;
+  a.mount_x = a.mount_y = a.mount_yaw = 0.0;
+  Drive b = a;
+  b.cx = 8.0;
+  b.cy = 12.0;
+  b.radius = 3.0;
+  const auto da = drive(a, map, 100, 1);
+  const auto db = drive(b, map, 250, 2);
+  for (bool global : {true, false}) {
+    Step start{};
+    start.x = a.cx;
+    start.y = a.cy - a.radius;
+    Localizer f;
+    FilterConfig c = config_for(a, start, global ? 20000 : 2000);
+    c.localisation.global_start = global;
+    c.localisation.relocalise_after_scans = 10;
+    REQUIRE(f.init(c) == Status::kOk);
+    REQUIRE(f.set_map(map.data(), static_cast<int32_t>(map.size())) == Status::kOk);
+    (void)run(&f, da);
+    REQUIRE(f.state().converged);
+    // Carried off to another circle: the scans stop fitting the cloud.
+    (void)run(&f, db);
+    INFO("global " << global << ": relocalisations " << f.localizer_stats().relocalisations
+                   << ", final error " << pos_err(f.estimate(), db.back()));
+    if (global) {
+      CHECK(f.localizer_stats().relocalisations >= 1);
+      CHECK(f.state().converged);
+      CHECK(pos_err(f.estimate(), db.back()) < 0.10);
+    } else {
+      CHECK(f.localizer_stats().relocalisations == 0);
+      CHECK_FALSE(f.state().converged);
+    }
+  }
 }

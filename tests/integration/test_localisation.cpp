@@ -5,8 +5,9 @@
 //
 // The default world's poles and path are symmetric under a half turn about the hall's centre
 // (10 m, 6 m): from an unknown start no pole map can tell the pose from its twin. The global test
-// therefore runs on the default world with one pole moved (16: (12, 6) -> (12, 5)), and checks
-// on the default world itself only that a converged estimate is the truth or its twin.
+// therefore runs on the default world with two poles moved (2: (5, 1.5) -> (6, 1.5) and 16:
+// (12, 6) -> (12, 5)), and checks on the default world itself only that a converged estimate is
+// the truth or its twin.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -27,9 +28,9 @@ const uint64_t kSeeds[] = {1};
 const uint64_t kSeeds[] = {1, 2, 3, 4, 5};
 #endif
 constexpr int kGlobalParticles = 20000;
-// Measured on the moved-pole world, 20,000 particles, seeds 1-10: worst 1.6 s (median 1.0 s);
-// docs/localisation.md. The bound leaves margin for other seeds.
-constexpr double kGlobalBoundS = 5.0;
+// Measured on the moved-pole world, 20,000 particles, seeds 1-10: median 0.65 s, worst 1.0 s
+// (docs/localisation.md). The bound leaves margin for other seeds.
+constexpr double kGlobalBoundS = 3.0;
 
 /// A SLAM run (fastslam1, 1,000 particles, seed 1) of `world`, saved and read back as a map file
 /// would be: the poles the localiser gets.
@@ -59,9 +60,9 @@ std::vector<estimator::SiteLandmark> saved_map_of(const sim::WorldConfig& world)
 
 struct GlobalRun {
   bool converged = false;
-  double time_s = 0.0;       ///< from the first step to the first converged update
-  double err_m = 0.0;        ///< position error at the end of the window
-  double twin_err_m = 0.0;   ///< error against the truth's half-turn twin about (10, 6)
+  double time_s = 0.0;      ///< from the first step to the first converged update
+  double err_m = 0.0;       ///< position error at the end of the window
+  double twin_err_m = 0.0;  ///< error against the truth's half-turn twin about (10, 6)
 };
 
 GlobalRun run_global(const sim::WorldConfig& world, const std::vector<estimator::SiteLandmark>& map,
@@ -112,8 +113,10 @@ TEST_CASE("localisation on a saved map of the default world: pose RMSE <= 2 cm (
 TEST_CASE("global localisation on a saved map converges on the truth within the bound") {
   sim::WorldConfig world = sim::default_world();
   REQUIRE(world.poles.size() == 16);
+  REQUIRE(world.poles[1].id == 2);
   REQUIRE(world.poles[15].id == 16);
-  world.poles[15].centre.y_m = 5.0;  // breaks the half-turn symmetry
+  world.poles[1].centre.x_m = 6.0;  // break the half-turn symmetry
+  world.poles[15].centre.y_m = 5.0;
   const auto map = saved_map_of(world);
   for (uint64_t seed : kSeeds) {
     const GlobalRun g = run_global(world, map, seed, 150);

@@ -153,9 +153,10 @@ struct LocalisationParams {
   /// can climb, narrowing as the cloud does (0: never widened).
   float anneal_max_m = 0.3f;
   /// A global start that converged and then explains under half the observations for this many
-  /// scans in a row starts global localisation again (0: never). A tracking start is never
-  /// restarted: it reports converged = false.
-  int32_t relocalise_after_scans = 20;
+  /// scans in a row starts global localisation again (0: never, the default: on the default
+  /// world a correct track dips below half at fast turns for a few seconds, docs/localisation.md).
+  /// A tracking start is never restarted: it reports converged = false.
+  int32_t relocalise_after_scans = 0;
 };
 
 struct FilterConfig {

@@ -45,8 +45,8 @@ struct LocalizerState {
   /// widening), and that fraction smoothed over scans.
   int32_t matched_last = 0;
   float match_fraction = 0.0f;
-  int32_t lost_scans = 0;        ///< consecutive updates converged-then-lost
-  int32_t relocalisations = 0;   ///< automatic global restarts since the last reset
+  int32_t lost_scans = 0;       ///< consecutive updates converged-then-lost
+  int32_t relocalisations = 0;  ///< automatic global restarts since the last reset
 
   int32_t observations_last = 0;
 };
