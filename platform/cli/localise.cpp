@@ -43,19 +43,7 @@ std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
     return nullptr;
   }
   if (o.global) cfg.localisation.global_start = true;
-  std::vector<estimator::SiteLandmark> poles;
-  poles.reserve(map.poles.size());
-  for (const mapio::MapPole& p : map.poles) {
-    estimator::SiteLandmark l;
-    l.x_m = static_cast<float>(p.x_m);
-    l.y_m = static_cast<float>(p.y_m);
-    l.cov_xx = static_cast<float>(p.cov_xx_m2);
-    l.cov_xy = static_cast<float>(p.cov_xy_m2);
-    l.cov_yy = static_cast<float>(p.cov_yy_m2);
-    l.seen_count = p.seen_count;
-    l.id = p.id;
-    poles.push_back(l);
-  }
+  const std::vector<estimator::SiteLandmark> poles = mapio::site_landmarks(map);
   auto loc = std::make_unique<estimator::Localizer>();
   estimator::Status st = loc->init(cfg);
   if (st != estimator::Status::kOk) {

@@ -44,18 +44,7 @@ std::vector<estimator::SiteLandmark> saved_map_of(const sim::WorldConfig& world)
   REQUIRE_MESSAGE(mapio::encode_map(mapio::map_from_filter(slam, "slam"), &text, &err), err);
   mapio::PoleMap back;
   REQUIRE_MESSAGE(mapio::decode_map(text, "slam.map", &back, &err), err);
-  std::vector<estimator::SiteLandmark> poles;
-  for (const mapio::MapPole& p : back.poles) {
-    estimator::SiteLandmark l;
-    l.x_m = static_cast<float>(p.x_m);
-    l.y_m = static_cast<float>(p.y_m);
-    l.cov_xx = static_cast<float>(p.cov_xx_m2);
-    l.cov_xy = static_cast<float>(p.cov_xy_m2);
-    l.cov_yy = static_cast<float>(p.cov_yy_m2);
-    l.id = p.id;
-    poles.push_back(l);
-  }
-  return poles;
+  return mapio::site_landmarks(back);
 }
 
 struct GlobalRun {

@@ -150,6 +150,23 @@ PoleMap map_from_filter(const estimator::Filter& filter, const char* source) {
   return m;
 }
 
+std::vector<estimator::SiteLandmark> site_landmarks(const PoleMap& map) {
+  std::vector<estimator::SiteLandmark> out;
+  out.reserve(map.poles.size());
+  for (const MapPole& p : map.poles) {
+    estimator::SiteLandmark l;
+    l.x_m = static_cast<float>(p.x_m);
+    l.y_m = static_cast<float>(p.y_m);
+    l.cov_xx = static_cast<float>(p.cov_xx_m2);
+    l.cov_xy = static_cast<float>(p.cov_xy_m2);
+    l.cov_yy = static_cast<float>(p.cov_yy_m2);
+    l.seen_count = p.seen_count;
+    l.id = p.id;
+    out.push_back(l);
+  }
+  return out;
+}
+
 bool encode_map(const PoleMap& map, std::string* text, std::string* error) {
   if (map.poles.size() > static_cast<size_t>(kMaxMapPoles)) {
     *error = "map: " + std::to_string(map.poles.size()) + " poles, at most " +

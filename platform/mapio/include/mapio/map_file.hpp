@@ -65,6 +65,10 @@ PoleMap map_from_estimate(const estimator::Estimate& estimate, const char* sourc
 /// empty or off; the latest pose; mode from the filter's configuration.
 PoleMap map_from_filter(const estimator::Filter& filter, const char* source);
 
+/// The poles as the estimator's map type (estimator::Localizer::set_map): position, covariance,
+/// seen count and id (uid left 0).
+std::vector<estimator::SiteLandmark> site_landmarks(const PoleMap& map);
+
 /// The file's text. Numbers round-trip exactly (shortest form that reads back to the same
 /// double). Fails (false, *error) only for a map that cannot be written: a non-finite number, a
 /// negative seen count or variance, a key or word with a comma or newline, too many poles.
