@@ -494,14 +494,14 @@ TEST_CASE("eval on the beam simulator runs the loop `sim` runs") {
 
 TEST_CASE("sim --save-map, then --localise-map tracks on it; damaged maps and bad options fail") {
   const std::string map = temp_file("localise.map", "");
-  const Outcome save = run_cli("sim --save-map " + map);
+  const Outcome save = run("sim --save-map " + map);
   REQUIRE_MESSAGE(save.exit_code == 0, save.output);
   std::ifstream in(map);
   std::stringstream text;
   text << in.rdbuf();
   REQUIRE(text.str().rfind("poleslam-map,1\n", 0) == 0);
 
-  const Outcome loc = run_cli("sim --seed 2 --localise-map " + map + " --json");
+  const Outcome loc = run("sim --seed 2 --localise-map " + map + " --json");
   REQUIRE_MESSAGE(loc.exit_code == 0, loc.output);
   const nlohmann::json j = nlohmann::json::parse(poleslam::test::last_line(loc.output));
   CHECK(j["mode"] == "localisation");
@@ -517,13 +517,13 @@ TEST_CASE("sim --save-map, then --localise-map tracks on it; damaged maps and ba
   const size_t digit = damaged.find_first_of("123456789", pole + 8);
   damaged[digit] = damaged[digit] == '9' ? '8' : static_cast<char>(damaged[digit] + 1);
   const std::string bad = temp_file("damaged.map", damaged);
-  const Outcome refused = run_cli("sim --localise-map " + bad);
+  const Outcome refused = run("sim --localise-map " + bad);
   CHECK(refused.exit_code == 1);
   CHECK(refused.output.find("checksum") != std::string::npos);
-  CHECK(run_cli("sim --localise-map /nonexistent/site.map").exit_code == 1);
-  CHECK(run_cli("sim --global").exit_code == 2);
-  CHECK(run_cli("sim --localise-map " + map + " --backend cuda").exit_code == 2);
-  CHECK(run_cli("replay x.log --localise-map " + map + " --dead-reckoning").exit_code == 2);
+  CHECK(run("sim --localise-map /nonexistent/site.map").exit_code == 1);
+  CHECK(run("sim --global").exit_code == 2);
+  CHECK(run("sim --localise-map " + map + " --backend cuda").exit_code == 2);
+  CHECK(run("replay x.log --localise-map " + map + " --dead-reckoning").exit_code == 2);
   std::remove(map.c_str());
   std::remove(bad.c_str());
 }
