@@ -323,8 +323,8 @@ Status Localizer::update(const Scan& scan) {
   if (scan.count > kMaxObservations) {
     stats_.rejected_observations += static_cast<uint64_t>(scan.count - kMaxObservations);
   }
-  loc_scan_from_context(scan_, config_.sensor.sigma_range_m, config_.sensor.sigma_bearing_rad,
-                        &loc_scan_);
+  loc_scan_from_context(scan_, config_.sensor.sigma_range_m, config_.sensor.sigma_range_rel,
+                        config_.sensor.sigma_bearing_rad, &loc_scan_);
   if (state_.start_stamp_us == 0) state_.start_stamp_us = scan.stamp_us;
   const int32_t m = config_.particles;
   const Estimate& prior = estimate();  // the cloud before this scan (annealing)

@@ -390,7 +390,8 @@ TEST_CASE("localizer: an observation explains a pole by -d2/2, clutter costs exa
   ScanContext sc;
   REQUIRE(make_scan_context(s, c.sensor, 1, &sc) == 0);
   LocScan ls;
-  loc_scan_from_context(sc, c.sensor.sigma_range_m, c.sensor.sigma_bearing_rad, &ls);
+  loc_scan_from_context(sc, c.sensor.sigma_range_m, c.sensor.sigma_range_rel,
+                        c.sensor.sigma_bearing_rad, &ls);
   const UpdateParams u = make_update_params(c);
   LocWeighParams w{};
   w.outlier_ll = -3.0f;

@@ -50,7 +50,7 @@ struct LocMapView {
 };
 
 /// One scan as localisation weighs it: observations in the scanner frame, Cartesian, with their
-/// covariance there (from sigma_range_m and sigma_bearing_rad).
+/// covariance there (from sigma_range_m, sigma_range_rel and sigma_bearing_rad).
 struct LocScan {
   int32_t count;
   float cx_m[kMaxObservations];
@@ -71,12 +71,16 @@ struct LocWeighParams {
 
 /// Fills the scan's Cartesian form and covariances from a scan context (make_scan_context).
 PS_HD_INLINE void loc_scan_from_context(const ScanContext& sc, float sigma_range_m,
-                                        float sigma_bearing_rad, LocScan* out) {
+                                        float sigma_range_rel, float sigma_bearing_rad,
+                                        LocScan* out) {
   out->count = sc.count;
-  const float sr2 = sigma_range_m * sigma_range_m;
   const float sb2 = sigma_bearing_rad * sigma_bearing_rad;
   for (int32_t j = 0; j < sc.count; ++j) {
     const float r = sc.range_m[j];
+    // The SLAM modes' range sd (observation_range_var): a range-proportional part for cameras,
+    // 0 for a LIDAR.
+    const float sr = sigma_range_m + sigma_range_rel * r;
+    const float sr2 = sr * sr;
     const float ux = sc.ux[j];
     const float uy = sc.uy[j];
     const float t2 = r * r * sb2;  // tangential variance
