@@ -55,13 +55,19 @@ TEST_CASE("poleslamd: a missing device key exits 2 naming it") {
   CHECK(o.output.find("lidar.device: missing") != std::string::npos);
 }
 
-TEST_CASE("poleslamd: a missing file, no --config and the localise start exit 2") {
+TEST_CASE("poleslamd: a missing file, no --config and a localise start without its map exit 2") {
   CHECK(run_daemon("--config /nonexistent/poleslamd.yaml").exit_code == 2);
   CHECK(run_daemon("").exit_code == 2);
-  const poleslam::test::Outcome o = run_daemon(
+  poleslam::test::Outcome o = run_daemon(
       "--config " + config_file("loc.yaml", std::string(kDevices) + "start: {mode: localise}\n"));
   CHECK(o.exit_code == 2);
-  CHECK(o.output.find("not supported yet") != std::string::npos);
+  CHECK(o.output.find("start.map_file: missing") != std::string::npos);
+  o = run_daemon("--check --config " +
+                 config_file("loc2.yaml", std::string(kDevices) +
+                                              "start: {mode: localise, map_file: "
+                                              "/nonexistent/site.map}\n"));
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("start.map_file") != std::string::npos);
 }
 
 TEST_CASE("poleslamd --check accepts a valid file without opening anything") {
