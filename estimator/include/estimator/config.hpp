@@ -8,6 +8,7 @@
 
 #include "estimator/status.hpp"
 #include "estimator/types.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::estimator {
 
@@ -51,6 +52,19 @@ struct MotionNoise {
   float twist_w_abs_radps = 0.005f;
 };
 
+/// Online odometry calibration (odometry_calibration.hpp): the distance and rotation scale errors
+/// of the inputs, learnt from the estimate and applied to the inputs.
+struct OdometryCalibrationParams {
+  bool enabled = true;
+  float max_rel = 0.05f;   ///< the factors stay within 1 +- this
+  float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
+  /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
+  /// shrinking with the travel (OdometryCalibrator::uncertainty_rel). 0 by default: on the suite
+  /// (docs/eval.md) 0.02 helped the world with a 0.5 % radius error a little and widened the
+  /// 60 m corridor's drift more.
+  float prior_rel = 0.0f;
+};
+
 /// The scanner: where it sits on the robot and what it sees. Observations (types.hpp) are measured
 /// from the scanner origin S, bearing from S's x axis; range limits and the field of view are the
 /// scanner's own, so visibility ("expected in view", "out of range") is judged from S, not from
@@ -65,9 +79,14 @@ struct SensorModel {
   /// (0.5 deg steps, 1 cm resolution) as 1.0 cm and 0.0019 rad r.m.s., inflated ~1.5x.
   float sigma_range_m = 0.015f;
   float sigma_bearing_rad = 0.003f;
+  /// Range sd per metre of range, added to sigma_range_m: sd(r) = sigma_range_m +
+  /// sigma_range_rel r (r the observed range). 0: a constant sd, right for a LIDAR; a camera
+  /// that ranges from a target's apparent size is worse far away (docs/mrclam.md: 0.038 m +
+  /// 2.3 % of the range).
+  float sigma_range_rel = 0.0f;
   float max_range_m = 8.0f;  ///< from the scanner: landmarks beyond are not expected to be seen
   float min_range_m = 0.05f;
-  float fov_rad = 3.14159265f;  ///< full field of view, centred on the scanner's x axis
+  float fov_rad = units::kPiF;  ///< full field of view, centred on the scanner's x axis
   /// Landmarks within this margin of the range limit or field edge are not "expected": a
   /// sighting there is not reliable enough to count a miss against the landmark.
   float view_margin_m = 0.5f;
@@ -94,13 +113,14 @@ struct FastSlamParams {
   int32_t confirmed_max_misses =
       50;  ///< confirmed landmark missed this many scans in a row: removed
   float resample_neff_ratio = 0.5f;  ///< resample when Neff < ratio * M
-  /// Poles of the site are at least this far apart: an observation this close to a landmark is
-  /// that landmark whatever the configured noise says (it may be matched, never mapped again),
-  /// and the site map takes estimates this close for one pole. 0: the Mahalanobis gates alone.
+  /// Poles of the site are at least this far apart: an observation this close to a confirmed
+  /// landmark is that landmark whatever the configured noise says (it may be matched), none is
+  /// mapped this close to any landmark, and the site map takes estimates this close for one
+  /// pole. 0: the Mahalanobis gates alone.
   float same_pole_m = 0.4f;
   /// Measurement-noise adaptation (noise_adapt.hpp): time constant in scans (0: off) and the
   /// largest factor the configured sigma_range_m / sigma_bearing_rad may be raised by.
-  float noise_adapt_scans = 50.0f;
+  float noise_adapt_scans = 0.0f;
   float noise_adapt_max_scale = 4.0f;
 };
 
@@ -109,6 +129,34 @@ struct SiteMapParams {
   int32_t capacity = 1024;  ///< poles it can hold (0: off, no recall)
   /// Archived poles within max_range_m + this of the scanner are offered to the particles.
   float recall_margin_m = 1.0f;
+};
+
+/// Localisation on a fixed, saved map (estimator::Localizer, docs/localisation.md). The SLAM
+/// filters ignore these.
+struct LocalisationParams {
+  int32_t map_capacity = 4096;  ///< poles the shared map can hold (storage fixed at init)
+  /// Log likelihood of an observation that matches no map pole (clutter, an unmapped pole): the
+  /// floor of every observation's term, so one stray reflector never kills a particle. An
+  /// observation farther than sqrt(-2 this) Mahalanobis from every pole gets the floor.
+  float outlier_log_likelihood = -4.6f;
+  /// Start mode: false tracks from initial_pose (spread by initial_sigma_*); true is global
+  /// localisation: particles uniform over the map's bounding box plus global_margin_m, every
+  /// heading.
+  bool global_start = false;
+  float global_margin_m = 1.0f;
+  /// Converged: the cloud's sd in x and in y below converged_sigma_xy_m and in heading below
+  /// converged_sigma_theta_rad.
+  float converged_sigma_xy_m = 0.1f;
+  float converged_sigma_theta_rad = 0.05f;
+  /// While not converged, each observation's position sd is widened by the cloud's own spread
+  /// (position sd + range x heading sd), capped at this: a coarse likelihood that a sparse cloud
+  /// can climb, narrowing as the cloud does (0: never widened).
+  float anneal_max_m = 0.3f;
+  /// A global start that converged and then explains under half the observations for this many
+  /// scans in a row starts global localisation again (0: never, the default: on the default
+  /// world a correct track dips below half at fast turns for a few seconds, docs/localisation.md).
+  /// A tracking start is never restarted: it reports converged = false.
+  int32_t relocalise_after_scans = 0;
 };
 
 struct FilterConfig {
@@ -121,10 +169,12 @@ struct FilterConfig {
   float initial_sigma_theta_rad = 0.0f;
   RobotGeometry geometry;
   MotionNoise motion;
+  OdometryCalibrationParams odometry;
   SensorModel sensor;
   ThesisParams thesis;
   FastSlamParams fastslam;
   SiteMapParams site;
+  LocalisationParams localisation;
   MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
 };
 

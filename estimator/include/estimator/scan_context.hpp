@@ -50,6 +50,7 @@ struct UpdateParams {
   float mount_cos;
   float mount_sin;
   float sigma_range_m;
+  float sigma_range_rel;  ///< range sd per metre of observed range (observation_range_var)
   float sigma_bearing_rad;
   float min_range_m;
   float max_range_m;
@@ -67,6 +68,9 @@ struct UpdateParams {
   int32_t tentative_max_misses;
   int32_t confirmed_max_misses;
   MapFullPolicy map_full;
+  /// Non-zero: fastslam1 fills ParticleUpdateStats' pose-corrected residuals (what the noise
+  /// adaptation reads). Zero when it is off: the accumulation was a third of the update's cost.
+  int32_t residual_stats;
   // thesis
   float thesis_gate_m;
   float thesis_sigma_bearing_rad;

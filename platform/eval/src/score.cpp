@@ -6,18 +6,11 @@
 #include <limits>
 #include <tuple>
 
-namespace poleslam::eval {
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+#include "units/angle.hpp"
 
-double wrap_angle(double a) {
-  if (!std::isfinite(a)) return a;
-  a = std::fmod(a, 2.0 * kPi);
-  if (a <= -kPi) a += 2.0 * kPi;
-  if (a > kPi) a -= 2.0 * kPi;
-  return a;
-}
+namespace poleslam::eval {
+
+using units::wrap_angle;
 
 Point2 Rigid2::apply(Point2 p) const {
   const double c = std::cos(theta_rad), s = std::sin(theta_rad);
@@ -191,6 +184,40 @@ std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e) {
     out.push_back(EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
   }
   return out;
+}
+
+std::vector<EstLandmark> reported_map(const estimator::Filter& filter) {
+  // The site map holds every confirmed pole (the best particle's slots hold only those around
+  // it when the site has more poles than slots); without one, the best particle's map.
+  const estimator::SiteMap& site = filter.site_map();
+  if (site.capacity() == 0) return landmarks_from(filter.estimate());
+  std::vector<EstLandmark> out;
+  for (int32_t i = 0; i < site.count(); ++i) {
+    const estimator::SiteLandmark& l = site.at(i);
+    out.push_back(EstLandmark{l.x_m, l.y_m, l.cov_xx, l.cov_xy, l.cov_yy, l.id});
+  }
+  return out;
+}
+
+Rigid2 register_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
+                    const Rigid2& initial, double max_match_m) {
+  Rigid2 t = initial;
+  std::vector<int32_t> last;
+  for (int round = 0; round < 20; ++round) {
+    const MapScore m = score_map(truth, est, &t, max_match_m);
+    if (m.match == last) break;
+    std::vector<Point2> from, to;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      if (m.match[i] < 0) continue;
+      const EstLandmark& e = est[static_cast<size_t>(m.match[i])];
+      from.push_back(Point2{e.x_m, e.y_m});
+      to.push_back(Point2{truth[i].x_m, truth[i].y_m});
+    }
+    if (from.size() < 2) return t;
+    t = align_rigid(from, to);
+    last = m.match;
+  }
+  return t;
 }
 
 }  // namespace poleslam::eval

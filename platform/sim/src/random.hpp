@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "units/angle.hpp"
+
 namespace poleslam::sim::detail {
 
 enum Stream : uint32_t {
@@ -15,6 +17,13 @@ enum Stream : uint32_t {
   kStreamRange = 2,
   kStreamFalseReflective = 3,
   kStreamDropout = 4,
+  // The feature simulator (feature_simulator.cpp): its own streams, so that one seed does not
+  // give it the beam simulator's slip draws.
+  kStreamFeatureSlip = 16,
+  kStreamFeatureMiss = 17,
+  kStreamFeatureRange = 18,
+  kStreamFeatureBearing = 19,
+  kStreamFeatureClutter = 20,
 };
 
 class CounterRng {
@@ -43,7 +52,7 @@ class CounterRng {
     const auto r = raw(stream, tick, index);
     const double u1 = to_open01(r.v[0]);
     const double u2 = to_open01(r.v[1]);
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(units::kTwoPi * u2);
   }
 
  private:

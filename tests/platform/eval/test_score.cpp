@@ -1,6 +1,7 @@
 // Scoring: RMSE and alignment on constructed trajectories with answers worked out here.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,11 +11,13 @@
 
 #include "eval/score.hpp"
 #include "eval/svg_plot.hpp"
+#include "units/angle.hpp"
 
 using namespace poleslam::eval;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using poleslam::units::kPi;
+using poleslam::units::wrap_angle;
 
 std::vector<PosePair> circle_pairs(int n, double rot, double tx, double ty, double noise) {
   std::vector<PosePair> out;
@@ -32,14 +35,6 @@ std::vector<PosePair> circle_pairs(int n, double rot, double tx, double ty, doub
   return out;
 }
 }  // namespace
-
-TEST_CASE("wrap_angle") {
-  CHECK(wrap_angle(0.0) == 0.0);
-  CHECK(wrap_angle(kPi) == doctest::Approx(kPi));
-  CHECK(wrap_angle(-kPi) == doctest::Approx(kPi));
-  CHECK(wrap_angle(3 * kPi / 2) == doctest::Approx(-kPi / 2));
-  CHECK(wrap_angle(-7 * kPi / 2) == doctest::Approx(kPi / 2));
-}
 
 TEST_CASE("pose RMSE: a constant offset gives that offset; alignment removes it") {
   std::vector<PosePair> p;
@@ -185,6 +180,32 @@ TEST_CASE("landmarks_from copies the estimate's map") {
   CHECK(landmarks_from(e).size() == static_cast<size_t>(poleslam::estimator::kMaxLandmarks));
 }
 
+TEST_CASE("SVG: a dense path is thinned to visible vertices, its ends kept") {
+  // GIVEN a 10 m straight path of 100,001 poses (0.1 mm apart) in a 1000 px wide plot
+  PlotData d;
+  d.walls = {{{0, 0}, {10, 0}, false}, {{10, 0}, {10, 5}, false}};
+  for (int i = 0; i <= 100000; ++i) d.truth_path.push_back({1e-4 * i, 2.0});
+  // AND a sparse path (1 m steps, tens of pixels apart)
+  for (int i = 0; i <= 10; ++i) d.estimated_path.push_back({1.0 * i, 3.0});
+  // WHEN it is drawn
+  const std::string s = render_svg(d);
+  auto vertices = [&](const char* id) {
+    const size_t at = s.find("points=\"", s.find(std::string("id=\"") + id + "\""));
+    const std::string pts = s.substr(at + 8, s.find('"', at + 8) - at - 8);
+    return std::count(pts.begin(), pts.end(), ',');
+  };
+  // THEN the dense path keeps about one vertex per pixel (10 m = ~900 px), the
+  // sparse one every vertex; both start and end where the data do
+  CHECK(vertices("truth_path") < 2000);
+  CHECK(vertices("truth_path") > 400);
+  CHECK(vertices("estimated_path") == 11);
+  const double scale = 1000.0 / 11.0;  // 0..10 m plus 5 % margins
+  char last[64];
+  std::snprintf(last, sizeof last, "%.2f,", (10.0 + 0.5) * scale);
+  const size_t tp = s.find("id=\"truth_path\"");
+  CHECK(s.find(last, tp) < s.find("/>", tp));
+}
+
 TEST_CASE("SVG: all layers present, ellipses for covariances, file errors reported") {
   PlotData d;
   d.title = "run <1> & co";
@@ -228,4 +249,37 @@ TEST_CASE("SVG: all layers present, ellipses for covariances, file errors report
   CHECK(back == render_svg(d));
   std::remove(path.c_str());
   CHECK(render_svg(PlotData{}).find("</svg>") != std::string::npos);  // empty data still valid
+}
+
+TEST_CASE("register_map recovers the rigid offset of a map, spurious estimates aside") {
+  // GIVEN ten true landmarks and their estimates rotated by 0.1 rad and shifted, plus three
+  // spurious estimates far from any landmark
+  std::vector<TrueLandmark> truth;
+  std::vector<EstLandmark> est;
+  const double rot = 0.1, tx = 0.3, ty = -0.2;
+  for (int i = 0; i < 10; ++i) {
+    const double x = 1.7 * i - 6.0, y = (i % 3) * 2.1 - 2.0;
+    truth.push_back(TrueLandmark{i, x, y});
+    // est = R(-rot) (truth - t): registering est onto truth must find (rot, tx, ty)
+    const double c = std::cos(-rot), s = std::sin(-rot);
+    est.push_back(EstLandmark{c * (x - tx) - s * (y - ty), s * (x - tx) + c * (y - ty)});
+  }
+  est.push_back(EstLandmark{20.0, 20.0});
+  est.push_back(EstLandmark{-20.0, 5.0});
+  est.push_back(EstLandmark{0.0, 30.0});
+  // WHEN registered from the identity
+  const Rigid2 t = register_map(truth, est, Rigid2{}, 1.0);
+  // THEN the offset is found and the map then scores perfectly
+  CHECK(t.theta_rad == doctest::Approx(rot).epsilon(1e-9));
+  CHECK(t.tx_m == doctest::Approx(tx).epsilon(1e-9));
+  CHECK(t.ty_m == doctest::Approx(ty).epsilon(1e-9));
+  const MapScore m = score_map(truth, est, &t);
+  CHECK(m.landmarks_found == 10);
+  CHECK(m.landmarks_spurious == 3);
+  CHECK(m.map_rmse_m < 1e-9);
+  // AND with fewer than two estimates within reach it keeps the initial transform
+  const Rigid2 init{0.5, 1.0, 2.0};
+  const Rigid2 kept = register_map(truth, {EstLandmark{100.0, 100.0}}, init, 1.0);
+  CHECK(kept.theta_rad == 0.5);
+  CHECK(kept.tx_m == 1.0);
 }

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/filter.hpp"
 #include "estimator/types.hpp"
 
 namespace poleslam::eval {
@@ -41,9 +42,6 @@ struct Rigid2 {
   Point2 apply(Point2 p) const;
   TimedPose apply(const TimedPose& p) const;  ///< also rotates the heading
 };
-
-/// Wraps to (-pi, pi].
-double wrap_angle(double a);
 
 /// The rigid transform that maps `from` onto `to` in least squares (pairs by index; sizes must
 /// match). Fewer than 2 points: translation only (or identity when empty).
@@ -101,7 +99,20 @@ struct MapScore {
 MapScore score_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
                    const Rigid2* alignment, double match_radius_m = 0.3);
 
+/// The rigid transform that puts an estimated map on the true landmarks, for runs whose frame no
+/// trajectory truth fixes (a robot without pose truth): from `initial`, alternately match
+/// (score_map's one-to-one matching within max_match_m) and refit to the matched pairs
+/// (align_rigid), until the matches repeat (at most 20 rounds). Fewer than two matches: returns
+/// `initial`. Three degrees of freedom against the whole map; spurious estimates beyond
+/// max_match_m do not pull it. Scores after it measure the map's shape, not its frame.
+Rigid2 register_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
+                    const Rigid2& initial, double max_match_m = 1.0);
+
 /// The first landmark_count entries of an estimator answer.
 std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e);
+
+/// The map a run reports: the filter's site map (every confirmed pole) when it keeps one, else
+/// the most likely particle's map (landmarks_from). What `sim`, `replay` and `eval` score.
+std::vector<EstLandmark> reported_map(const estimator::Filter& filter);
 
 }  // namespace poleslam::eval

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hal/scan_frame.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::sim {
 
@@ -64,8 +65,8 @@ struct LidarConfig {
   double mount_x_m = 0.20;  ///< scanner origin in the robot frame
   double mount_y_m = 0.0;
   double mount_yaw_rad = 0.0;
-  double fov_rad = 3.14159265358979;   ///< 180 deg, centred on the scanner's x axis
-  double step_rad = 0.00872664625997;  ///< 0.5 deg -> 361 beams
+  double fov_rad = units::kPi;               ///< 180 deg, centred on the scanner's x axis
+  double step_rad = 0.5 * units::kDegToRad;  ///< 0.5 deg -> 361 beams
   double max_range_m = 8.0;
   double resolution_m = 0.01;             ///< ranges are rounded to this
   double range_sigma_m = 0.01;            ///< Gaussian range noise before rounding
@@ -75,6 +76,18 @@ struct LidarConfig {
 
   /// Beam count implied by fov and step (361 for the defaults).
   int32_t beam_count() const;
+};
+
+/// The observation-level sensor of the feature simulator (`poleslam featsim`,
+/// sim/feature_simulator.hpp; world-file section `features:`). The beam simulator ignores it.
+/// Field of view, maximum range, scan period and mount come from LidarConfig.
+struct FeatureSensorConfig {
+  double sigma_range_m = 0.015;      ///< Gaussian noise of the range to the pole centre
+  double sigma_bearing_rad = 0.005;  ///< Gaussian noise of the bearing
+  double miss_prob = 0.0;            ///< per pole in view and per scan: not reported
+  double clutter_per_scan = 0.0;     ///< Poisson mean of false observations per scan
+  double min_range_m = 0.1;          ///< nearer poles are not reported
+  bool occlusion = true;             ///< nearer poles and walls hide farther poles
 };
 
 struct WorldConfig {
@@ -88,6 +101,7 @@ struct WorldConfig {
   double start_theta_rad = 0.0;
   RobotConfig robot;
   LidarConfig lidar;
+  FeatureSensorConfig features;
 };
 
 /// One simulation tick (control period).

@@ -1,0 +1,119 @@
+// Hardware-in-the-loop: `poleslam hil` runs the unmodified poleslamd as a separate process
+// against the LIDAR and CAN emulators over loopback TCP and UDP, reads it over Modbus as a PLC
+// and scores its TUM trajectory against the simulator's truth. Short runs (real time), 300
+// particles, to stay light on shared CI cores.
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <string>
+
+#include "integration/cli_run.hpp"
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string output;
+  nlohmann::json j;
+};
+
+Run hil(const std::string& args) {
+  const poleslam::test::Outcome o =
+      poleslam::test::run_program(POLESLAM_CLI_PATH, "hil --daemon " + std::string(POLESLAMD_PATH) +
+                                                         " --particles 300 --json " + args);
+  Run r{o.exit_code, o.output,
+        nlohmann::json::parse(poleslam::test::last_line(o.output), nullptr, false)};
+  return r;
+}
+
+bool seen(const nlohmann::json& j, const char* bit) {
+  const auto& b = j["modbus_status"]["bits_seen"];
+  return std::find(b.begin(), b.end(), bit) != b.end();
+}
+
+uint64_t reads_with(const nlohmann::json& j, const char* bit) {
+  const auto& r = j["modbus_status"]["reads_with_bit"];
+  return r.contains(bit) ? r[bit].get<uint64_t>() : 0;
+}
+
+}  // namespace
+
+TEST_CASE("hil without faults: the daemon tracks the truth and reports healthy devices") {
+  const Run r = hil("--duration 10");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["daemon_clean_shutdown"] == true);
+  CHECK(r.j["scored_poses"].get<int>() > 50);
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+  const auto& d = r.j["counters"]["daemon"];
+  CHECK(d["lidar"]["scans_ok"].get<int>() > 50);
+  CHECK(d["encoders"]["increments"].get<int>() > 300);
+  CHECK(d["latency_us"]["count"].get<int>() > 50);
+  CHECK(d["map"]["saves"].get<int>() >= 1);  // at shutdown
+  CHECK(r.j["landmarks_found"].get<int>() > 3);
+  CHECK(seen(r.j, "scanner_ok"));
+  CHECK(seen(r.j, "encoders_ok"));
+  CHECK(seen(r.j, "pose_valid"));
+}
+
+TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recovered") {
+  const Run r = hil("--duration 12 --faults lidar-unplug@4:2");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["counters"]["hil"]["lidar_unplugs"] == 1);
+  const auto& l = r.j["counters"]["daemon"]["lidar"];
+  CHECK(l["disconnects"].get<int>() + l["watchdog_trips"].get<int>() >= 1);
+  CHECK(l["reconnects"].get<int>() >= 1);
+  CHECK(l["streaming"] == true);  // back after the cable returned
+  CHECK(seen(r.j, "scanner_fault"));
+  // scanner_ok was cleared while unplugged and set again after.
+  CHECK(reads_with(r.j, "scanner_ok") < r.j["modbus_status"]["tallied"].get<uint64_t>());
+  CHECK(reads_with(r.j, "scanner_ok") > 20);
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+}
+
+TEST_CASE("hil daemon-kill: the restarted daemon localises on the map saved before the kill") {
+  // The map is saved every 5 s (map.save_period_s of the generated config); the kill at 7 s
+  // finds one saved at about 5 s, and the new daemon tracks on it from the PLC's last pose.
+  const Run r = hil("--duration 14 --faults daemon-kill@7");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  CHECK(r.j["daemon_restarts"] == 1);
+  const auto& s = r.j["restart"];
+  REQUIRE(s.is_object());
+  CHECK(s["mode"].get<std::string>().rfind("localise on the map", 0) == 0);
+  CHECK(s["map_poles"].get<int>() > 3);
+  CHECK(s["unscored_before_reseed"] == 0);  // no re-seed: it started from the PLC's pose
+  CHECK(s["scored_poses"].get<int>() > 50);
+  CHECK(s["pose_rmse_m"].get<double>() < 0.05);
+  // The final health line is the restarted daemon's.
+  const auto& f = r.j["counters"]["daemon"]["filter"];
+  CHECK(f["mode"] == "localisation");
+  CHECK(f["localisation"]["map_poles"].get<int>() == s["map_poles"].get<int>());
+  CHECK(f["localisation"]["matched_observations"].get<int>() > 100);
+}
+
+TEST_CASE("hil: the PLC's \"localise on the saved map\" switches a mapping daemon") {
+  const Run r = hil("--duration 12 --switch-to-localise-at 6");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  const auto& s = r.j["switch"];
+  CHECK(s["done"] == true);
+  CHECK(s["save_result"] == 1);
+  CHECK(s["result"] == 1);
+  CHECK(s["scored_poses"].get<int>() > 50);
+  CHECK(s["pose_rmse_m"].get<double>() < 0.05);
+  const auto& f = r.j["counters"]["daemon"]["filter"];
+  CHECK(f["mode"] == "localisation");
+  CHECK(f["switches"] == 1);
+  CHECK(f["localisation"]["matched_observations"].get<int>() > 100);
+}
