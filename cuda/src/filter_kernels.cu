@@ -214,15 +214,24 @@ __device__ void finalize_pose(const double (&v)[12], double s, const Pose2& ref,
 // Init and predict
 // ---------------------------------------------------------------------------------------------
 
+/// One motion of particle `index` (the CPU backend's run_motion for one particle).
 __device__ __forceinline__ void apply_motion(Particle* p, const MotionIn& in,
-                                             const estimator::RobotGeometry& g,
-                                             const estimator::MotionNoise& noise, Mode mode,
+                                             const estimator::RobotGeometry& g, Mode mode,
                                              uint64_t seed, uint32_t index) {
   const RngKey key{seed, in.step, index, RngStream::kMotion};
-  if (in.twist) {
-    estimator::particle_predict_twist(p, in.a, in.b, in.c, noise, mode, key);
+  if (mode == Mode::kFastSlam2) {
+    // Without noise; the motion's spread is drawn at the update (or now, after a long gap).
+    const estimator::NormalPair none{0.0f, 0.0f};
+    if (in.twist) {
+      estimator::particle_apply_twist(p, in.a, in.b, in.c, in.noise, mode, none);
+    } else {
+      estimator::particle_apply_wheels(p, in.a, in.b, g, in.noise, mode, none);
+    }
+    if (in.diffuse) estimator::particle_diffuse(p, in.q, estimator::rng_normals4(key, 0));
+  } else if (in.twist) {
+    estimator::particle_predict_twist(p, in.a, in.b, in.c, in.noise, mode, key);
   } else {
-    estimator::particle_predict_wheels(p, in.a, in.b, g, noise, mode, key);
+    estimator::particle_predict_wheels(p, in.a, in.b, g, in.noise, mode, key);
   }
 }
 
@@ -280,8 +289,7 @@ __global__ void __launch_bounds__(kThreads)
 /// with an update otherwise moves the particles in k_update).
 template <bool kEstimate>
 __global__ void __launch_bounds__(kThreads)
-    k_predict(DeviceBuffers b, estimator::RobotGeometry g, estimator::MotionNoise noise, Mode mode,
-              uint64_t seed) {
+    k_predict(DeviceBuffers b, estimator::RobotGeometry g, Mode mode, uint64_t seed) {
   __shared__ MotionIn motion[kMaxPendingMotions];
   __shared__ alignas(Particle) unsigned char tmp_raw[kEstimate ? sizeof(Particle) : 4];
   const int32_t n = b.in->n_motion;
@@ -293,7 +301,7 @@ __global__ void __launch_bounds__(kThreads)
     if (threadIdx.x == 0) {
       tmp->pose = b.state->best_pose;
       const uint32_t best = static_cast<uint32_t>(b.state->ref_index);
-      for (int32_t k = 0; k < n; ++k) apply_motion(tmp, motion[k], g, noise, mode, seed, best);
+      for (int32_t k = 0; k < n; ++k) apply_motion(tmp, motion[k], g, mode, seed, best);
     }
     __syncthreads();
     ref = tmp->pose;
@@ -304,7 +312,7 @@ __global__ void __launch_bounds__(kThreads)
     Particle p;  // the motion touches the pose only
     p.pose = load_pose(b, i);
     for (int32_t k = 0; k < n; ++k) {
-      apply_motion(&p, motion[k], g, noise, mode, seed, static_cast<uint32_t>(i));
+      apply_motion(&p, motion[k], g, mode, seed, static_cast<uint32_t>(i));
     }
     store_pose(b, i, p.pose);
     if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p.pose, ref);
@@ -379,8 +387,7 @@ __device__ MaxItem block_max(MaxItem x) {
 template <Mode kMode, bool kStaged>
 __global__ void __launch_bounds__(kThreads)
     k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
-             estimator::RobotGeometry g, estimator::MotionNoise noise, uint64_t seed,
-             int32_t with_motions) {
+             estimator::RobotGeometry g, uint64_t seed, int32_t with_motions) {
   extern __shared__ uint32_t stage[];
   // (The motions are read from global memory: the staged variant's shared memory is full.)
   const int32_t n_motion = with_motions ? b.in->n_motion : 0;
@@ -401,7 +408,7 @@ __global__ void __launch_bounds__(kThreads)
   if (i < b.m) {
     load_particle<kMode>(b, i, pw);
     for (int32_t k = 0; k < n_motion; ++k) {
-      apply_motion(p, b.in->motion[k], g, noise, kMode, seed, static_cast<uint32_t>(i));
+      apply_motion(p, b.in->motion[k], g, kMode, seed, static_cast<uint32_t>(i));
     }
     // The update's sigmas come with the step (noise adaptation, noise_adapt.hpp).
     estimator::UpdateParams us = u;
@@ -411,6 +418,8 @@ __global__ void __launch_bounds__(kThreads)
     estimator::ParticleUpdateStats ps{};
     if (kMode == Mode::kThesis) {
       estimator::thesis_update_particle(p, sc, us, &ps);
+    } else if (kMode == Mode::kFastSlam2) {
+      estimator::fastslam2_update_particle(p, sc, us, static_cast<uint32_t>(i), &ps);
     } else {
       estimator::fastslam1_update_particle(p, sc, us, &ps);
     }
@@ -762,10 +771,10 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   if (b.update_threads == 0) {
     const size_t shmem = sizeof(uint32_t) * kParticleWords * kStagedThreads;
     k_update<kMode, true><<<blocks_for(b.m, kStagedThreads), kStagedThreads, shmem, stream>>>(
-        b, st.params, st.geometry, st.noise, st.seed, with);
+        b, st.params, st.geometry, st.seed, with);
   } else {
     k_update<kMode, false><<<blocks_for(b.m, b.update_threads), b.update_threads, 0, stream>>>(
-        b, st.params, st.geometry, st.noise, st.seed, with);
+        b, st.params, st.geometry, st.seed, with);
   }
   cudaError_t err = cudaGetLastError();
   if (err == cudaSuccess && marks != nullptr) err = record(marks[2], stream);
@@ -779,7 +788,7 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
     err = cudaGetLastError();
     if (err != cudaSuccess) return err;
   }
-  k_counts<kMode == Mode::kFastSlam1><<<grid, kThreads, 0, stream>>>(b);
+  k_counts<kMode != Mode::kThesis><<<grid, kThreads, 0, stream>>>(b);
   err = cudaGetLastError();
   if (err != cudaSuccess) return err;
   k_fill<kMode><<<grid, kThreads, 0, stream>>>(b);
@@ -796,8 +805,12 @@ cudaError_t prepare_kernels() {
   const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kStagedThreads);
   cudaError_t err = cudaFuncSetAttribute(k_update<Mode::kThesis, true>,
                                          cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  if (err == cudaSuccess) {
+    err = cudaFuncSetAttribute(k_update<Mode::kFastSlam1, true>,
+                               cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  }
   if (err != cudaSuccess) return err;
-  return cudaFuncSetAttribute(k_update<Mode::kFastSlam1, true>,
+  return cudaFuncSetAttribute(k_update<Mode::kFastSlam2, true>,
                               cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
 }
 
@@ -816,9 +829,9 @@ cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool pred
   if (separate_motions) {
     const unsigned int grid = blocks_for(b.m, kThreads);
     if (update) {
-      k_predict<false><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.noise, st.mode, st.seed);
+      k_predict<false><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.mode, st.seed);
     } else {
-      k_predict<true><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.noise, st.mode, st.seed);
+      k_predict<true><<<grid, kThreads, 0, stream>>>(b, st.geometry, st.mode, st.seed);
     }
     err = cudaGetLastError();
     if (err != cudaSuccess) return err;
@@ -826,9 +839,17 @@ cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool pred
   if (marks != nullptr) err = record(marks[1], stream);
   if (err == cudaSuccess && update) {
     const bool motions = predict && !separate_motions;
-    err = st.mode == Mode::kThesis
-              ? enqueue_update<Mode::kThesis>(b, st, motions, stream, marks)
-              : enqueue_update<Mode::kFastSlam1>(b, st, motions, stream, marks);
+    switch (st.mode) {
+      case Mode::kThesis:
+        err = enqueue_update<Mode::kThesis>(b, st, motions, stream, marks);
+        break;
+      case Mode::kFastSlam2:
+        err = enqueue_update<Mode::kFastSlam2>(b, st, motions, stream, marks);
+        break;
+      default:
+        err = enqueue_update<Mode::kFastSlam1>(b, st, motions, stream, marks);
+        break;
+    }
   }
   if (err != cudaSuccess) return err;
   return cudaMemcpyAsync(host_out, b.out, out_bytes, cudaMemcpyDeviceToHost, stream);

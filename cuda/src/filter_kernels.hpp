@@ -98,11 +98,17 @@ struct StepOut {
 constexpr int32_t kMaxPendingMotions = 16;
 
 /// One motion input: wheels (a = left, b = right) or twist (a = v, b = omega, c = dt), with the
-/// RNG step it was given at predict().
+/// RNG step it was given at predict() and its noise (odometry calibration widens the proportional
+/// terms while it is uncertain: OdometryCalibrator::with_uncertainty, so it changes per input).
+/// FastSLAM 2.0 moves without noise; `diffuse` then spreads every particle after this motion by
+/// the motion covariance q (MotionCovariance::prior_too_long), as the CPU backend does.
 struct MotionIn {
   int32_t twist;
   float a, b, c;
   uint64_t step;
+  estimator::MotionNoise noise;
+  int32_t diffuse;
+  float q[6];
 };
 
 /// What a step sends to the device in one small copy (from a pinned host buffer). A motion-only
@@ -154,7 +160,6 @@ struct DeviceBuffers {
 struct StepStatic {
   estimator::Mode mode;
   estimator::RobotGeometry geometry;
-  estimator::MotionNoise noise;
   estimator::UpdateParams params;
   double resample_ratio;  ///< resample when Neff < ratio * m
   int32_t confirm_seen;

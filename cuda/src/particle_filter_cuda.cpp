@@ -156,13 +156,6 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   StepStatic& st = dev_->st;
   st.mode = config.mode;
   st.geometry = config.geometry;
-  st.noise = config.motion;
-  if (config.mode == estimator::Mode::kFastSlam2) {
-    std::snprintf(last_error_, sizeof(last_error_),
-                  "mode fastslam2 is not on the CUDA backend yet (use --backend cpu)");
-    failed_ = true;
-    return Status::kInvalidArgument;
-  }
   st.params = estimator::make_update_params(config);
   noise_.configure(config.fastslam, config.mode);
   odometry_.configure(config.odometry);
@@ -316,6 +309,7 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   site_.clear();
   noise_.reset();
   odometry_.reset();
+  motion_cov_.reset();
   float sn;
   float cs;
   estimator::ps_sincos(start.theta_rad, &sn, &cs);
@@ -323,7 +317,8 @@ Status ParticleFilterCuda::reset(const estimator::Pose2& pose) {
   return Status::kOk;
 }
 
-Status ParticleFilterCuda::add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c) {
+Status ParticleFilterCuda::add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c,
+                                      const estimator::MotionNoise& noise) {
   if (pending_motions_ == kMaxPendingMotions) {
     const Status s = flush_motions();
     if (s != Status::kOk) return s;
@@ -331,7 +326,21 @@ Status ParticleFilterCuda::add_motion(uint64_t stamp_us, int32_t twist, float a,
   // The graph that applies it has not run yet and none is in flight (every replay waits), so
   // the pinned buffer can be written.
   ++step_;
-  dev_->host_in->motion[pending_motions_++] = MotionIn{twist, a, b, c, step_};
+  MotionIn& mi = dev_->host_in->motion[pending_motions_++];
+  mi = MotionIn{};
+  mi.twist = twist;
+  mi.a = a;
+  mi.b = b;
+  mi.c = c;
+  mi.step = step_;
+  mi.noise = noise;
+  // FastSLAM 2.0 (the caller has added this input to motion_cov_): a long stretch without an
+  // update spreads the particles now (the CPU backend's run_motion).
+  if (config_.mode == estimator::Mode::kFastSlam2 && motion_cov_.prior_too_long()) {
+    mi.diffuse = 1;
+    motion_cov_.packed(mi.q);
+    motion_cov_.reset();
+  }
   pending_stamp_us_ = stamp_us;
   stats_.predictions++;
   return Status::kOk;
@@ -349,7 +358,11 @@ Status ParticleFilterCuda::predict(const estimator::WheelInput& in) {
   float left = 0.0f;
   float right = 0.0f;
   odometry_.correct_wheels(in.left_rad, in.right_rad, config_.geometry, &left, &right);
-  return add_motion(in.stamp_us, 0, left, right, 0.0f);
+  const estimator::MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  if (config_.mode == estimator::Mode::kFastSlam2) {
+    motion_cov_.add_wheels(left, right, config_.geometry, noise);
+  }
+  return add_motion(in.stamp_us, 0, left, right, 0.0f, noise);
 }
 
 Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
@@ -363,7 +376,9 @@ Status ParticleFilterCuda::predict(const estimator::TwistInput& in) {
   float v = 0.0f;
   float w = 0.0f;
   odometry_.correct_twist(in.v_mps, in.omega_radps, in.dt_s, &v, &w);
-  return add_motion(in.stamp_us, 1, v, w, in.dt_s);
+  const estimator::MotionNoise noise = odometry_.with_uncertainty(config_.motion);
+  if (config_.mode == estimator::Mode::kFastSlam2) motion_cov_.add_twist(v, w, in.dt_s, noise);
+  return add_motion(in.stamp_us, 1, v, w, in.dt_s, noise);
 }
 
 Status ParticleFilterCuda::update(const estimator::Scan& scan) {
@@ -388,6 +403,11 @@ Status ParticleFilterCuda::update(const estimator::Scan& scan) {
   in->sys_lo = r.v[1];
   in->update_step = step_;
   in->n_motion = pending_motions_;
+  // FastSLAM 2.0's motion prior since the last update and the key of its pose draws.
+  motion_cov_.packed(in->sc.motion_cov);
+  in->sc.rng_seed = config_.seed;
+  in->sc.rng_step = step_;
+  motion_cov_.reset();
   // Archived poles near the scanner, less those the best particle carries (as the CPU backend),
   // and the adapted measurement sigmas.
   site_.recall(recall_sensor_, config_.sensor.max_range_m + config_.site.recall_margin_m,

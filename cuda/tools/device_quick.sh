@@ -45,9 +45,12 @@ esac
 
 BL="$OUT/bench.txt"
 : >"$BL"
-for mode in fastslam1 thesis; do
+for mode in fastslam1 thesis fastslam2; do
   echo "## cuda mode=$mode" >>"$BL"
-  timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" --mode "$mode" --stages >>"$BL" 2>&1
+  steps=300
+  [ "$mode" = fastslam2 ] && steps=100  # its update is several times the others'
+  timeout 200 "$B/poleslam-bench" --backend cuda --particles "$P" --mode "$mode" --stages \
+    --steps $steps >>"$BL" 2>&1
   echo "bench cuda $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
 done
 # The update kernel's variants (POLESLAM_CUDA_UPDATE) at the large counts.
@@ -93,6 +96,12 @@ case " $SKIP " in *" accuracy "*) ;; *)
           >>"$AL" 2>&1
         echo "sim cuda $m $mode rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
       done
+    done
+    for m in 1024 65536; do
+      echo "## sim cuda $m fastslam2" >>"$AL"
+      timeout 200 "$B/poleslam" sim --backend cuda --particles "$m" --mode fastslam2 --json \
+        >>"$AL" 2>&1
+      echo "sim cuda $m fastslam2 rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
     done
   fi ;;
 esac

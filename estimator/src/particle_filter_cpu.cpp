@@ -21,11 +21,6 @@ constexpr int32_t kBlock = 1024;
 constexpr float kMaxWheelIncrementRad = 1000.0f;
 constexpr float kMaxTwistDtS = 10.0f;
 
-// FastSLAM 2.0 draws the motion at the next update; beyond this much motion without one (a gap
-// in the scans) it spreads the particles at once, so the linearised prior stays small.
-constexpr double kFs2MaxPriorTravelM = 1.0;
-constexpr double kFs2MaxPriorTurnRad = 0.5;
-
 }  // namespace
 
 struct ParticleFilterCpu::Block {
@@ -180,8 +175,7 @@ Status ParticleFilterCpu::run_motion(uint64_t stamp_us, Motion motion) {
       for (int32_t i = b; i < e; ++i) motion(&particles_[i], NormalPair{0.0f, 0.0f});
     };
     pool_.for_ranges(config_.particles, exact);
-    if (motion_cov_.travel_m() > kFs2MaxPriorTravelM ||
-        motion_cov_.turn_rad() > kFs2MaxPriorTurnRad) {
+    if (motion_cov_.prior_too_long()) {
       float q[6];
       motion_cov_.packed(q);
       auto diffuse = [&](int32_t b, int32_t e) {

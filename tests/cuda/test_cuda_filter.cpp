@@ -143,6 +143,64 @@ TEST_CASE("fastslam1: particles, ancestors, Neff and maps equal the CPU's at eve
   CHECK(max_rel < 1e-12);
 }
 
+TEST_CASE("fastslam2: particles, ancestors, Neff and maps equal the CPU's at every step") {
+  if (!gpu_available()) return;
+  // 2600 particles: the last block partial.
+  const FilterConfig c = make_config(Mode::kFastSlam2, 2600, 17);
+  ParticleFilterCpu cpu;
+  ParticleFilterCuda gpu;
+  const Parity p = poleslam::test::run_parity(&cpu, &gpu, c, SyntheticWorld{}.generate(120, 6));
+  p.print("fastslam2 synthetic");
+  check_exact(p);
+  CHECK(p.resamples > 0);
+  CHECK(gpu.stats().resamples == cpu.stats().resamples);
+  CHECK(gpu.estimate().landmark_count > 0);
+}
+
+TEST_CASE("fastslam2: a long stretch without scans spreads the particles as the CPU does") {
+  if (!gpu_available()) return;
+  FilterConfig c = make_config(Mode::kFastSlam2, 3000, 19);
+  // One start pose for all: FastSLAM 2.0 moves them without noise, so any spread at the end
+  // comes from the diffusion after a long prior (MotionCovariance::prior_too_long).
+  c.initial_sigma_xy_m = 0.0f;
+  c.initial_sigma_theta_rad = 0.0f;
+  ParticleFilterCpu cpu;
+  ParticleFilterCuda gpu;
+  REQUIRE(cpu.init(c) == Status::kOk);
+  REQUIRE(gpu.init(c) == Status::kOk);
+  for (int k = 0; k < 300; ++k) {  // a few metres of wheel travel, no update
+    const WheelInput w{static_cast<uint64_t>(k) * 10000u, 0.05f, 0.06f};
+    REQUIRE(cpu.predict(w) == Status::kOk);
+    REQUIRE(gpu.predict(w) == Status::kOk);
+  }
+  const std::vector<Particle> g = gpu_particles(gpu);
+  int differ = 0;
+  float lo = g[0].pose.x_m;
+  float hi = lo;
+  for (int i = 0; i < c.particles; ++i) {
+    differ += std::memcmp(&cpu.particles()[i].pose, &g[size_t(i)].pose, sizeof(Pose2)) != 0;
+    lo = std::min(lo, g[size_t(i)].pose.x_m);
+    hi = std::max(hi, g[size_t(i)].pose.x_m);
+  }
+  CHECK(differ == 0);
+  CHECK(hi - lo > 1e-3f);
+}
+
+TEST_CASE("odometry calibration's uncertainty widens the motion noise on both backends alike") {
+  if (!gpu_available()) return;
+  for (Mode mode : {Mode::kFastSlam1, Mode::kFastSlam2}) {
+    CAPTURE(static_cast<int>(mode));
+    FilterConfig c = make_config(mode, 2048, 23);
+    c.odometry.prior_rel = 0.04f;  // the noise then changes with every input
+    ParticleFilterCpu cpu;
+    ParticleFilterCuda gpu;
+    const Parity p = poleslam::test::run_parity(&cpu, &gpu, c, SyntheticWorld{}.generate(120, 7));
+    p.print(mode == Mode::kFastSlam1 ? "calibration prior, fastslam1"
+                                     : "calibration prior, fastslam2");
+    check_exact(p);
+  }
+}
+
 TEST_CASE("thesis: particles, ancestors (multinomial draws) and Neff equal the CPU's") {
   if (!gpu_available()) return;
   // 3000 particles: 12 blocks, the last one partial.
@@ -176,7 +234,7 @@ TEST_CASE("bench ring scenario: full maps (map-full policy) equal the CPU's") {
 
 TEST_CASE("GPU runs are bitwise repeatable; another seed differs") {
   if (!gpu_available()) return;
-  for (Mode mode : {Mode::kFastSlam1, Mode::kThesis}) {
+  for (Mode mode : {Mode::kFastSlam1, Mode::kThesis, Mode::kFastSlam2}) {
     CAPTURE(static_cast<int>(mode));
     const FilterConfig c = make_config(mode, 20000, 21);
     ParticleFilterCuda a;

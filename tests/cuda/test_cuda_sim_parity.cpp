@@ -57,13 +57,13 @@ std::vector<Step> simulate(const sim::WorldConfig& world, uint64_t seed, int sca
 
 }  // namespace
 
-TEST_CASE("1,000 steps of the default world: the GPU equals the CPU bit for bit, both modes") {
+TEST_CASE("1,000 steps of the default world: the GPU equals the CPU bit for bit, every mode") {
   if (!test::gpu_available()) return;
   const sim::WorldConfig world = sim::default_world();
   estimator::Pose2 start;
   const std::vector<Step> steps = simulate(world, 1, 1000, &start);
   REQUIRE(steps.size() == 1000u);
-  for (Mode mode : {Mode::kFastSlam1, Mode::kThesis}) {
+  for (Mode mode : {Mode::kFastSlam1, Mode::kThesis, Mode::kFastSlam2}) {
     CAPTURE(static_cast<int>(mode));
     estimator::FilterConfig c = pipeline::filter_config_for_world(world);
     c.mode = mode;
@@ -74,7 +74,9 @@ TEST_CASE("1,000 steps of the default world: the GPU equals the CPU bit for bit,
     estimator::ParticleFilterCpu cpu;
     cuda_backend::ParticleFilterCuda gpu;
     const test::Parity p = test::run_parity(&cpu, &gpu, c, steps);
-    p.print(mode == Mode::kThesis ? "default world, thesis" : "default world, fastslam1");
+    p.print(mode == Mode::kThesis      ? "default world, thesis"
+            : mode == Mode::kFastSlam2 ? "default world, fastslam2"
+                                       : "default world, fastslam1");
     CHECK(p.first_particle == "");
     CHECK(p.first_ancestor == "");
     CHECK(p.first_estimate == "");

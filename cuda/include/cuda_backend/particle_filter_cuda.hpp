@@ -26,6 +26,7 @@
 #include <string>
 
 #include "estimator/filter.hpp"
+#include "estimator/motion_cov.hpp"
 #include "estimator/noise_adapt.hpp"
 #include "estimator/odometry_calibration.hpp"
 #include "estimator/particle.hpp"
@@ -93,7 +94,8 @@ class ParticleFilterCuda final : public estimator::Filter {
   estimator::Status fail(int code, const char* call, const char* file, int line) const;
   estimator::Status build_graphs();
   estimator::Status run_graph(int kind);
-  estimator::Status add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c);
+  estimator::Status add_motion(uint64_t stamp_us, int32_t twist, float a, float b, float c,
+                               const estimator::MotionNoise& noise);
   /// Applies the queued motions (a motion-only graph) and reads their estimate.
   estimator::Status flush_motions() const;
   estimator::Status check_download(const void* out, int32_t count) const;
@@ -114,6 +116,7 @@ class ParticleFilterCuda final : public estimator::Filter {
   estimator::SiteMap site_;
   estimator::NoiseAdapter noise_;
   estimator::OdometryCalibrator odometry_;
+  estimator::MotionCovariance motion_cov_;  ///< FastSLAM 2.0's prior since the last update
   estimator::SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   mutable char last_error_[256] = {};
   bool stage_timing_ = false;

@@ -72,6 +72,11 @@ class MotionCovariance {
   double travel_m() const { return travel_m_; }
   double turn_rad() const { return turn_rad_; }
 
+  /// FastSLAM 2.0 draws the motion at the next update; beyond 1 m or 0.5 rad of motion without
+  /// one (a gap in the scans) both backends spread the particles at once (particle_diffuse with
+  /// this covariance, then reset()), so that the linearised prior stays small.
+  bool prior_too_long() const { return travel_m_ > 1.0 || turn_rad_ > 0.5; }
+
  private:
   /// One increment of length ds along an arc turning by phi, its noise mapped from two inputs
   /// with Jacobians d(ds)/d(in) = dds, d(phi)/d(in) = dphi and variances var.
