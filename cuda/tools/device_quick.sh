@@ -34,9 +34,9 @@ fi
 case " $SKIP " in *" sanitize "*) ;; *)
   for tool in memcheck racecheck; do
     step "compute-sanitizer $tool"
-    cases="GPU bad*,thesis*,fastslam1*"
+    cases="GPU bad*,thesis*,fastslam2: a long*"
     [ "$tool" = racecheck ] && cases="GPU bad*,thesis*"
-    timeout 150 compute-sanitizer --tool "$tool" --error-exitcode 9 "$B/test_cuda_filter" \
+    timeout 120 compute-sanitizer --tool "$tool" --error-exitcode 9 "$B/test_cuda_filter" \
       -tc="$cases" >"$OUT/sanitizer_$tool.txt" 2>&1
     echo "compute-sanitizer $tool rc=$? ($(($(date +%s) - t0)) s)" >>"$S"
     tail -3 "$OUT/sanitizer_$tool.txt" >>"$S"

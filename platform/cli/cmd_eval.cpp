@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "backend_factory.hpp"
 #include "command.hpp"
 #include "report.hpp"
 #include "settings/filter_settings.hpp"
@@ -23,6 +24,7 @@ int run(int argc, char** argv) {
       "check the goals",
       "poleslam eval"};
   std::string suite_file, seeds_text, mode_text, scales_text, log_dir, config_file;
+  std::string backend = "cpu";
   int particles = 0, threads = 1;
   bool json = false, no_goals = false;
   std::vector<std::string> params;
@@ -38,6 +40,8 @@ int run(int argc, char** argv) {
                  "(docs/config.md), applied after the world's settings and the scaled noise");
   app.add_option("--param", params,
                  "a filter setting NAME=VALUE for every run (repeatable; applied after --config)");
+  app.add_option("--backend", backend, "cpu | cuda (every run's filter; several runs share a GPU)")
+      ->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--threads", threads, "runs in parallel (each filter uses one thread)")
       ->check(CLI::Range(1, 256));
   app.add_option("--write-logs", log_dir, "write one text log per world and seed into DIR");
@@ -81,6 +85,15 @@ int run(int argc, char** argv) {
 
   suite::EvalOptions opt;
   opt.threads = threads;
+  {
+    // A backend that cannot be made (no GPU, no CUDA in this build) is a usage error now, not
+    // one failed run per world.
+    std::string why;
+    if (!bench::make_filter(backend, &why)) return fail(kCmd, why, kExitUsage);
+  }
+  if (backend != "cpu") {
+    opt.make_filter = [backend](std::string* why) { return bench::make_filter(backend, why); };
+  }
   opt.log_dir = log_dir;
   if (!config_file.empty() || !params.empty()) opt.configure = configure;
   if (isatty(STDERR_FILENO) != 0) {

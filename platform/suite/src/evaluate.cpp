@@ -211,6 +211,7 @@ EvalResult evaluate(const Suite& suite, const EvalOptions& options) {
       spec.mode = suite.mode;
       spec.particles = suite.particles;
       spec.configure = options.configure;
+      spec.make_filter = options.make_filter;
       // The inputs do not depend on the noise scale: one log per world and seed.
       if (!options.log_dir.empty() && rec.noise_scale == suite.noise_scales.front()) {
         spec.log_path = options.log_dir + "/" + log_name(sw, rec.seed);

@@ -266,8 +266,18 @@ RunResult run_world(const RunSpec& spec) {
   if (estimator::validate_settings(cfg, &bad) != estimator::Status::kOk) {
     return failed(std::string("filter settings: ") + bad.text);
   }
-  estimator::ParticleFilterCpu filter;
-  if (filter.init(cfg) != estimator::Status::kOk) return failed("filter init failed");
+  std::unique_ptr<estimator::Filter> made;
+  if (spec.make_filter) {
+    std::string why;
+    made = spec.make_filter(&why);
+    if (!made) return failed("filter backend: " + why);
+  } else {
+    made = std::make_unique<estimator::ParticleFilterCpu>();
+  }
+  estimator::Filter& filter = *made;
+  if (filter.init(cfg) != estimator::Status::kOk) {
+    return failed(std::string("filter init failed (") + filter.backend_name() + " backend)");
+  }
 
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;

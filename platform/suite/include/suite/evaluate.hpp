@@ -22,6 +22,7 @@ struct EvalOptions {
   int32_t threads = 1;   ///< worker threads, one run each at a time
   std::string log_dir;   ///< when set: one text log per world and seed is written here
   ConfigHook configure;  ///< applied to every run's filter configuration (may be empty)
+  FilterFactory make_filter;  ///< every run's filter backend (empty: the CPU backend)
   /// Called after each finished run (from a worker thread, serialised), for progress output.
   std::function<void(size_t done, size_t total)> progress;
 };

@@ -8,10 +8,12 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "estimator/config.hpp"
+#include "estimator/filter.hpp"
 #include "logio/log.hpp"
 #include "sim/simulator.hpp"
 #include "suite/world_source.hpp"
@@ -39,6 +41,8 @@ bool true_noise(SimulatorKind kind, const sim::WorldConfig& world, SensorNoise* 
 /// Called after the world's settings and the scaled noise are in the configuration (for
 /// `--param` overrides). @return false with *error to fail the run.
 using ConfigHook = std::function<bool(estimator::FilterConfig*, std::string*)>;
+/// Makes a run's filter (a backend), or nullptr with *why. Called from the worker threads.
+using FilterFactory = std::function<std::unique_ptr<estimator::Filter>(std::string* why)>;
 
 struct RunSpec {
   SimulatorKind kind = SimulatorKind::kBeam;
@@ -49,6 +53,7 @@ struct RunSpec {
   estimator::Mode mode = estimator::Mode::kFastSlam1;
   int32_t particles = 1000;
   ConfigHook configure;  ///< may be empty
+  FilterFactory make_filter;  ///< empty: the CPU backend (one thread)
   std::string log_path;  ///< when set, the run's inputs are written there as a text log
 };
 
@@ -72,7 +77,7 @@ struct RunResult {
 /// then the source's counters).
 std::vector<std::string> score_names(SimulatorKind kind);
 
-/// Runs the spec. The filter (CPU backend, one thread) starts at the first truth pose with the
+/// Runs the spec. The filter (spec.make_filter's, else the CPU backend; one thread) starts at the first truth pose with the
 /// world's geometry, scanner mount, range and field (pipeline::filter_config_for_world), the
 /// scaled noise and then spec.configure.
 RunResult run_world(const RunSpec& spec);
