@@ -7,13 +7,11 @@
 #include "estimator/particle_steps.hpp"
 #include "estimator/resample.hpp"
 #include "estimator/step_setup.hpp"
+#include "weighted_cloud.hpp"
 
 namespace poleslam::estimator {
 namespace {
 
-// Reductions per block of this many particles, then over blocks in order: the floating-point
-// result does not depend on the thread count (as in ParticleFilterCpu).
-constexpr int32_t kBlock = 1024;
 constexpr float kMaxWheelIncrementRad = 1000.0f;
 constexpr float kMaxTwistDtS = 10.0f;
 // Grid cells per pole of capacity (and a floor): sparse enough to stay small, dense enough that
@@ -37,16 +35,6 @@ bool finite_pole(const SiteLandmark& l) {
 
 }  // namespace
 
-struct Localizer::Block {
-  float max_lw;
-  int32_t argmax;
-  uint64_t sum_q;
-  U128 sum_q2;
-  double sum_w;
-  double sx, sy, st;
-  double cxx, cxy, cxt, cyy, cyt, ctt;
-};
-
 Localizer::Localizer() = default;
 Localizer::~Localizer() = default;
 
@@ -58,7 +46,7 @@ Status Localizer::init(const FilterConfig& config) {
   params_ = make_update_params(config);
   odometry_.configure(config.odometry);
   const int32_t m = config.particles;
-  block_count_ = (m + kBlock - 1) / kBlock;
+  block_count_ = weight_block_count(m);
   capacity_ = config.localisation.map_capacity;
   cell_capacity_ = capacity_ * kCellsPerPole > kMinCells ? capacity_ * kCellsPerPole : kMinCells;
   particles_.reset(new (std::nothrow) LocParticle[m]());
@@ -68,7 +56,7 @@ Status Localizer::init(const FilterConfig& config) {
   copy_src_.reset(new (std::nothrow) int32_t[m]);
   copy_dst_.reset(new (std::nothrow) int32_t[m]);
   matched_.reset(new (std::nothrow) int32_t[m]);
-  blocks_.reset(new (std::nothrow) Block[block_count_]);
+  blocks_.reset(new (std::nothrow) WeightBlock[block_count_]);
   px_.reset(new (std::nothrow) float[capacity_]);
   py_.reset(new (std::nothrow) float[capacity_]);
   pxx_.reset(new (std::nothrow) float[capacity_]);
@@ -358,76 +346,12 @@ Status Localizer::update(const Scan& scan) {
   };
   pool_.for_ranges(m, weigh);
 
-  // 2. Max log weight, then relative weights and their fixed-point sums, in block order.
-  auto block_max = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      Block& bk = blocks_[blk];
-      bk.max_lw = -std::numeric_limits<float>::infinity();
-      bk.argmax = lo;
-      for (int32_t i = lo; i < hi; ++i) {
-        if (particles_[i].log_w > bk.max_lw) {
-          bk.max_lw = particles_[i].log_w;
-          bk.argmax = i;
-        }
-      }
-    }
-  };
-  pool_.for_ranges(block_count_, block_max);
-  float max_lw = blocks_[0].max_lw;
-  int32_t best = blocks_[0].argmax;
-  for (int32_t blk = 1; blk < block_count_; ++blk) {
-    if (blocks_[blk].max_lw > max_lw) {
-      max_lw = blocks_[blk].max_lw;
-      best = blocks_[blk].argmax;
-    }
-  }
-  if (!std::isfinite(max_lw)) {
-    for (int32_t i = 0; i < m; ++i) particles_[i].log_w = 0.0f;
-    max_lw = 0.0f;
-    best = 0;
-  }
-  const int32_t frac_bits = weight_fixed_bits(m);
-  auto block_exp = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      double sum = 0.0;
-      uint64_t sum_q = 0;
-      U128 sum_q2{0, 0};
-      for (int32_t i = lo; i < hi; ++i) {
-        particles_[i].log_w -= max_lw;
-        const double w = relative_weight(particles_[i].log_w);
-        const uint64_t q = weight_to_fixed(w, frac_bits);
-        weights_[i] = w;
-        fixed_[i] = q;
-        sum += w;
-        sum_q += q;
-        sum_q2 = u128_add(sum_q2, u128_mul(q, q));
-      }
-      blocks_[blk].sum_w = sum;
-      blocks_[blk].sum_q = sum_q;
-      blocks_[blk].sum_q2 = sum_q2;
-    }
-  };
-  pool_.for_ranges(block_count_, block_exp);
-  double total = 0.0;
-  uint64_t total_q = 0;
-  U128 total_q2{0, 0};
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    total += blocks_[blk].sum_w;
-    total_q += blocks_[blk].sum_q;
-    total_q2 = u128_add(total_q2, blocks_[blk].sum_q2);
-  }
-  const double inv_total = 1.0 / total;
-  auto norm = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) weights_[i] *= inv_total;
-  };
-  pool_.for_ranges(m, norm);
+  // 2. Normalised weights, in block order (weighted_cloud.hpp).
+  const NormalisedWeights nw = normalise_weights(particles_.get(), m, cloud(), pool_);
+  const int32_t best = nw.best;
 
   estimate_.stamp_us = scan.stamp_us;
-  estimate_.neff = neff_from_fixed(total_q, total_q2);
+  estimate_.neff = nw.neff;
   estimate_.best_particle = best;
   compute_estimate();
   estimate_dirty_ = false;
@@ -510,26 +434,9 @@ void Localizer::roughen(float sigma_xy, float sigma_th) {
 
 void Localizer::resample() {
   const int32_t m = config_.particles;
-  uint64_t* cdf = fixed_.get();
-  const uint64_t total = fixed_cdf(cdf, m, cdf);
-  int32_t* count = copy_count_.get();
-  const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
-  const r123::Philox4x32::ctr_type r = rng_block(key, 0);
-  systematic_counts(cdf, m, systematic_grid(total, m, r.v[0], r.v[1]), count);
-  const int32_t copies = resample_copy_plan(count, m, copy_src_.get(), copy_dst_.get(), nullptr);
-  auto copy = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) particles_[copy_dst_[i]] = particles_[copy_src_[i]];
-  };
-  pool_.for_ranges(copies, copy);
-  const double w0 = 1.0 / m;
-  auto reset_w = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      particles_[i].log_w = 0.0f;
-      weights_[i] = w0;
-    }
-  };
-  pool_.for_ranges(m, reset_w);
-  if (count[estimate_.best_particle] == 0) estimate_.best_particle = 0;
+  const CloudBuffers b = cloud();
+  systematic_copy_counts(m, config_.seed, step_, b);
+  apply_copies(particles_.get(), m, b, nullptr, pool_, &estimate_.best_particle);
   stats_.resamples++;
 }
 
@@ -544,75 +451,14 @@ const Estimate& Localizer::estimate() const {
 }
 
 void Localizer::compute_estimate() {
-  const int32_t m = config_.particles;
-  // Heading mean on the circle as the weighted mean of offsets from the best particle's heading
-  // (exact for clouds narrower than pi; a global cloud reports a wide covariance either way).
-  const float ref = particles_[estimate_.best_particle].pose.theta_rad;
-  auto pass_a = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      double sx = 0.0, sy = 0.0, st = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights_[i];
-        sx += w * particles_[i].pose.x_m;
-        sy += w * particles_[i].pose.y_m;
-        st += w * wrap_angle(particles_[i].pose.theta_rad - ref);
-      }
-      blocks_[blk].sx = sx;
-      blocks_[blk].sy = sy;
-      blocks_[blk].st = st;
-    }
-  };
-  pool_.for_ranges(block_count_, pass_a);
-  double mx = 0.0, my = 0.0, mt = 0.0;
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    mx += blocks_[blk].sx;
-    my += blocks_[blk].sy;
-    mt += blocks_[blk].st;
-  }
-  const double mean_theta = wrap_angle(static_cast<double>(ref) + mt);
-  auto pass_b = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      Block& bk = blocks_[blk];
-      bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights_[i];
-        const double dx = particles_[i].pose.x_m - mx;
-        const double dy = particles_[i].pose.y_m - my;
-        const double dt =
-            wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
-        bk.cxx += w * dx * dx;
-        bk.cxy += w * dx * dy;
-        bk.cxt += w * dx * dt;
-        bk.cyy += w * dy * dy;
-        bk.cyt += w * dy * dt;
-        bk.ctt += w * dt * dt;
-      }
-    }
-  };
-  pool_.for_ranges(block_count_, pass_b);
-  double c[6] = {0, 0, 0, 0, 0, 0};
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    c[0] += blocks_[blk].cxx;
-    c[1] += blocks_[blk].cxy;
-    c[2] += blocks_[blk].cxt;
-    c[3] += blocks_[blk].cyy;
-    c[4] += blocks_[blk].cyt;
-    c[5] += blocks_[blk].ctt;
-  }
-  estimate_.pose.x_m = static_cast<float>(mx);
-  estimate_.pose.y_m = static_cast<float>(my);
-  estimate_.pose.theta_rad = static_cast<float>(mean_theta);
-  estimate_.cov[0][0] = c[0];
-  estimate_.cov[0][1] = estimate_.cov[1][0] = c[1];
-  estimate_.cov[0][2] = estimate_.cov[2][0] = c[2];
-  estimate_.cov[1][1] = c[3];
-  estimate_.cov[1][2] = estimate_.cov[2][1] = c[4];
-  estimate_.cov[2][2] = c[5];
+  weighted_pose(particles_.get(), config_.particles, estimate_.best_particle, cloud(), pool_,
+                &estimate_);
   estimate_.landmark_count = 0;  // the map is the shared one (site_map())
+}
+
+CloudBuffers Localizer::cloud() const {
+  return CloudBuffers{weights_.get(),    fixed_.get(),    blocks_.get(),  block_count_,
+                      copy_count_.get(), copy_src_.get(), copy_dst_.get()};
 }
 
 }  // namespace poleslam::estimator

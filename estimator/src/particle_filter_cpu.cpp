@@ -9,13 +9,10 @@
 #include "estimator/resample.hpp"
 #include "estimator/step_setup.hpp"
 #include "isa/update_kernels.hpp"
+#include "weighted_cloud.hpp"
 
 namespace poleslam::estimator {
 namespace {
-
-// Reductions are taken per block of this many particles and then over blocks in order, so the
-// floating-point result is independent of the thread count.
-constexpr int32_t kBlock = 1024;
 
 // Inputs larger than this are not wheel increments but garbage (a counter reset, a unit error).
 constexpr float kMaxWheelIncrementRad = 1000.0f;
@@ -27,16 +24,6 @@ constexpr double kFs2MaxPriorTravelM = 1.0;
 constexpr double kFs2MaxPriorTurnRad = 0.5;
 
 }  // namespace
-
-struct ParticleFilterCpu::Block {
-  float max_lw;
-  int32_t argmax;
-  double sum_w;
-  uint64_t sum_q;  ///< fixed-point weights (resample.hpp): exact in any order
-  U128 sum_q2;
-  double sx, sy, st;
-  double cxx, cxy, cxt, cyy, cyt, ctt;
-};
 
 const char* to_string(CpuIsa isa) {
   switch (isa) {
@@ -104,7 +91,7 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   noise_.configure(config.fastslam, config.mode);
   odometry_.configure(config.odometry);
   const int32_t m = config.particles;
-  block_count_ = (m + kBlock - 1) / kBlock;
+  block_count_ = weight_block_count(m);
   // Value-initialised: unused landmark slots are zero, so particle bytes are reproducible.
   buf_a_.reset(new (std::nothrow) Particle[m]());
   copy_count_.reset(new (std::nothrow) int32_t[m]);
@@ -115,7 +102,7 @@ Status ParticleFilterCpu::init(const FilterConfig& config) {
   fixed_.reset(new (std::nothrow) uint64_t[m]);
   indices_.reset(new (std::nothrow) int32_t[m]);
   pstats_.reset(new (std::nothrow) ParticleUpdateStats[m]);
-  blocks_.reset(new (std::nothrow) Block[block_count_]);
+  blocks_.reset(new (std::nothrow) WeightBlock[block_count_]);
   if (!buf_a_ || !copy_count_ || !copy_src_ || !copy_dst_ || !ancestors_ || !weights_ || !fixed_ ||
       !indices_ || !pstats_ || !blocks_) {
     return Status::kOutOfMemory;
@@ -231,7 +218,8 @@ Status ParticleFilterCpu::predict(const WheelInput& in) {
   float right = 0.0f;
   odometry_.correct_wheels(in.left_rad, in.right_rad, config_.geometry, &left, &right);
   const MotionNoise noise = odometry_.with_uncertainty(config_.motion);
-  if (config_.mode == Mode::kFastSlam2) motion_cov_.add_wheels(left, right, config_.geometry, noise);
+  if (config_.mode == Mode::kFastSlam2)
+    motion_cov_.add_wheels(left, right, config_.geometry, noise);
   return run_motion(in.stamp_us, [&](Particle* p, const NormalPair& q) {
     particle_apply_wheels(p, left, right, config_.geometry, noise, config_.mode, q);
   });
@@ -284,77 +272,9 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   };
   pool_.for_ranges(m, per_particle);
 
-  // 2. Max log weight (exact in any order), then normalised weights in block order.
-  auto block_max = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      Block& bk = blocks_[blk];
-      // From -inf, so that a NaN log weight never becomes the maximum (its weight is then 0).
-      bk.max_lw = -std::numeric_limits<float>::infinity();
-      bk.argmax = lo;
-      for (int32_t i = lo; i < hi; ++i) {
-        if (particles_[i].log_w > bk.max_lw) {
-          bk.max_lw = particles_[i].log_w;
-          bk.argmax = i;
-        }
-      }
-    }
-  };
-  pool_.for_ranges(block_count_, block_max);
-  float max_lw = blocks_[0].max_lw;
-  int32_t best = blocks_[0].argmax;
-  for (int32_t blk = 1; blk < block_count_; ++blk) {
-    if (blocks_[blk].max_lw > max_lw) {
-      max_lw = blocks_[blk].max_lw;
-      best = blocks_[blk].argmax;
-    }
-  }
-  if (!std::isfinite(max_lw)) {
-    // Cannot happen with finite inputs (every log weight NaN or -inf, or one +inf); if it does,
-    // restart the weights rather than spread NaN.
-    for (int32_t i = 0; i < m; ++i) particles_[i].log_w = 0.0f;
-    max_lw = 0.0f;
-    best = 0;
-  }
-  const int32_t frac_bits = weight_fixed_bits(m);
-  auto block_exp = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      double sum = 0.0;
-      uint64_t sum_q = 0;
-      U128 sum_q2{0, 0};
-      for (int32_t i = lo; i < hi; ++i) {
-        // Keep log weights relative to the best particle so they never drift out of range.
-        particles_[i].log_w -= max_lw;
-        const double w = relative_weight(particles_[i].log_w);
-        const uint64_t q = weight_to_fixed(w, frac_bits);
-        weights_[i] = w;
-        fixed_[i] = q;
-        sum += w;
-        sum_q += q;
-        sum_q2 = u128_add(sum_q2, u128_mul(q, q));
-      }
-      blocks_[blk].sum_w = sum;
-      blocks_[blk].sum_q = sum_q;
-      blocks_[blk].sum_q2 = sum_q2;
-    }
-  };
-  pool_.for_ranges(block_count_, block_exp);
-  double total = 0.0;
-  uint64_t total_q = 0;
-  U128 total_q2{0, 0};
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    total += blocks_[blk].sum_w;
-    total_q += blocks_[blk].sum_q;
-    total_q2 = u128_add(total_q2, blocks_[blk].sum_q2);
-  }
-  const double inv_total = 1.0 / total;
-  auto block_norm = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) weights_[i] *= inv_total;
-  };
-  pool_.for_ranges(m, block_norm);
+  // 2. Normalised weights, in block order (weighted_cloud.hpp).
+  const NormalisedWeights nw = normalise_weights(particles_, m, cloud(), pool_);
+  const int32_t best = nw.best;
 
   for (int32_t i = 0; i < m; ++i) {
     stats_.map_full_drops += pstats_[i].map_full_drops;
@@ -363,7 +283,7 @@ Status ParticleFilterCpu::update(const Scan& scan) {
   }
   estimate_.stamp_us = scan.stamp_us;
   // From the exact fixed-point sums: the same Neff (and resampling decision) on every backend.
-  estimate_.neff = neff_from_fixed(total_q, total_q2);
+  estimate_.neff = nw.neff;
   estimate_.best_particle = best;
   compute_estimate();
   estimate_dirty_ = false;
@@ -388,14 +308,14 @@ Status ParticleFilterCpu::update(const Scan& scan) {
 void ParticleFilterCpu::resample() {
   const int32_t m = config_.particles;
   // Copies per particle from the fixed-point weights (resample.hpp: the same draws on every
-  // backend). fixed_ becomes the inclusive CDF.
-  uint64_t* cdf = fixed_.get();
-  const uint64_t total = fixed_cdf(cdf, m, cdf);
-  int32_t* count = copy_count_.get();
+  // backend).
+  const CloudBuffers b = cloud();
   if (config_.mode == Mode::kThesis) {
     // Thesis section 3.5: M independent draws, each searched in the cumulative weights.
-    auto body = [&](int32_t b, int32_t e) {
-      for (int32_t i = b; i < e; ++i) {
+    uint64_t* cdf = b.fixed;
+    const uint64_t total = fixed_cdf(cdf, m, cdf);
+    auto body = [&](int32_t lo, int32_t hi) {
+      for (int32_t i = lo; i < hi; ++i) {
         const RngKey key{config_.seed, step_, static_cast<uint32_t>(i), RngStream::kResample};
         const r123::Philox4x32::ctr_type r = rng_block(key, 0);
         const uint64_t d = multinomial_draw(total, r.v[0], r.v[1]);
@@ -403,105 +323,22 @@ void ParticleFilterCpu::resample() {
       }
     };
     pool_.for_ranges(m, body);
-    for (int32_t i = 0; i < m; ++i) count[i] = 0;
-    for (int32_t i = 0; i < m; ++i) count[indices_[i]]++;
+    for (int32_t i = 0; i < m; ++i) b.copy_count[i] = 0;
+    for (int32_t i = 0; i < m; ++i) b.copy_count[indices_[i]]++;
   } else {
-    const RngKey key{config_.seed, step_, 0u, RngStream::kResample};
-    const r123::Philox4x32::ctr_type r = rng_block(key, 0);
-    systematic_counts(cdf, m, systematic_grid(total, m, r.v[0], r.v[1]), count);
+    systematic_copy_counts(m, config_.seed, step_, b);
   }
-  // In place: a particle drawn at least once keeps its slot; its extra copies go to the slots of
-  // particles drawn zero times. Sources are never destinations, so the copies run in parallel,
-  // and only (M - distinct survivors) particles move instead of all M.
-  const int32_t copies =
-      resample_copy_plan(count, m, copy_src_.get(), copy_dst_.get(), ancestors_.get());
-  const double w0 = 1.0 / m;
-  auto copy = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) particles_[copy_dst_[i]] = particles_[copy_src_[i]];
-  };
-  pool_.for_ranges(copies, copy);
-  auto reset_w = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      particles_[i].log_w = 0.0f;
-      weights_[i] = w0;
-    }
-  };
-  pool_.for_ranges(m, reset_w);
-  // The best particle keeps its slot when it survived (systematic resampling always keeps a
-  // particle of weight >= 1/M, and the best has at least that); otherwise report slot 0.
-  if (count[estimate_.best_particle] == 0) estimate_.best_particle = 0;
+  apply_copies(particles_, m, b, ancestors_.get(), pool_, &estimate_.best_particle);
   stats_.resamples++;
 }
 
 void ParticleFilterCpu::compute_estimate() {
-  const int32_t m = config_.particles;
-  // Heading mean on the circle: the weighted mean of wrapped offsets from a reference heading
-  // (the best particle's). Exact for clouds narrower than pi; no sin/cos per particle.
-  const float ref = particles_[estimate_.best_particle].pose.theta_rad;
-  auto pass_a = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      double sx = 0.0, sy = 0.0, st = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights_[i];
-        sx += w * particles_[i].pose.x_m;
-        sy += w * particles_[i].pose.y_m;
-        st += w * wrap_angle(particles_[i].pose.theta_rad - ref);
-      }
-      blocks_[blk].sx = sx;
-      blocks_[blk].sy = sy;
-      blocks_[blk].st = st;
-    }
-  };
-  pool_.for_ranges(block_count_, pass_a);
-  double mx = 0.0, my = 0.0, mt = 0.0;
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    mx += blocks_[blk].sx;
-    my += blocks_[blk].sy;
-    mt += blocks_[blk].st;
-  }
-  const double mean_theta = wrap_angle(static_cast<double>(ref) + mt);
-  auto pass_b = [&](int32_t b, int32_t e) {
-    for (int32_t blk = b; blk < e; ++blk) {
-      const int32_t lo = blk * kBlock;
-      const int32_t hi = lo + kBlock < m ? lo + kBlock : m;
-      Block& bk = blocks_[blk];
-      bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights_[i];
-        const double dx = particles_[i].pose.x_m - mx;
-        const double dy = particles_[i].pose.y_m - my;
-        const double dt =
-            wrap_angle(static_cast<double>(particles_[i].pose.theta_rad) - mean_theta);
-        bk.cxx += w * dx * dx;
-        bk.cxy += w * dx * dy;
-        bk.cxt += w * dx * dt;
-        bk.cyy += w * dy * dy;
-        bk.cyt += w * dy * dt;
-        bk.ctt += w * dt * dt;
-      }
-    }
-  };
-  pool_.for_ranges(block_count_, pass_b);
-  double c[6] = {0, 0, 0, 0, 0, 0};
-  for (int32_t blk = 0; blk < block_count_; ++blk) {
-    c[0] += blocks_[blk].cxx;
-    c[1] += blocks_[blk].cxy;
-    c[2] += blocks_[blk].cxt;
-    c[3] += blocks_[blk].cyy;
-    c[4] += blocks_[blk].cyt;
-    c[5] += blocks_[blk].ctt;
-  }
-  estimate_.pose.x_m = static_cast<float>(mx);
-  estimate_.pose.y_m = static_cast<float>(my);
-  estimate_.pose.theta_rad = static_cast<float>(mean_theta);
-  estimate_.cov[0][0] = c[0];
-  estimate_.cov[0][1] = estimate_.cov[1][0] = c[1];
-  estimate_.cov[0][2] = estimate_.cov[2][0] = c[2];
-  estimate_.cov[1][1] = c[3];
-  estimate_.cov[1][2] = estimate_.cov[2][1] = c[4];
-  estimate_.cov[2][2] = c[5];
+  weighted_pose(particles_, config_.particles, estimate_.best_particle, cloud(), pool_, &estimate_);
+}
+
+CloudBuffers ParticleFilterCpu::cloud() const {
+  return CloudBuffers{weights_.get(),    fixed_.get(),    blocks_.get(),  block_count_,
+                      copy_count_.get(), copy_src_.get(), copy_dst_.get()};
 }
 
 void ParticleFilterCpu::update_site_map() {

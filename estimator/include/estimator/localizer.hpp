@@ -60,6 +60,9 @@ struct LocalizerStats {
   uint64_t relocalisations = 0;       ///< automatic global restarts (loc_relocalise_after_scans)
 };
 
+struct WeightBlock;  // estimator/src/weighted_cloud.hpp
+struct CloudBuffers;
+
 class Localizer final : public Filter {
  public:
   Localizer();
@@ -100,7 +103,8 @@ class Localizer final : public Filter {
   float grid_cell_m() const { return map_.inv_cell_m > 0.0f ? 1.0f / map_.inv_cell_m : 0.0f; }
 
  private:
-  struct Block;
+  /// The weight buffers as weighted_cloud.hpp takes them (internal).
+  CloudBuffers cloud() const;
   template <typename Motion>
   Status run_motion(uint64_t stamp_us, Motion motion);
   void compute_estimate();
@@ -123,8 +127,8 @@ class Localizer final : public Filter {
   std::unique_ptr<int32_t[]> copy_count_;
   std::unique_ptr<int32_t[]> copy_src_;
   std::unique_ptr<int32_t[]> copy_dst_;
-  std::unique_ptr<int32_t[]> matched_;  ///< per particle: observations matched this scan
-  std::unique_ptr<Block[]> blocks_;
+  std::unique_ptr<int32_t[]> matched_;     ///< per particle: observations matched this scan
+  std::unique_ptr<WeightBlock[]> blocks_;  ///< per-block partial sums of the reductions
   int32_t block_count_ = 0;
   // The map: poles sorted by grid cell (SoA), their ids, and the cell index.
   int32_t capacity_ = 0;

@@ -35,6 +35,9 @@ const char* to_string(CpuIsa isa);
 /// Whether `isa` can run here: built in, and (for kAvx2) the CPU has it. kAuto: always.
 bool cpu_isa_available(CpuIsa isa);
 
+struct WeightBlock;  // estimator/src/weighted_cloud.hpp
+struct CloudBuffers;
+
 class ParticleFilterCpu final : public Filter {
  public:
   /// `isa`: see CpuIsa; init() fails with kInvalidArgument if it is not available here.
@@ -64,7 +67,8 @@ class ParticleFilterCpu final : public Filter {
   int32_t particle_count() const { return config_.particles; }
 
  private:
-  struct Block;  // per-block partial sums of the reductions
+  /// The weight buffers as weighted_cloud.hpp takes them (internal).
+  CloudBuffers cloud() const;
   /// One motion step: motion(particle, noise) for every particle, the noise keyed by
   /// (seed, step, i).
   template <typename Motion>
@@ -99,14 +103,14 @@ class ParticleFilterCpu final : public Filter {
   std::unique_ptr<uint64_t[]> fixed_;  ///< fixed-point weights, then their CDF (resample.hpp)
   std::unique_ptr<int32_t[]> indices_;
   std::unique_ptr<ParticleUpdateStats[]> pstats_;
-  std::unique_ptr<Block[]> blocks_;
+  std::unique_ptr<WeightBlock[]> blocks_;  ///< per-block partial sums of the reductions
   int32_t block_count_ = 0;
   ScanContext scan_{};
   SiteMap site_;
   NoiseAdapter noise_;
   MotionCovariance motion_cov_;  ///< FastSLAM 2.0: the motion since the last update
   OdometryCalibrator odometry_;
-  SensorPose recall_sensor_{};   ///< the best particle's scanner after the latest update
+  SensorPose recall_sensor_{};  ///< the best particle's scanner after the latest update
   WorkerPool pool_;
   Estimate estimate_{};
   FilterStats stats_{};
