@@ -60,4 +60,16 @@ inline const char* filter_cpu_isa(const estimator::Filter& f) {
   return cpu != nullptr ? estimator::to_string(cpu->cpu_isa()) : "-";
 }
 
+/// Why init() of `f` failed: the status and, for the CUDA backend, its last error.
+inline std::string init_failure(const estimator::Filter& f, estimator::Status st) {
+  std::string why =
+      std::string(f.backend_name()) + " filter init failed: " + estimator::to_string(st);
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+  const auto* gpu = dynamic_cast<const cuda_backend::ParticleFilterCuda*>(&f);
+  if (gpu != nullptr && gpu->last_error()[0] != '\0')
+    why += std::string(" (") + gpu->last_error() + ")";
+#endif
+  return why;
+}
+
 }  // namespace poleslam::bench

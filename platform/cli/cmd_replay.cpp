@@ -233,19 +233,9 @@ int run(int argc, char** argv) {
     return fail(kCmd, bad.text, kExitUsage);
   }
   std::string why;
-  std::unique_ptr<estimator::Filter> filter;
-  if (loc.localising()) {
-    filter = make_localizer(loc, cfg, &why);
-    if (!filter) return fail(kCmd, why, 1);
-  } else {
-    if (dead_reckoning) {
-      filter = std::make_unique<eval::DeadReckoning>();
-    } else {
-      filter = bench::make_filter(backend, &why);
-      if (!filter) return fail(kCmd, why, 1);
-    }
-    if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
-  }
+  std::unique_ptr<estimator::Filter> filter = make_run_filter(
+      loc, backend, cfg, dead_reckoning ? std::make_unique<eval::DeadReckoning>() : nullptr, &why);
+  if (!filter) return fail(kCmd, why, 1);
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;
   if (!write_log_file.empty()) {

@@ -90,15 +90,8 @@ int run(int argc, char** argv) {
   }
   const estimator::ReflectorConfig refl = pipeline::reflector_config_for_world(world);
   std::string why;
-  std::unique_ptr<estimator::Filter> filter;
-  if (loc.localising()) {
-    filter = make_localizer(loc, cfg, &why);
-    if (!filter) return fail(kCmd, why, 1);
-  } else {
-    filter = bench::make_filter(backend, &why);
-    if (!filter) return fail(kCmd, why, 1);
-    if (filter->init(cfg) != estimator::Status::kOk) return fail(kCmd, "filter init failed", 1);
-  }
+  std::unique_ptr<estimator::Filter> filter = make_run_filter(loc, backend, cfg, nullptr, &why);
+  if (!filter) return fail(kCmd, why, 1);
 
   std::ofstream log_stream;
   std::unique_ptr<logio::LogWriter> log;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "backend_factory.hpp"
 #include "estimator/localizer.hpp"
 #include "mapio/map_file.hpp"
 
@@ -57,6 +58,23 @@ std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
     return nullptr;
   }
   return loc;
+}
+
+std::unique_ptr<estimator::Filter> make_run_filter(const LocaliseOptions& o,
+                                                   const std::string& backend,
+                                                   const estimator::FilterConfig& cfg,
+                                                   std::unique_ptr<estimator::Filter> slam,
+                                                   std::string* error) {
+  if (o.localising()) return make_localizer(o, cfg, error);
+  std::unique_ptr<estimator::Filter> f =
+      slam ? std::move(slam) : bench::make_filter(backend, error);
+  if (!f) return nullptr;
+  const estimator::Status st = f->init(cfg);
+  if (st != estimator::Status::kOk) {
+    *error = bench::init_failure(*f, st);
+    return nullptr;
+  }
+  return f;
 }
 
 void report_localisation(const estimator::Filter& filter, RunReport* report) {

@@ -30,6 +30,15 @@ struct LocaliseOptions {
 std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
                                                   estimator::FilterConfig cfg, std::string* error);
 
+/// The run's filter, initialised with `cfg`: the Localizer on the saved map with --localise-map,
+/// else `slam` when given (replay's --dead-reckoning), else the SLAM filter of `backend`.
+/// @return nullptr with *error (init failures name the backend's reason).
+std::unique_ptr<estimator::Filter> make_run_filter(const LocaliseOptions& o,
+                                                   const std::string& backend,
+                                                   const estimator::FilterConfig& cfg,
+                                                   std::unique_ptr<estimator::Filter> slam,
+                                                   std::string* error);
+
 /// Adds `localisation` to the report's JSON (converged, time to converge, map poles, matched and
 /// outlier observations) and prints a line, when `filter` is a Localizer; else nothing.
 void report_localisation(const estimator::Filter& filter, RunReport* report);
