@@ -17,7 +17,8 @@ bool config_ok(const ReflectorConfig& c) {
   return finite(c.pole_radius_m) && c.pole_radius_m > 0.0f && finite(c.max_range_gap_m) &&
          c.max_range_gap_m >= 0.0f && c.max_gap_beams >= 0 && finite(c.width_tolerance_m) &&
          finite(c.narrow_tolerance_m) && c.min_beams >= 1 && finite(c.min_range_m) &&
-         finite(c.max_range_m) && c.max_range_m > c.min_range_m;
+         finite(c.min_standout_m) && c.standout_search_beams >= 0 && finite(c.max_range_m) &&
+         c.max_range_m > c.min_range_m;
 }
 
 struct Extractor {
@@ -81,6 +82,10 @@ struct Extractor {
       ++st->rejected_narrow;
       return;
     }
+    if (!stands_out(first, last)) {
+      ++st->rejected_flush;
+      return;
+    }
     ++st->accepted;
     if (out->count >= kMaxObservations) {
       ++st->dropped_capacity;
@@ -91,6 +96,34 @@ struct Extractor {
     o.range_m = D;
     o.bearing_rad = wrap_angle(phi);
     o.known_id = -1;
+  }
+
+  /// A beam whose range is a measurement (reflective or not).
+  bool measured(int32_t i) const {
+    if (scan.valid != nullptr && scan.valid[i] == 0) return false;
+    const float r = scan.range_m[i];
+    return finite(r) && r > 0.0f;
+  }
+
+  /// The nearest measured beam beside the cluster on one side (dir -1 or +1) is at least
+  /// min_standout_m beyond the cluster's nearest hit; a side with no measured beam within
+  /// standout_search_beams (nothing in range, dropouts) passes.
+  bool side_clear(int32_t edge, int32_t dir, float nearest_m) const {
+    for (int32_t k = 1; k <= cfg.standout_search_beams; ++k) {
+      const int32_t i = edge + dir * k;
+      if (i < 0 || i >= scan.beam_count) return true;
+      if (measured(i)) return scan.range_m[i] >= nearest_m + cfg.min_standout_m;
+    }
+    return true;
+  }
+
+  bool stands_out(int32_t first, int32_t last) const {
+    if (cfg.standout_search_beams == 0) return true;
+    float nearest = scan.range_m[first];
+    for (int32_t i = first + 1; i <= last; ++i) {
+      if (usable_quiet(i) && scan.range_m[i] < nearest) nearest = scan.range_m[i];
+    }
+    return side_clear(first, -1, nearest) && side_clear(last, +1, nearest);
   }
 
   /// usable() without counting (second pass over a cluster).

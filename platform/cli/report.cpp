@@ -17,7 +17,7 @@ static_assert(sizeof(estimator::FilterStats) == 8 * sizeof(uint64_t),
               "FilterStats changed: report the new counter in make_report/print_summary");
 static_assert(sizeof(pipeline::RunnerCounters) == 7 * 8,
               "RunnerCounters changed: report the new counter in make_report/print_summary");
-static_assert(sizeof(pipeline::ExtractionCounters) == 9 * sizeof(int64_t),
+static_assert(sizeof(pipeline::ExtractionCounters) == 10 * sizeof(int64_t),
               "ExtractionCounters changed: report the new counter in make_report/print_summary");
 static_assert(sizeof(estimator::SiteMapStats) == 4 * sizeof(uint64_t),
               "SiteMapStats changed: report the new counter in make_report/print_summary");
@@ -81,6 +81,7 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
                        {"rejected_narrow", x.rejected_narrow},
                        {"rejected_edge", x.rejected_edge},
                        {"rejected_range", x.rejected_range},
+                       {"rejected_flush", x.rejected_flush},
                        {"dropped_capacity", x.dropped_capacity},
                        {"invalid_beams", x.invalid_beams}};
   }
@@ -270,12 +271,13 @@ void print_summary(const RunReport& r) {
     const nlohmann::json& x = k["extraction"];
     std::printf(
         "counters: extraction %lld scans, %lld clusters, %lld accepted, rejected %lld too wide, "
-        "%lld too narrow, %lld at the field edge, %lld out of range, %lld over capacity, "
-        "%lld invalid beams\n",
+        "%lld too narrow, %lld at the field edge, %lld out of range, %lld not standing out, "
+        "%lld over capacity, %lld invalid beams\n",
         x["scans"].get<long long>(), x["clusters"].get<long long>(), x["accepted"].get<long long>(),
         x["rejected_width"].get<long long>(), x["rejected_narrow"].get<long long>(),
         x["rejected_edge"].get<long long>(), x["rejected_range"].get<long long>(),
-        x["dropped_capacity"].get<long long>(), x["invalid_beams"].get<long long>());
+        x["rejected_flush"].get<long long>(), x["dropped_capacity"].get<long long>(),
+        x["invalid_beams"].get<long long>());
   }
   if (k.contains("log")) {
     const nlohmann::json& l = k["log"];

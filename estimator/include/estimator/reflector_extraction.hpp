@@ -17,6 +17,14 @@
 //                must light more beams: isolated false returns at short range);
 //  - a cluster that touches the first or last beam of the scan may be cut by the field of view
 //    (its bearing would be biased): rejected, counted in rejected_edge;
+//  - a pole stands in front of what lies beside it: the nearest beam with a measured range on
+//    each side of the cluster (within standout_search_beams) must be at least min_standout_m
+//    beyond the cluster's nearest hit, else rejected_flush. A reflective patch of a surface is
+//    flush with its neighbours (a false return on a wall) or has a nearer neighbour on one side
+//    (a strip or wall seen edge-on, whose beams step away in range and split into one-beam
+//    clusters that are as narrow as a distant pole); so has a pole cut by a nearer object (its
+//    bearing would be biased). A side without a measured beam (nothing within range, dropouts)
+//    passes;
 //  - D outside [min_range_m, max_range_m]: rejected_range.
 // Beams with a non-finite range, or with range <= 0, never belong to a cluster (counted in
 // invalid_beams). Observations come out in beam order.
@@ -48,6 +56,12 @@ struct ReflectorConfig {
   float width_tolerance_m = 0.06f;   ///< clusters wider than 2R by more than this are rejected
   float narrow_tolerance_m = 0.02f;  ///< clusters narrower than 2R by more than this are rejected
   int32_t min_beams = 1;
+  /// The nearest measured neighbour beam on each side must lie this much beyond the cluster's
+  /// nearest hit (above). A pole against a wall has its neighbours about 1-2 radii beyond its
+  /// front, so keep this below the pole radius minus the range noise for such sites.
+  float min_standout_m = 0.0f;
+  /// Beams searched on each side for a measured neighbour (0: the standout test is off).
+  int32_t standout_search_beams = 2;
   float min_range_m = 0.05f;
   float max_range_m = 8.0f;
 };
@@ -60,6 +74,7 @@ struct ReflectorStats {
   int32_t rejected_narrow = 0;   ///< cluster too narrow for a pole at its range
   int32_t rejected_edge = 0;     ///< cluster touches the first/last beam (cut by the field)
   int32_t invalid_beams = 0;     ///< reflective beams with NaN/Inf/<= 0 range (ignored)
+  int32_t rejected_flush = 0;    ///< a neighbour beam not beyond the cluster (not a free pole)
   int32_t accepted = 0;          ///< observations produced (including dropped ones)
 };
 

@@ -284,7 +284,8 @@ void read_extraction(Reader& r, const YAML::Node& root, estimator::ReflectorConf
   const YAML::Node s =
       r.section(root, d, d,
                 {"pole_radius_m", "max_range_gap_m", "max_gap_beams", "width_tolerance_m",
-                 "narrow_tolerance_m", "min_beams", "min_range_m", "max_range_m"});
+                 "narrow_tolerance_m", "min_beams", "min_standout_m", "standout_search_beams",
+                 "min_range_m", "max_range_m"});
   if (!s.IsMap()) return;
   auto f = [&](const char* key, double lo, double hi, float* out) {
     double v = *out;
@@ -297,6 +298,8 @@ void read_extraction(Reader& r, const YAML::Node& root, estimator::ReflectorConf
   f("width_tolerance_m", 0.0, 10.0, &x->width_tolerance_m);
   f("narrow_tolerance_m", 0.0, 10.0, &x->narrow_tolerance_m);
   r.integer(s, "min_beams", d, 1, 1000, &x->min_beams);
+  f("min_standout_m", -1.0, 1.0, &x->min_standout_m);
+  r.integer(s, "standout_search_beams", d, 0, 100, &x->standout_search_beams);
   f("min_range_m", 0.0, 1000.0, &x->min_range_m);
   f("max_range_m", 0.01, 1000.0, &x->max_range_m);
   if (x->min_range_m >= x->max_range_m) {

@@ -627,6 +627,7 @@ struct Daemon::Impl : runtime::Sink {
                    {"rejected_narrow", r.rejected_narrow},
                    {"rejected_edge", r.rejected_edge},
                    {"rejected_range", r.rejected_range},
+                   {"rejected_flush", r.rejected_flush},
                    {"invalid_beams", r.invalid_beams},
                    {"predictions", f.predictions},
                    {"updates", f.updates},

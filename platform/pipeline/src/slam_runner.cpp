@@ -72,6 +72,7 @@ void ExtractionCounters::add(const estimator::ReflectorStats& s) {
   rejected_narrow += s.rejected_narrow;
   rejected_edge += s.rejected_edge;
   rejected_range += s.rejected_range;
+  rejected_flush += s.rejected_flush;
   dropped_capacity += s.dropped_capacity;
   invalid_beams += s.invalid_beams;
 }

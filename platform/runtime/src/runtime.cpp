@@ -121,6 +121,7 @@ void Runtime::on_raw_scan(const hal::ScanFrame& frame, uint64_t stamp_us) {
   stats_.rejected_narrow += static_cast<uint64_t>(rs.rejected_narrow);
   stats_.rejected_edge += static_cast<uint64_t>(rs.rejected_edge);
   stats_.rejected_range += static_cast<uint64_t>(rs.rejected_range);
+  stats_.rejected_flush += static_cast<uint64_t>(rs.rejected_flush);
   stats_.invalid_beams += static_cast<uint64_t>(rs.invalid_beams);
   if (s != est::Status::kOk && s != est::Status::kCapacity) {
     // A malformed frame is not evidence of anything: no update, and the motion stays pending.

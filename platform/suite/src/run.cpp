@@ -8,9 +8,9 @@
 #include "estimator/config_table.hpp"
 #include "estimator/particle_filter_cpu.hpp"
 #include "eval/score.hpp"
-#include "units/angle.hpp"
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::suite {
 namespace {
@@ -115,6 +115,8 @@ const ScoreInfo kBeamScores[] = {
      [](const RunFigures& f) { return static_cast<double>(f.runner.extraction().rejected_edge); }},
     {"extraction_rejected_range", true,
      [](const RunFigures& f) { return static_cast<double>(f.runner.extraction().rejected_range); }},
+    {"extraction_rejected_flush", true,
+     [](const RunFigures& f) { return static_cast<double>(f.runner.extraction().rejected_flush); }},
     {"extraction_invalid_beams", true,
      [](const RunFigures& f) { return static_cast<double>(f.runner.extraction().invalid_beams); }},
 };

@@ -167,10 +167,91 @@ TEST_CASE("two poles side by side are separated; one behind another is split by 
     ReflectorStats st;
     REQUIRE(extract_reflectors(s.view(), cfg, &out, &st) == Status::kOk);
     CHECK(st.clusters == 2);
+    // The far pole's run touches the near pole: from the beams it may be cut by it (its bearing
+    // biased), so it does not stand out and is refused; the near pole stands in front of it.
+    CHECK(st.rejected_flush == 1);
+    REQUIRE(out.count == 1);
+    CHECK(obs_error(out.obs[0], near_pole.x, near_pole.y) < 0.01);
+    // Without the standout test both come out, split by the range jump.
+    ReflectorConfig no_standout = cfg;
+    no_standout.standout_search_beams = 0;
+    REQUIRE(extract_reflectors(s.view(), no_standout, &out, &st) == Status::kOk);
+    CHECK(st.rejected_flush == 0);
     REQUIRE(out.count == 2);
     CHECK(obs_error(out.obs[0], near_pole.x, near_pole.y) < 0.01);
     CHECK(obs_error(out.obs[1], far_pole.x, far_pole.y) < 0.02);
   }
+}
+
+TEST_CASE("standout: a reflective strip seen edge-on on a wall gives no pole; a free pole does") {
+  // A wall 1 m to the left running away from the scanner, with a 1 m reflective strip 2 cm proud
+  // of it from 4.6 to 5.6 m ahead (a safety strip on a rack end, passed at 1 m): the strip's beams
+  // step away by about 0.25 m each, so the range gap splits it into one-beam clusters, each as
+  // narrow as a 5 cm pole at 5 m. A free-standing pole stands 1 m in front of another wall.
+  const std::vector<Segment> walls = {Segment{2.0, 1.0, 12.0, 1.0, false},
+                                      Segment{4.6, 0.98, 5.6, 0.98, true},
+                                      Segment{4.0, -3.0, 4.0, -0.2, false}};
+  const Circle pole{3.0, -1.0, 0.025};
+  TestScan s({pole}, walls);
+  ReflectorConfig off;
+  off.standout_search_beams = 0;
+  Scan out;
+  ReflectorStats st;
+  REQUIRE(extract_reflectors(s.view(), off, &out, &st) == Status::kOk);
+  // The failure this guards against: the strip passes as poles.
+  CHECK(out.count >= 3);
+  const int32_t strip_poles = out.count - 1;
+  ReflectorConfig cfg;
+  REQUIRE(extract_reflectors(s.view(), cfg, &out, &st) == Status::kOk);
+  CHECK(st.rejected_flush == strip_poles);
+  REQUIRE(out.count == 1);
+  CHECK(obs_error(out.obs[0], pole.x, pole.y) < 0.02);  // within half a step at 3.2 m
+}
+
+TEST_CASE(
+    "standout: a false return on a wall is flush with its neighbours; a pole cut by a "
+    "nearer object is refused") {
+  // A wall 5 m ahead, one beam reflective (a false return): its neighbours lie on the same
+  // wall. With min_standout_m at the range noise the return is refused; a pole 1 m in front of
+  // the same wall passes any such setting.
+  TestScan wall({Circle{4.0, 1.5, 0.025}}, {Segment{5.0, -5, 5.0, 5, false}});
+  wall.refl[180] = 1;
+  wall.range[181] -= 0.004f;  // the neighbour 4 mm nearer: range noise
+  ReflectorConfig cfg;
+  cfg.min_standout_m = 0.02f;
+  Scan out;
+  ReflectorStats st;
+  REQUIRE(extract_reflectors(wall.view(), cfg, &out, &st) == Status::kOk);
+  CHECK(st.rejected_flush == 1);
+  REQUIRE(out.count == 1);
+  CHECK(obs_error(out.obs[0], 4.0, 1.5) < 0.01);
+  // The default (0) refuses it too once a neighbour is nearer, and only then.
+  REQUIRE(extract_reflectors(wall.view(), ReflectorConfig{}, &out, &st) == Status::kOk);
+  CHECK(st.rejected_flush == 1);
+  wall.range[181] += 0.008f;
+  REQUIRE(extract_reflectors(wall.view(), ReflectorConfig{}, &out, &st) == Status::kOk);
+  CHECK(st.rejected_flush == 0);
+  CHECK(out.count == 2);
+
+  // A pole at 3 m whose left half is hidden by a person (non-reflective) at 2 m: the visible
+  // part's bearing is off by about a radius; the nearer neighbour refuses it.
+  const Circle pole{3.0, 0.0, 0.025};
+  const Circle person{2.0, 0.0 + 2.0 / 3.0 * 0.025 + 0.25, 0.25, false};
+  TestScan cut({pole, person}, {});
+  int hits = 0;
+  for (int i = 0; i < kBeams; ++i) hits += (cut.refl[i] != 0) ? 1 : 0;
+  REQUIRE(hits >= 1);  // part of the pole is still seen
+  ReflectorConfig off;
+  off.standout_search_beams = 0;
+  REQUIRE(extract_reflectors(cut.view(), off, &out, &st) == Status::kOk);
+  CHECK(out.count == 1);  // without the test it passes, biased
+  REQUIRE(extract_reflectors(cut.view(), ReflectorConfig{}, &out, &st) == Status::kOk);
+  CHECK(out.count == 0);
+  CHECK(st.rejected_flush == 1);
+  // Beyond standout_search_beams of dropouts or nothing in range, a side passes (no evidence).
+  TestScan lone({pole}, {});
+  REQUIRE(extract_reflectors(lone.view(), ReflectorConfig{}, &out, &st) == Status::kOk);
+  CHECK(out.count == 1);
 }
 
 TEST_CASE("a wide reflective strip is rejected; a non-reflective wall gives nothing") {
@@ -242,7 +323,9 @@ TEST_CASE("narrow: an isolated false reflective beam on a near wall is rejected,
   TestScan far_wall({}, {Segment{5.0, -5, 5.0, 5, false}});
   far_wall.refl[180] = 1;
   REQUIRE(extract_reflectors(far_wall.view(), cfg, &out, &st) == Status::kOk);
-  CHECK(out.count == 1);  // indistinguishable from a pole at 5 m: the filter must cope
+  // Not too narrow for a pole at 5 m, and on exact ranges its neighbours on the wall are (by
+  // a fraction of a millimetre) farther: it passes the default standout test too (below).
+  CHECK(out.count == 1);
 }
 
 TEST_CASE("observations are in the scanner frame, bearings wrapped to (-pi, pi]") {

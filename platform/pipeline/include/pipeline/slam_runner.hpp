@@ -39,6 +39,7 @@ struct ExtractionCounters {
   int64_t rejected_narrow = 0;
   int64_t rejected_edge = 0;
   int64_t rejected_range = 0;
+  int64_t rejected_flush = 0;  ///< not standing out of its surroundings
   int64_t dropped_capacity = 0;
   int64_t invalid_beams = 0;
   void add(const estimator::ReflectorStats& s);

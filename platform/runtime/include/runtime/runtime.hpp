@@ -57,7 +57,7 @@ struct RuntimeStats {
   uint64_t rejected_raw_scans = 0;    ///< raw scans extraction refused (malformed beams)
   /// Reflector extraction's counters summed over the raw scans.
   uint64_t clusters = 0, extracted = 0, rejected_width = 0, rejected_narrow = 0, rejected_edge = 0,
-           rejected_range = 0, invalid_beams = 0;
+           rejected_range = 0, rejected_flush = 0, invalid_beams = 0;
 };
 
 enum class StepKind : uint8_t { kScan = 0, kOdometryOnly = 1 };
