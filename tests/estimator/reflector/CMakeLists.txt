@@ -5,4 +5,6 @@ poleslam_add_test(NAME test_reflector_extraction SOURCES test_reflector_extracti
 if(TARGET poleslam_sim)
   poleslam_add_test(NAME test_reflector_on_sim SOURCES test_reflector_on_sim.cpp
     LIBS poleslam_estimator poleslam_sim)
+  target_compile_definitions(test_reflector_on_sim PRIVATE
+    POLESLAM_SUITE_DIR="${PROJECT_SOURCE_DIR}/platform/sim/suite")
 endif()

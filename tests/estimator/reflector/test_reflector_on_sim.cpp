@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "estimator/reflector_extraction.hpp"
@@ -20,9 +21,9 @@ struct Result {
 
 /// Runs the world, extracts every scan, matches each observation to the nearest true pole in
 /// the scanner frame (computed from the truth pose and the mount here).
-Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near_m) {
+Result run(const sim::WorldConfig& w, uint64_t seed, long max_ticks, double near_m,
+           estimator::ReflectorConfig cfg = {}) {
   sim::Simulator s(w, seed);
-  estimator::ReflectorConfig cfg;
   cfg.max_range_m = static_cast<float>(w.lidar.max_range_m);
   test::SimScanView masks;
   sim::SimTick t;
@@ -98,4 +99,26 @@ TEST_CASE("default world as simulated (noise, 1 cm resolution, false returns, wa
   CHECK(static_cast<double>(r.matched) > 0.6 * static_cast<double>(r.visible));
   // False reflective returns rarely survive as poles: well under one per scan.
   CHECK(static_cast<double>(r.unmatched) < 0.2 * static_cast<double>(r.scans));
+}
+
+TEST_CASE("busy warehouse: the standout test refuses strips and false returns, keeps the poles") {
+  // Two 1 m reflective strips on the rack ends, seen edge-on from the ring, and 0.003 false
+  // reflective returns per beam (platform/sim/suite/warehouse_busy.yaml).
+  sim::WorldConfig w;
+  std::string err;
+  REQUIRE_MESSAGE(
+      sim::load_world(std::string(POLESLAM_SUITE_DIR) + "/warehouse_busy.yaml", &w, &err), err);
+  estimator::ReflectorConfig off;
+  off.standout_search_beams = 0;
+  const Result before = run(w, 1, 1000000, 3.0, off);
+  const Result after = run(w, 1, 1000000, 3.0);
+  MESSAGE("without the test: matched ", before.matched, " unmatched ", before.unmatched,
+          "; with: matched ", after.matched, " unmatched ", after.unmatched, " in ", after.scans,
+          " scans");
+  REQUIRE(before.scans > 1000);
+  CHECK(static_cast<double>(before.unmatched) > 0.5 * static_cast<double>(before.scans));
+  // Most false observations go; true sightings lost are those cut by a walker or a rack edge.
+  CHECK(static_cast<double>(after.unmatched) < 0.3 * static_cast<double>(before.unmatched));
+  CHECK(static_cast<double>(after.matched) > 0.97 * static_cast<double>(before.matched));
+  CHECK(std::sqrt(after.sum2 / after.matched) <= std::sqrt(before.sum2 / before.matched));
 }
