@@ -54,6 +54,24 @@ TEST_CASE("a minimal configuration reads with its values and the defaults") {
   CHECK(c.modbus.enabled);
 }
 
+TEST_CASE("extraction: the standout settings read, default on, and are range-checked") {
+  DaemonConfig c;
+  std::string err;
+  REQUIRE_MESSAGE(parse_config(kBase, "robot.yaml", &c, &err), err);
+  CHECK(c.extraction.standout_search_beams == 2);
+  CHECK(c.extraction.min_standout_m == 0.0f);
+  REQUIRE_MESSAGE(parse_config(std::string(kBase) +
+                                   "extraction: {min_standout_m: 0.02, standout_search_beams: 0}\n",
+                               "robot.yaml", &c, &err),
+                  err);
+  CHECK(c.extraction.min_standout_m == doctest::Approx(0.02f));
+  CHECK(c.extraction.standout_search_beams == 0);
+  CHECK(error_of(std::string(kBase) + "extraction: {min_standout_m: 5}\n")
+            .find("extraction.min_standout_m") != std::string::npos);
+  CHECK(error_of(std::string(kBase) + "extraction: {standout_search_beams: -1}\n")
+            .find("extraction.standout_search_beams") != std::string::npos);
+}
+
 TEST_CASE("the installed example configuration is valid") {
   DaemonConfig c;
   std::string err;
