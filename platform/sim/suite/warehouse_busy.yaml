@@ -4,7 +4,8 @@
 # the aisles and cross the ring (they occlude poles and walls), 1 m reflective safety strips on
 # the rack ends (as in worlds/warehouse.yaml), and a high rate of false reflective returns
 # (0.003 per beam, ~1 per scan before extraction). Seen edge-on from the ring, or cut by a
-# walker, a strip looks like a pole to reflector extraction. Measured on seeds 1-2: 2.2 true
+# walker, a strip looked like a pole to reflector extraction until its standout test (a pole
+# stands in front of what lies beside it; docs/eval.md). Measured on seeds 1-2: 2.2 true
 # and 0.85 false observations per scan, a quarter of the false ones at the two strips (on main
 # b3c3501 the filter gave 1-4 cm pose RMSE on seeds 1-3 without the strips, 1.5-2.2 m with).
 name: warehouse_busy
