@@ -34,6 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (n > 0) ++p, --n;
   cfg.max_gap_beams = knobs & 3;
   cfg.min_beams = 1 + ((knobs >> 2) & 3);
+  cfg.standout_search_beams = (knobs >> 4) & 3;  // 0: the standout test off
   static float range[2048];
   static uint8_t refl[2048], valid[2048];
   int32_t beams = 0;
