@@ -1,23 +1,50 @@
 #!/usr/bin/env bash
-# cuda/tools/stage_device.sh DEST [BUILD]: copies what cuda/tools/device_quick.sh runs into DEST
-# (stripped binaries from BUILD (default: build), the CUDA runtime and the other shared libraries
-# they need, the thesis kernels built with nvcc for sm_90, the script itself), so that a GPU
-# session spends no device time compiling. The GPU machine has no package registry.
+# cuda/tools/stage_device.sh DEST [BUILD [BASE_BUILD]]: everything cuda/tools/device_quick.sh runs,
+# copied into DEST so that a GPU session spends no device time compiling (the GPU machine has no
+# package registry):
+#   DEST/bin        stripped test_cuda_filter, test_cuda_sim_parity, poleslam-bench, poleslam from
+#                   BUILD (default build), the shared libraries they need, and the 2013 thesis
+#                   kernels built with nvcc for sm_90 (THESIS_SRC)
+#   DEST/base/bin   poleslam-bench of BASE_BUILD (optional: an older build, timed on the same card)
+#   DEST/suite      the unseen-world suite files (platform/sim/suite)
+#   DEST/mrclam     MRCLAM Dataset 1 robot 1 (MRCLAM_DIR, if present: ~8 MB)
+#   DEST/device_quick.sh
+# Then, on the device: `run` with carry [DEST relative to the repository root] and the command
+# `LIMIT=540 bash DEST/device_quick.sh`.
 set -eu
 DEST=$1
 BUILD=${2:-build}
+BASE=${3:-}
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-THESIS=${THESIS_SRC:-/work/shared/anchors/thesis_baseline/thesis_slam.cu}
+THESIS=${THESIS_SRC:-$ROOT/../shared/anchors/thesis_baseline/thesis_slam.cu}
+MRCLAM=${MRCLAM_DIR:-$ROOT/../shared/data/utias_mrclam/MRCLAM_Dataset1}
 mkdir -p "$DEST/bin"
-for f in tests/test_cuda_filter tests/test_cuda_sim_parity bin/poleslam-bench bin/poleslam; do
-  if [ -x "$BUILD/$f" ]; then strip -o "$DEST/bin/$(basename "$f")" "$BUILD/$f"; fi
-done
-for lib in libcudart.so.13 libyaml-cpp.so.0.7 libmodbus.so.5; do
-  p=$(ldd "$DEST"/bin/* 2>/dev/null | awk -v l="$lib" '$1 == l {print $3; exit}')
-  if [ -n "$p" ]; then cp -L "$p" "$DEST/bin/$lib"; fi
-done
+stage_bins() {  # from-build to-dir names...
+  local from=$1 to=$2
+  shift 2
+  for f in "$@"; do
+    if [ -x "$from/$f" ]; then strip -o "$to/$(basename "$f")" "$from/$f"; fi
+  done
+  for lib in libcudart.so.13 libyaml-cpp.so.0.7 libmodbus.so.5; do
+    p=$(ldd "$to"/* 2>/dev/null | awk -v l="$lib" '$1 == l {print $3; exit}')
+    if [ -n "$p" ]; then cp -L "$p" "$to/$lib"; fi
+  done
+}
+stage_bins "$BUILD" "$DEST/bin" tests/test_cuda_filter tests/test_cuda_sim_parity \
+  bin/poleslam-bench bin/poleslam
+if [ -n "$BASE" ]; then
+  mkdir -p "$DEST/base/bin"
+  stage_bins "$BASE" "$DEST/base/bin" bin/poleslam-bench
+fi
 if [ ! -x "$DEST/bin/thesis_slam" ] || [ "$THESIS" -nt "$DEST/bin/thesis_slam" ]; then
   nvcc -O3 -std=c++17 -arch=sm_90 "$THESIS" -o "$DEST/bin/thesis_slam"
+fi
+rm -rf "$DEST/suite" && cp -r "$ROOT/platform/sim/suite" "$DEST/suite"
+if [ -d "$MRCLAM" ]; then
+  mkdir -p "$DEST/mrclam/derived_echen4628_fastslam1"
+  cp "$MRCLAM"/Barcodes.dat "$MRCLAM"/Landmark_Groundtruth.dat "$MRCLAM"/Robot1_* "$DEST/mrclam/"
+  cp "$MRCLAM"/derived_echen4628_fastslam1/Robot1_Groundtruth_reconstructed.dat \
+    "$DEST/mrclam/derived_echen4628_fastslam1/"
 fi
 cp "$ROOT/cuda/tools/device_quick.sh" "$DEST/"
 du -sh "$DEST"
