@@ -20,32 +20,70 @@ FrameEvent ColaBFramer::feed(const uint8_t** data, size_t* len) {
   return feed_in_place(buf_, sizeof(buf_), data, len, [this] { return scan(); });
 }
 
+namespace {
+bool cola_b_sync(const uint8_t* p) {
+  return p[0] == kStx && p[1] == kStx && p[2] == kStx && p[3] == kStx;
+}
+uint32_t cola_b_length(const uint8_t* p) {
+  return (static_cast<uint32_t>(p[4]) << 24) | (static_cast<uint32_t>(p[5]) << 16) |
+         (static_cast<uint32_t>(p[6]) << 8) | p[7];
+}
+}  // namespace
+
+void ColaBFramer::reset() {
+  InPlaceFramer::reset();
+  probe_offset_ = 0;
+}
+
 FrameEvent ColaBFramer::scan() {
   while (start_ < end_) {
     const size_t avail = end_ - start_;
     bool sync = true;
     for (size_t i = 0; i < 4 && i < avail; ++i) sync = sync && buf_[start_ + i] == kStx;
+    probe_offset_ = avail < 8 ? 0 : probe_offset_;
     if (!sync) {
       ++start_;
       ++stats_.bytes_discarded;
+      probe_offset_ = 0;
       continue;
     }
     if (avail < 8) return FrameEvent::kNeedMore;
-    const uint32_t len = (static_cast<uint32_t>(buf_[start_ + 4]) << 24) |
-                         (static_cast<uint32_t>(buf_[start_ + 5]) << 16) |
-                         (static_cast<uint32_t>(buf_[start_ + 6]) << 8) | buf_[start_ + 7];
+    const uint32_t len = cola_b_length(buf_ + start_);
     if (len == 0 || len > kMaxPayload) {
       if (len > kMaxPayload) ++stats_.oversize;
       ++start_;
       ++stats_.bytes_discarded;
+      probe_offset_ = 0;
       continue;
     }
     const size_t total = 8 + static_cast<size_t>(len) + 1;
-    if (avail < total) return FrameEvent::kNeedMore;
+    if (avail < total) {
+      if (!header_inside()) return FrameEvent::kNeedMore;
+      ++stats_.false_lengths;
+      probe_offset_ = 0;
+      return reject_first_byte();
+    }
+    probe_offset_ = 0;
     if (cola_b_xor(buf_ + start_ + 8, len) != buf_[start_ + 8 + len]) return reject_first_byte();
     return deliver(start_ + 8, len, total);
   }
   return drained();
+}
+
+bool ColaBFramer::header_inside() {
+  // Each buffered byte is probed once while the claimed telegram waits (probe_offset_ is
+  // relative to start_, which compaction moves).
+  size_t q = start_ + (probe_offset_ > 0 ? probe_offset_ : 1);
+  for (; q + 9 <= end_; ++q) {
+    if (!cola_b_sync(buf_ + q)) continue;
+    const uint32_t len = cola_b_length(buf_ + q);
+    // Every CoLa payload starts with its command type ("sSN", "sEA", "sFA", ...). Nine bytes
+    // 02 02 02 02 00 00 0x xx 's' inside a real telegram's binary payload are not expected
+    // in any scan (about 2^-60 per position for random data).
+    if (len != 0 && len <= kMaxPayload && buf_[q + 8] == 's') return true;
+  }
+  probe_offset_ = q - start_;
+  return false;
 }
 
 void ColaAFramer::reset() {

@@ -23,6 +23,14 @@ enum class ColaVariant : uint8_t { kA, kB };
 
 /// CoLa B framer. Fixed buffer; bytes in any split; a bad XOR discards only the first STX so
 /// a telegram starting inside the rejected one is still found.
+///
+/// Line noise on the LEN field: a length that is wrong but below kMaxPayload would make the
+/// framer wait for up to 16 KB (about ten scans of an LMS1xx, a second) before the XOR shows
+/// it, holding every good telegram behind it that long (and an adapter's watchdog would drop
+/// them). So while a claimed telegram is incomplete the framer looks inside the bytes it has
+/// for the header of another telegram (sync, plausible length, payload starting with 's', the
+/// first letter of every CoLa command type); finding one, it rejects the claimed start at
+/// once (kRejected, counted in stats().rejected and stats().false_lengths) and goes on.
 class ColaBFramer : private detail::InPlaceFramer {
  public:
   static constexpr size_t kMaxPayload = 16384;  ///< LMS5xx 5-echo scans stay below this
@@ -30,12 +38,16 @@ class ColaBFramer : private detail::InPlaceFramer {
   /// Consumes bytes until an event. On kTelegram, telegram() is the PAYLOAD (no header/XOR).
   FrameEvent feed(const uint8_t** data, size_t* len);
   TelegramView telegram() const { return {buf_ + out_start_, out_size_}; }
-  using InPlaceFramer::reset;
+  /// Drops buffered bytes; the counters stay (monotonic).
+  void reset();
   using InPlaceFramer::stats;
 
  private:
   FrameEvent scan();
+  /// True when another telegram's header lies inside the incomplete one at start_.
+  bool header_inside();
   uint8_t buf_[2 * (kMaxPayload + 9)];
+  size_t probe_offset_ = 0;  ///< from start_: where header_inside() goes on
 };
 
 /// CoLa A framer: STX ... ETX. A second STX before the ETX abandons the torn telegram

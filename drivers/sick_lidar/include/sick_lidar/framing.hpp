@@ -27,6 +27,8 @@ struct FramerStats {
   uint64_t rejected = 0;         ///< checksum failures
   uint64_t bytes_discarded = 0;  ///< bytes skipped while hunting for a telegram start
   uint64_t oversize = 0;         ///< starts whose length field exceeded the buffer
+  uint64_t false_lengths = 0;    ///< CoLa B: starts rejected (in `rejected`) before their
+                                 ///< claimed length came in: another header lay inside
 };
 
 namespace detail {
