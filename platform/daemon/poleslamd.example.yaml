@@ -8,7 +8,9 @@ lidar:                      # the SICK scanner
   port: 2112                # 2111 for CoLa A on most LMS1xx
   rssi_reflective_threshold: 200  # cola: RSSI at or above which a beam hit a reflector
   # device: /dev/ttyUSB0    # lms2xx: the serial device (baud: 9600, target_baud: 0)
-  watchdog_s: 0.5           # no scan for this long while streaming: reconnect
+  watchdog_s: 0.5           # no scan and no telegram for this long while streaming: reconnect
+  noisy_watchdog_s: 5       # telegrams keep coming but none decodes (line noise): reconnect
+                            # only after this long (a reconnect does not clean a noisy line)
   reply_timeout_s: 0.5
 
 encoders:                   # the two CANopen drives

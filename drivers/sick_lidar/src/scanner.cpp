@@ -72,6 +72,23 @@ bool SickScannerBase::send(const uint8_t* p, size_t n, uint64_t now) {
   return true;
 }
 
+uint64_t SickScannerBase::watchdog_due_us() const {
+  const uint64_t silent = last_telegram_us_ + timing_.watchdog_us;
+  const uint64_t noisy =
+      last_scan_us_ + (timing_.noisy_watchdog_us > timing_.watchdog_us ? timing_.noisy_watchdog_us
+                                                                       : timing_.watchdog_us);
+  return silent < noisy ? silent : noisy;
+}
+
+void SickScannerBase::note_telegrams(uint64_t now) {
+  const FramerStats& fs = framer_stats();
+  const uint64_t framed = fs.telegrams + fs.rejected + stats_.decode_errors;
+  if (framed != telegrams_framed_) {
+    telegrams_framed_ = framed;
+    last_telegram_us_ = now;
+  }
+}
+
 void SickScannerBase::finish_scan(hal::ScanFrame* out, uint64_t now, bool has_device_counters) {
   out->host_stamp_us = rx_stamp_us_ != 0 ? rx_stamp_us_ : now;
   if (has_device_counters) {
@@ -89,6 +106,7 @@ void SickScannerBase::finish_scan(hal::ScanFrame* out, uint64_t now, bool has_de
   }
   ++stats_.base.scans_ok;
   last_scan_us_ = now;
+  last_telegram_us_ = now;
   backoff_us_ = timing_.backoff_initial_us;
 }
 
@@ -109,6 +127,7 @@ void SickScannerBase::on_start_reply(bool accepted, uint64_t now) {
     state_ = State::kStreaming;
     started_ = true;
     last_scan_us_ = now;  // the watchdog waits for the first scan from here
+    last_telegram_us_ = now;
   } else {
     ++stats_.naks;
     go_down(now);
@@ -147,6 +166,7 @@ Status SickScannerBase::poll(hal::ScanFrame* out, uint32_t timeout_us) {
       break;
     }
     const Drain drained = drain_rx(out, now);
+    note_telegrams(now);
     if (drained == Drain::kScan) {
       // Checked before kDown: a CoLa request-mode send failure after the scan still delivers
       // the scan.
@@ -159,8 +179,9 @@ Status SickScannerBase::poll(hal::ScanFrame* out, uint32_t timeout_us) {
     }
     if (drained == Drain::kProgress) continue;  // send the next command
     now = clock_.now_us();
-    if (state_ == State::kStreaming && now - last_scan_us_ > timing_.watchdog_us) {
+    if (state_ == State::kStreaming && now > watchdog_due_us()) {
       ++stats_.base.watchdog_trips;
+      if (last_telegram_us_ > last_scan_us_) ++stats_.noisy_watchdog_trips;
       go_down(now);
       result = Status::kStale;
       break;
@@ -168,8 +189,7 @@ Status SickScannerBase::poll(hal::ScanFrame* out, uint32_t timeout_us) {
     if (now >= deadline) break;
     uint64_t until = deadline;
     if (state_ == State::kHandshake && step_deadline_us_ < until) until = step_deadline_us_;
-    if (state_ == State::kStreaming && last_scan_us_ + timing_.watchdog_us + 1 < until)
-      until = last_scan_us_ + timing_.watchdog_us + 1;
+    if (state_ == State::kStreaming && watchdog_due_us() + 1 < until) until = watchdog_due_us() + 1;
     if (!fill_rx(now, until)) {
       result = Status::kDisconnected;
       break;

@@ -175,10 +175,11 @@ void read_wheel(Reader& r, const YAML::Node& enc, const char* side, ce::WheelCon
 }
 
 void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
-  const YAML::Node s = r.section(root, "lidar", "lidar",
-                                 {"protocol", "device", "baud", "target_baud", "host", "port",
-                                  "login", "rssi_reflective_threshold", "reply_timeout_s",
-                                  "watchdog_s", "backoff_initial_s", "backoff_max_s"});
+  const YAML::Node s =
+      r.section(root, "lidar", "lidar",
+                {"protocol", "device", "baud", "target_baud", "host", "port", "login",
+                 "rssi_reflective_threshold", "reply_timeout_s", "watchdog_s", "noisy_watchdog_s",
+                 "backoff_initial_s", "backoff_max_s"});
   if (!s.IsMap()) throw ConfigError(r.file() + ": lidar: missing section (the scanner)");
   std::string proto;
   if (!r.scalar(s, "protocol", "lidar", &proto)) {
@@ -211,6 +212,14 @@ void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
   }
   r.micros(s, "reply_timeout_s", "lidar", 0.001, 60.0, &l->timing.reply_timeout_us);
   r.micros(s, "watchdog_s", "lidar", 0.001, 60.0, &l->timing.watchdog_us);
+  r.micros(s, "noisy_watchdog_s", "lidar", 0.001, 600.0, &l->timing.noisy_watchdog_us);
+  if (l->timing.noisy_watchdog_us < l->timing.watchdog_us) {
+    // Unset, the noisy-line limit follows a longer watchdog; set, it must not be shorter.
+    if (s["noisy_watchdog_s"]) {
+      r.fail(s["noisy_watchdog_s"], "lidar.noisy_watchdog_s", "must be >= lidar.watchdog_s");
+    }
+    l->timing.noisy_watchdog_us = l->timing.watchdog_us;
+  }
   r.micros(s, "backoff_initial_s", "lidar", 0.001, 60.0, &l->timing.backoff_initial_us);
   r.micros(s, "backoff_max_s", "lidar", 0.001, 600.0, &l->timing.backoff_max_us);
 }

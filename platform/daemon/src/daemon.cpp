@@ -566,6 +566,7 @@ struct Daemon::Impl : runtime::Sink {
                   {"bytes_discarded", s.base.bytes_discarded},
                   {"reconnects", s.base.reconnects},
                   {"watchdog_trips", s.base.watchdog_trips},
+                  {"noisy_watchdog_trips", s.noisy_watchdog_trips},
                   {"disconnects", s.disconnects},
                   {"reconnect_failures", s.reconnect_failures},
                   {"reply_timeouts", s.reply_timeouts},
@@ -577,7 +578,8 @@ struct Daemon::Impl : runtime::Sink {
                    {{"telegrams", fs.telegrams},
                     {"rejected", fs.rejected},
                     {"bytes_discarded", fs.bytes_discarded},
-                    {"oversize", fs.oversize}}},
+                    {"oversize", fs.oversize},
+                    {"false_lengths", fs.false_lengths}}},
                   {"faults", scan_fault_sum}};
     const ce::EncoderStats& e = encoder->stats();
     const hal::CanBusStats b = bus_open ? bus->stats() : hal::CanBusStats{};

@@ -103,6 +103,25 @@ TEST_CASE("a bad value is an error naming the key and the value") {
         std::string::npos);
 }
 
+TEST_CASE(
+    "the LIDAR's noisy-line watchdog: default 5 s, follows a longer watchdog, never shorter") {
+  const std::string lidar =
+      "lidar: {protocol: cola-b, host: h, port: 2112, "
+      "rssi_reflective_threshold: 1";
+  const std::string enc = std::string(kBase).substr(std::string(kBase).find("encoders:"));
+  DaemonConfig c;
+  std::string err;
+  REQUIRE_MESSAGE(parse_config(kBase, "robot.yaml", &c, &err), err);
+  CHECK(c.lidar.timing.noisy_watchdog_us == 5000000u);
+  REQUIRE_MESSAGE(parse_config(lidar + ", watchdog_s: 8}\n" + enc, "robot.yaml", &c, &err), err);
+  CHECK(c.lidar.timing.noisy_watchdog_us == 8000000u);
+  REQUIRE_MESSAGE(parse_config(lidar + ", noisy_watchdog_s: 2.5}\n" + enc, "robot.yaml", &c, &err),
+                  err);
+  CHECK(c.lidar.timing.noisy_watchdog_us == 2500000u);
+  CHECK(error_of(lidar + ", watchdog_s: 1, noisy_watchdog_s: 0.5}\n" + enc)
+            .find("lidar.noisy_watchdog_s: must be >= lidar.watchdog_s") != std::string::npos);
+}
+
 TEST_CASE("a device the protocol needs but the file lacks is an error naming the key") {
   CHECK(error_of("lidar: {protocol: lms2xx}\n").find("lidar.device: missing") != std::string::npos);
   CHECK(error_of("lidar: {protocol: cola-a, port: 2111, rssi_reflective_threshold: 1}\n")

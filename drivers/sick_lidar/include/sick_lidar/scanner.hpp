@@ -34,23 +34,32 @@
 
 namespace poleslam::drivers::sick {
 
+/// The watchdog (streaming only) tells a dead device from a noisy line. A device that is
+/// silent, or sends nothing that frames as a telegram, is dead for the adapter after
+/// watchdog_us and is reconnected. A device whose telegrams keep arriving but fail their
+/// checksum or decode (line noise, EMI) is alive: a reconnect would not clean the line and
+/// would drop the good telegrams buffered or in flight, so the adapter waits for the intact
+/// ones and reconnects only after noisy_watchdog_us without a scan.
 struct AdapterTiming {
-  uint32_t reply_timeout_us = 500000;   ///< wait for a command reply
-  uint32_t watchdog_us = 500000;        ///< no scan for this long while streaming -> kStale
-  uint32_t backoff_initial_us = 50000;  ///< first reconnect delay
+  uint32_t reply_timeout_us = 500000;    ///< wait for a command reply
+  uint32_t watchdog_us = 500000;         ///< no scan and no telegram at all for this long -> kStale
+  uint32_t noisy_watchdog_us = 5000000;  ///< no scan for this long, although rejected
+                                         ///< telegrams kept coming -> kStale (>= watchdog_us)
+  uint32_t backoff_initial_us = 50000;   ///< first reconnect delay
   uint32_t backoff_max_us = 2000000;
 };
 
 /// Counters beyond hal::ScannerStats (all monotonic).
 struct SickDriverStats {
   hal::ScannerStats base;
-  uint64_t disconnects = 0;         ///< transport reported kDisconnected / kIoError
-  uint64_t reconnect_failures = 0;  ///< ByteStream::reconnect() did not succeed
-  uint64_t reply_timeouts = 0;      ///< a command got no reply in time
-  uint64_t naks = 0;                ///< LMS2xx NAK / refused mode; CoLa sFA / refused login
-  uint64_t decode_errors = 0;       ///< framed telegram that did not decode (also in rejected)
-  uint64_t device_clock_wraps = 0;  ///< 32-bit device microsecond clock wraps seen
-  uint64_t device_resets = 0;       ///< counter or clock went backwards (device restarted)
+  uint64_t disconnects = 0;           ///< transport reported kDisconnected / kIoError
+  uint64_t reconnect_failures = 0;    ///< ByteStream::reconnect() did not succeed
+  uint64_t reply_timeouts = 0;        ///< a command got no reply in time
+  uint64_t naks = 0;                  ///< LMS2xx NAK / refused mode; CoLa sFA / refused login
+  uint64_t decode_errors = 0;         ///< framed telegram that did not decode (also in rejected)
+  uint64_t noisy_watchdog_trips = 0;  ///< of base.watchdog_trips: telegrams came, none decoded
+  uint64_t device_clock_wraps = 0;    ///< 32-bit device microsecond clock wraps seen
+  uint64_t device_resets = 0;         ///< counter or clock went backwards (device restarted)
   uint64_t baud_changes = 0;
   uint32_t line_baud = 0;  ///< LMS2xx: speed the device answered at (0 unknown)
 };
@@ -115,6 +124,11 @@ class SickScannerBase : public hal::RangeScanner {
   /// Reads into rx_ if it is empty. @return false (and goes down) on transport failure.
   bool fill_rx(uint64_t now, uint64_t until);
   bool send(const uint8_t* p, size_t n, uint64_t now);
+  /// When the watchdog trips (streaming): the earlier of silence (no telegram, watchdog_us)
+  /// and noise (no scan, noisy_watchdog_us).
+  uint64_t watchdog_due_us() const;
+  /// Notes the telegrams framed since the last call (the watchdog's sign of life).
+  void note_telegrams(uint64_t now);
   /// Stamps and counts a decoded scan.
   void finish_scan(hal::ScanFrame* out, uint64_t now, bool has_device_counters);
 
@@ -125,6 +139,8 @@ class SickScannerBase : public hal::RangeScanner {
   uint64_t retry_at_us_ = 0;
   uint32_t backoff_us_;
   uint64_t last_scan_us_ = 0;
+  uint64_t last_telegram_us_ = 0;  ///< last telegram framed, good or rejected (watchdog)
+  uint64_t telegrams_framed_ = 0;  ///< framer telegrams + rejected + decode errors seen so far
   uint64_t step_deadline_us_ = 0;  ///< reply timeout of the current handshake step
   uint64_t rx_stamp_us_ = 0;
   uint8_t rx_[4096];
