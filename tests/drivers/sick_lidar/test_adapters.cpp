@@ -6,8 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "emulators/scan_source.hpp"
-#include "emulators/sick_emulators.hpp"
 #include "sick_fakes.hpp"
 #include "sick_lidar/counters.hpp"
 #include "sick_lidar/scanner.hpp"
@@ -15,42 +13,11 @@
 
 using namespace poleslam;
 using namespace poleslam::drivers::sick;
+using poleslam::test::ack_stream_enable;
+using poleslam::test::cola_b;
+using poleslam::test::scan_telegram;
 
 namespace {
-
-std::vector<uint8_t> cola_b(const std::string& payload) {
-  std::vector<uint8_t> out(payload.size() + 9);
-  out.resize(frame_cola_b(reinterpret_cast<const uint8_t*>(payload.data()), payload.size(),
-                          out.data(), out.size()));
-  return out;
-}
-
-/// One synthetic sSN scan telegram (CoLa B) with the given counters.
-std::vector<uint8_t> scan_telegram(uint16_t counter, uint32_t time_us, bool ascii = false) {
-  static emulators::SyntheticScanSource src;
-  static hal::ScanFrame f;
-  static uint8_t payload[40000];
-  REQUIRE(src.next_scan(&f));
-  emulators::LmdCounters c;
-  c.scan_counter = counter;
-  c.telegram_counter = counter;
-  c.time_since_startup_us = time_us;
-  const size_t n =
-      emulators::encode_lmdscandata_payload(ascii, "sSN", f, c, payload, sizeof(payload));
-  std::vector<uint8_t> out(n + 9);
-  out.resize(ascii ? frame_cola_a(payload, n, out.data(), out.size())
-                   : frame_cola_b(payload, n, out.data(), out.size()));
-  return out;
-}
-
-/// The fake CoLa B device's answer to a host write: when it is "sEN LMDscandata 1", queues the
-/// "sEA LMDscandata 1" reply. @return true when it was.
-bool ack_stream_enable(test::ScriptedStream& s, const uint8_t* p, size_t n) {
-  const std::string w(reinterpret_cast<const char*>(p), n);
-  if (w.find("sEN LMDscandata \x01") == std::string::npos) return false;
-  s.push(cola_b(std::string("sEA LMDscandata \x01", 17)));
-  return true;
-}
 
 bool wrote(const test::ScriptedStream& s, const std::string& needle) {
   for (const auto& w : s.writes) {
