@@ -14,6 +14,8 @@
 //                         connection attempts refused, then back
 //   can-drop[:P]          each CAN frame lost with probability P (default 0.10)
 //   lidar-corrupt[:P]     each LIDAR byte replaced with probability P (default 0.05)
+//   lidar-corrupt-burst[:P[:L]]  a fraction P (0.05) of the LIDAR bytes replaced, in bursts of
+//                         mean length L bytes (64): a Gilbert-Elliott channel
 //   drive-silent[@T][:D]  the left drive sends nothing (TPDO, heartbeat) for D s (default 1)
 //   daemon-kill[@T]       SIGKILL the daemon and start it again, localising on the map it saved
 //                         last (map.save_period_s) from the pose the PLC read last; the robot
@@ -50,6 +52,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "emulators/byte_corruptor.hpp"
 #include "emulators/can_encoder_emulator.hpp"
 #include "emulators/sick_emulators.hpp"
 #include "eval/score.hpp"
@@ -62,6 +65,7 @@
 #include "platform/unique_fd.hpp"
 #include "report.hpp"
 #include "settings/filter_settings.hpp"
+#include "sick_lidar/cola.hpp"
 #include "sim/simulator.hpp"
 
 namespace poleslam::cli {
@@ -70,6 +74,7 @@ namespace {
 constexpr const char* kCmd = "hil";
 namespace pm = poleslam::platform::modbus;
 namespace em = poleslam::emulators;
+namespace sick = poleslam::drivers::sick;
 using nlohmann::json;
 
 uint64_t mono_us() {
@@ -92,6 +97,7 @@ struct FaultPlan {
   double unplug_at_s = -1.0, unplug_for_s = 2.0;
   double can_drop = 0.0;
   double lidar_corrupt = 0.0;
+  double corrupt_burst_bytes = 1.0;  ///< 1: bytes hit independently
   bool drive_silent = false;
   double silent_at_s = -1.0, silent_for_s = 1.0;
   bool daemon_kill = false;
@@ -114,22 +120,32 @@ bool parse_faults(const std::string& spec, FaultPlan* f, std::string* error) {
     if (item.empty() || item == "none") continue;
     const size_t cut = item.find_first_of("@:");
     const std::string name = item.substr(0, cut);
-    std::string at, arg;
+    std::string at;
+    std::vector<std::string> args;
     for (size_t p = cut; p != std::string::npos;) {
       const size_t next = item.find_first_of("@:", p + 1);
       const std::string v = item.substr(p + 1, next == std::string::npos ? next : next - p - 1);
-      (item[p] == '@' ? at : arg) = v;
+      if (item[p] == '@') {
+        at = v;
+      } else {
+        args.push_back(v);
+      }
       p = next;
+    }
+    const size_t max_args = name == "lidar-corrupt-burst" ? 2 : 1;
+    if (args.size() > max_args) {
+      *error = "--faults '" + item + "': too many ':' arguments";
+      return false;
     }
     double at_s = -1.0;
     if (!at.empty() && !parse_number(at, 0.0, 1e6, &at_s)) {
       *error = "--faults '" + item + "': @T must be seconds >= 0";
       return false;
     }
-    auto number_arg = [&](double lo, double hi, double* out) {
-      if (arg.empty()) return true;
-      if (parse_number(arg, lo, hi, out)) return true;
-      *error = "--faults '" + item + "': ':" + arg + "' is out of range";
+    auto number_arg = [&](double lo, double hi, double* out, size_t i = 0) {
+      if (i >= args.size()) return true;
+      if (parse_number(args[i], lo, hi, out)) return true;
+      *error = "--faults '" + item + "': ':" + args[i] + "' is out of range";
       return false;
     };
     if (name == "lidar-unplug") {
@@ -141,7 +157,14 @@ bool parse_faults(const std::string& spec, FaultPlan* f, std::string* error) {
       if (!number_arg(0.0, 1.0, &f->can_drop)) return false;
     } else if (name == "lidar-corrupt") {
       f->lidar_corrupt = 0.05;
+      f->corrupt_burst_bytes = 1.0;
       if (!number_arg(0.0, 1.0, &f->lidar_corrupt)) return false;
+    } else if (name == "lidar-corrupt-burst") {
+      f->lidar_corrupt = 0.05;
+      f->corrupt_burst_bytes = 64.0;
+      if (!number_arg(0.0, 0.99, &f->lidar_corrupt) ||
+          !number_arg(1.0, 1e6, &f->corrupt_burst_bytes, 1))
+        return false;
     } else if (name == "drive-silent") {
       f->drive_silent = true;
       f->silent_at_s = at_s;
@@ -151,7 +174,8 @@ bool parse_faults(const std::string& spec, FaultPlan* f, std::string* error) {
       f->kill_at_s = at_s;
     } else {
       *error = "--faults: unknown fault '" + name +
-               "' (lidar-unplug, can-drop, lidar-corrupt, drive-silent, daemon-kill, none)";
+               "' (lidar-unplug, can-drop, lidar-corrupt, lidar-corrupt-burst, drive-silent, "
+               "daemon-kill, none)";
       return false;
     }
     f->names.push_back(item);
@@ -218,15 +242,48 @@ uint16_t free_port(int type) {
   return ntohs(a.sin_port);
 }
 
+/// The scan telegrams in the scanner's clean byte stream and how many of them the noise left
+/// intact: what a receiver could decode at best (CoLa B framing, by the driver's own framer on
+/// the bytes before corruption).
+class TelegramTally {
+ public:
+  /// `clean` and `sent`: the same n bytes before and after corruption.
+  void feed(const uint8_t* clean, const uint8_t* sent, size_t n) {
+    for (size_t i = 0; i < n; ++i, ++pos_) {
+      if (clean[i] != sent[i]) last_hit_ = pos_ + 1;
+      const uint8_t* p = clean + i;
+      size_t len = 1;  // one byte at a time: the event falls on the telegram's last byte
+      if (framer_.feed(&p, &len) != sick::FrameEvent::kTelegram) continue;
+      const sick::TelegramView t = framer_.telegram();
+      static constexpr char kScan[] = "sSN LMDscandata ";
+      if (t.size < sizeof(kScan) - 1 || std::memcmp(t.data, kScan, sizeof(kScan) - 1) != 0)
+        continue;
+      ++scans;
+      const uint64_t first = pos_ + 1 - (t.size + 9);  // STX x4, LEN, payload, XOR
+      if (last_hit_ <= first) ++intact;
+    }
+  }
+  /// A new connection: a telegram torn by the old one is counted in neither.
+  void reset() { framer_.reset(); }
+  uint64_t scans = 0, intact = 0;
+
+ private:
+  sick::ColaBFramer framer_;
+  uint64_t pos_ = 0;
+  uint64_t last_hit_ = 0;  ///< 1 + position of the last corrupted byte (0: none yet)
+};
+
 class LidarProxy {
  public:
   struct Stats {
     std::atomic<uint64_t> connections{0}, refused{0}, unplugs{0}, bytes_up{0}, bytes_down{0},
-        bytes_corrupted{0};
+        bytes_corrupted{0}, bursts{0}, scan_telegrams{0}, scan_telegrams_intact{0};
   };
 
-  LidarProxy(uint16_t upstream_port, double corrupt, uint64_t seed)
-      : upstream_port_(upstream_port), corrupt_(corrupt), rng_(seed) {}
+  /// Corrupts a fraction `corrupt` of the scanner's bytes, in bursts of mean `burst_bytes`
+  /// (1: independently; emulators::ByteCorruptor).
+  LidarProxy(uint16_t upstream_port, double corrupt, double burst_bytes, uint64_t seed)
+      : upstream_port_(upstream_port), noise_(corrupt, burst_bytes, seed) {}
   ~LidarProxy() { stop(); }
 
   bool start(std::string* error) {
@@ -252,9 +309,7 @@ class LidarProxy {
  private:
   void run() {
     platform::UniqueFd down, up;
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    std::uniform_int_distribution<int> byte(1, 255);
-    uint8_t buf[8192];
+    uint8_t buf[8192], clean[8192];
     uint64_t seen_unplug = 0;
     while (running_.load()) {
       const uint64_t until = unplug_until_.load();
@@ -266,6 +321,7 @@ class LidarProxy {
         up.reset();
       }
       if (!down.valid()) {
+        tally_.reset();
         if (platform::poll_readable(listen_.get(), 10000) <= 0) continue;
         const int c = ::accept4(listen_.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
         if (c < 0) continue;
@@ -297,14 +353,12 @@ class LidarProxy {
         const ssize_t n = ::recv(up.get(), buf, sizeof(buf), 0);
         if (n <= 0 && !(n < 0 && (errno == EAGAIN || errno == EINTR))) broken = true;
         if (n > 0) {
-          if (corrupt_ > 0.0) {
-            for (ssize_t i = 0; i < n; ++i) {
-              if (u(rng_) < corrupt_) {
-                buf[i] = static_cast<uint8_t>(buf[i] ^ byte(rng_));
-                ++stats.bytes_corrupted;
-              }
-            }
-          }
+          std::memcpy(clean, buf, static_cast<size_t>(n));
+          stats.bytes_corrupted += noise_.apply(buf, static_cast<size_t>(n));
+          stats.bursts = noise_.bursts();
+          tally_.feed(clean, buf, static_cast<size_t>(n));
+          stats.scan_telegrams = tally_.scans;
+          stats.scan_telegrams_intact = tally_.intact;
           stats.bytes_down += static_cast<uint64_t>(n);
           broken = !send_all(down.get(), buf, static_cast<size_t>(n));
         }
@@ -349,8 +403,8 @@ class LidarProxy {
   }
 
   uint16_t upstream_port_;
-  double corrupt_;
-  std::mt19937_64 rng_;
+  em::ByteCorruptor noise_;  ///< used by the proxy thread only
+  TelegramTally tally_;      ///< likewise
   platform::UniqueFd listen_;
   uint16_t port_ = 0;
   std::atomic<bool> running_{false};
@@ -608,7 +662,8 @@ int run_hil(int argc, char** argv) {
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
   app.add_option("--faults", faults_spec,
                  "comma-separated faults: lidar-unplug[@T][:D], can-drop[:P], lidar-corrupt[:P], "
-                 "drive-silent[@T][:D], daemon-kill[@T], none (T simulated s, default 40 % in)");
+                 "lidar-corrupt-burst[:P[:L]], drive-silent[@T][:D], daemon-kill[@T], none (T "
+                 "simulated s, default 40 % in; L mean burst bytes)");
   app.add_option("--duration", duration_s, "simulated seconds to drive (0: the whole path)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--speed", speed, "simulated seconds per wall second")
@@ -686,7 +741,7 @@ int run_hil(int argc, char** argv) {
   eo.scan_period_us = 2000;  // polls the mailbox; a scan leaves within 2 ms of the simulator's
   em::ColaEmulator lidar(mailbox, eo);
   if (lidar.start() != hal::Status::kOk) return fail(kCmd, "LIDAR emulator: cannot listen");
-  LidarProxy proxy(lidar.port(), faults.lidar_corrupt, seed ^ 0x5eedu);
+  LidarProxy proxy(lidar.port(), faults.lidar_corrupt, faults.corrupt_burst_bytes, seed ^ 0x5eedu);
   if (!proxy.start(&error)) return fail(kCmd, error);
 
   DaemonPorts ports;
@@ -1070,7 +1125,10 @@ int run_hil(int argc, char** argv) {
                      {"lidar_refused", proxy.stats.refused.load()},
                      {"lidar_unplugs", proxy.stats.unplugs.load()},
                      {"lidar_bytes", proxy.stats.bytes_down.load()},
-                     {"lidar_bytes_corrupted", proxy.stats.bytes_corrupted.load()}}},
+                     {"lidar_bytes_corrupted", proxy.stats.bytes_corrupted.load()},
+                     {"lidar_corruption_bursts", proxy.stats.bursts.load()},
+                     {"lidar_scan_telegrams", proxy.stats.scan_telegrams.load()},
+                     {"lidar_scan_telegrams_intact", proxy.stats.scan_telegrams_intact.load()}}},
                    {"daemon", health}};
   j["workdir"] = temp_dir ? json(nullptr) : json(workdir);
 
