@@ -355,9 +355,6 @@ Status Localizer::update(const Scan& scan) {
   estimate_.best_particle = best;
   compute_estimate();
   estimate_dirty_ = false;
-  odometry_.observe(particles_[best].pose);
-  estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
-  estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
   // How well the best pose explains the scan with the sharp likelihood: part of "converged", so
   // that a tight cloud in the wrong place (every observation an outlier) is not converged.
   int32_t sharp_matched = matched_[best];
@@ -375,6 +372,17 @@ Status Localizer::update(const Scan& scan) {
   lstats_.matched_observations += static_cast<uint64_t>(matched_[best]);
   lstats_.outlier_observations += static_cast<uint64_t>(loc_scan_.count - matched_[best]);
   note_convergence(scan.stamp_us);
+  // The odometry calibration compares the estimate with the raw odometry: only a converged
+  // estimate is a reference. A window opened during a global search (the best particle jumps
+  // metres between scans) taught scale errors of up to 2.5 % that the fit kept for dozens of
+  // windows, and the filter then drifted 5-15 cm between poles (docs/localisation.md).
+  if (state_.converged) {
+    odometry_.observe(particles_[best].pose);
+  } else {
+    odometry_.discard_window();
+  }
+  estimate_.odometry_distance_scale = static_cast<float>(odometry_.distance_scale());
+  estimate_.odometry_turn_scale = static_cast<float>(odometry_.turn_scale());
 
   estimate_.resampled =
       estimate_.neff < static_cast<double>(config_.fastslam.resample_neff_ratio) * m;

@@ -10,6 +10,7 @@
 // the truth or its twin.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -115,6 +116,42 @@ TEST_CASE("global localisation on a saved map converges on the truth within the 
     CHECK(g.time_s <= kGlobalBoundS);
     CHECK(g.err_m < 0.05);
   }
+}
+
+TEST_CASE("a global start learns no odometry scale error from its search, and then tracks") {
+  // Seed 3 of the moved-pole world: before the localiser calibrated its odometry only against a
+  // converged estimate, the window that opened during the search taught a 2.5 % distance scale
+  // error and the track drifted 5-15 cm between poles from about 21 s on (docs/localisation.md).
+  sim::WorldConfig world = sim::default_world();
+  world.poles[1].centre.x_m = 6.0;
+  world.poles[15].centre.y_m = 5.0;
+  const auto map = saved_map_of(world);
+  estimator::FilterConfig cfg = pipeline::filter_config_for_world(world);
+  cfg.particles = kGlobalParticles;
+  cfg.seed = 3;
+  cfg.localisation.global_start = true;
+  estimator::Localizer loc;
+  REQUIRE(loc.init(cfg) == estimator::Status::kOk);
+  REQUIRE(loc.set_map(map.data(), static_cast<int32_t>(map.size())) == estimator::Status::kOk);
+  double max_err_m = 0.0;
+  uint64_t tracked_from_us = 0;
+  (void)test::drive_filter(world, &loc, 3, 350, [&](const sim::SimTick& t) {
+    const estimator::LocalizerState& s = loc.state();
+    // Scored from 2 s after the first convergence (the search and the settling are not tracking).
+    if (s.ever_converged && tracked_from_us == 0) tracked_from_us = s.converged_stamp_us + 2000000;
+    if (tracked_from_us == 0 || t.stamp_us < tracked_from_us) return;
+    const estimator::Pose2 p = loc.estimate().pose;
+    max_err_m = std::max(max_err_m, std::hypot(p.x_m - t.truth_x_m, p.y_m - t.truth_y_m));
+  });
+  const estimator::Estimate& e = loc.estimate();
+  INFO("distance scale " << e.odometry_distance_scale << ", turn scale " << e.odometry_turn_scale
+                         << ", max error after converging " << max_err_m << " m");
+  REQUIRE(tracked_from_us != 0);
+  // The world's wheels have no radius error: the learnt factors stay near 1.
+  CHECK(std::fabs(e.odometry_distance_scale - 1.0f) < 0.01f);
+  CHECK(std::fabs(e.odometry_turn_scale - 1.0f) < 0.01f);
+  CHECK(max_err_m < 0.04);
+  CHECK(loc.state().converged);
 }
 
 TEST_CASE("global localisation on the symmetric default world: the truth or its twin") {

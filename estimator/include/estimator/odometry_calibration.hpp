@@ -104,6 +104,10 @@ class OdometryCalibrator {
     open(best);
   }
 
+  /// Drops the open window unused (the estimate at its start or now is no reference: a
+  /// localiser still searching); the fits and the factors stay. The next observe() opens one.
+  void discard_window() { open_ = false; }
+
   /// The factors applied to the inputs (1 until enough has been seen, or when disabled).
   double distance_scale() const { return scale_; }
   double turn_scale() const { return turn_; }
