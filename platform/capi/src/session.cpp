@@ -3,9 +3,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <new>
+#include <vector>
 
 #include "backend_factory.hpp"
 #include "estimator/config_table.hpp"
+#include "estimator/localizer.hpp"
 #include "mapio/map_file.hpp"
 
 namespace poleslam::capi {
@@ -114,6 +117,7 @@ int Session::init(const char* config_text, const est::FilterConfig& base) {
   const int rc = from_estimator(f->init(cfg), "init");
   if (rc != POLESLAM_OK) return rc;
   filter_ = std::move(f);
+  config_ = cfg;
   error_.clear();
   return POLESLAM_OK;
 }
@@ -251,9 +255,8 @@ int Session::save_map(const char* path) const {
     return fail(POLESLAM_E_INVALID_ARGUMENT, "save_map: no path");
   }
   std::string why;
-  if (!mapio::save_map_file(path, mapio::map_from_filter(*filter_, "slam"), &why)) {
-    return fail(POLESLAM_E_IO, why);
-  }
+  const mapio::PoleMap m = mapio::map_from_filter(*filter_, localising_ ? "localisation" : "slam");
+  if (!mapio::save_map_file(path, m, &why)) return fail(POLESLAM_E_IO, why);
   return POLESLAM_OK;
 }
 
@@ -261,17 +264,41 @@ int Session::load_map(const char* path) {
   if (path == nullptr || *path == '\0') {
     return fail(POLESLAM_E_INVALID_ARGUMENT, "load_map: no path");
   }
-  mapio::PoleMap map;
-  std::string why;
-  const mapio::LoadStatus ls = mapio::load_map_file(path, &map, &why);
-  if (ls != mapio::LoadStatus::kOk) {
-    return fail(ls == mapio::LoadStatus::kCorrupt ? POLESLAM_E_CORRUPT : POLESLAM_E_IO, why);
+  try {
+    mapio::PoleMap map;
+    std::string why;
+    const mapio::LoadStatus ls = mapio::load_map_file(path, &map, &why);
+    if (ls != mapio::LoadStatus::kOk) {
+      return fail(ls == mapio::LoadStatus::kCorrupt ? POLESLAM_E_CORRUPT : POLESLAM_E_IO, why);
+    }
+    if (map.poles.empty()) {
+      return fail(POLESLAM_E_INVALID_ARGUMENT,
+                  std::string("load_map: '") + path + "' holds no pole to localise on");
+    }
+    // As poleslamd's start.mode localise and its "localise on the saved map" command: the
+    // handle's settings, started where the filter is now (or globally, loc_global_start).
+    est::FilterConfig cfg = config_;
+    cfg.initial_pose = filter_->estimate().pose;
+    if (static_cast<int64_t>(map.poles.size()) > cfg.localisation.map_capacity) {
+      return fail(POLESLAM_E_CAPACITY, std::string("load_map: '") + path + "' holds " +
+                                           std::to_string(map.poles.size()) +
+                                           " poles, more than loc_map_capacity (" +
+                                           std::to_string(cfg.localisation.map_capacity) + ")");
+    }
+    auto loc = std::make_unique<est::Localizer>();
+    int rc = from_estimator(loc->init(cfg), "load_map: localiser init");
+    if (rc != POLESLAM_OK) return rc;
+    const std::vector<est::SiteLandmark> poles = mapio::site_landmarks(map);
+    rc = from_estimator(loc->set_map(poles.data(), static_cast<int32_t>(poles.size())),
+                        "load_map: the localiser refused the map");
+    if (rc != POLESLAM_OK) return rc;
+    filter_ = std::move(loc);
+    localising_ = true;
+    error_.clear();
+    return POLESLAM_OK;
+  } catch (const std::bad_alloc&) {
+    return fail(POLESLAM_E_OUT_OF_MEMORY, "load_map: out of memory");
   }
-  return fail(POLESLAM_E_UNSUPPORTED,
-              std::string("load_map: '") + path + "' is a valid map of " +
-                  std::to_string(map.poles.size()) +
-                  " poles, but localisation on a fixed map needs the estimator's localisation "
-                  "mode, which this build does not have");
 }
 
 }  // namespace poleslam::capi

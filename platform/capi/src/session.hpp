@@ -35,6 +35,9 @@ class Session {
   int get_map(poleslam_landmark* out, int32_t capacity, int32_t* total) const;
   int get_stats(poleslam_stats* out) const;
   int save_map(const char* path) const;
+  /// Localisation only on the map file at `path` (estimator::Localizer, CPU): tracking from the
+  /// current pose estimate, or global when the handle's config says loc_global_start. On any
+  /// failure the filter carries on as it was.
   int load_map(const char* path);
 
   bool ready() const { return filter_ != nullptr; }
@@ -48,6 +51,8 @@ class Session {
   int run_update(uint64_t stamp_us, int32_t dropped);
 
   std::unique_ptr<estimator::Filter> filter_;
+  estimator::FilterConfig config_{};  ///< the handle's settings (a localiser starts from them)
+  bool localising_ = false;           ///< filter_ is a Localizer on a loaded map
   estimator::Scan scan_{};
   uint64_t dropped_observations_ = 0;
   mutable std::string error_;  // reserved in init(): a failing step does not allocate for it

@@ -152,12 +152,69 @@ int main(int argc, char** argv) {
   CHECK(strstr(error, "poleslam_handle_api_bad.map") != NULL);
   CHECK(poleslam_load_map(f, bad) == POLESLAM_E_CORRUPT);
   CHECK(poleslam_load_map(f, "/nonexistent/x.map") == POLESLAM_E_IO);
-  /* Localisation on a fixed map is the estimator's coming mode: refused, by name. */
-  CHECK(poleslam_load_map(f, path) == POLESLAM_E_UNSUPPORTED);
-  CHECK(strstr(poleslam_last_error(f), "localisation") != NULL);
   CHECK(poleslam_save_map(f, "/nonexistent/folder/x.map") == POLESLAM_E_IO);
+  /* The failed loads left the SLAM filter as it was. */
+  CHECK(poleslam_get_map(f, map, 16, &total) == POLESLAM_OK && total == 4);
+
+  /* Localisation only, on the saved map, in a new handle (a robot started again): tracking
+   * from the pose it stands at, the map fixed. */
+  poleslam_filter* g = NULL;
+  CHECK(poleslam_create("particles=300; seed=6; mount_x_m=0.3", &g, error, sizeof error) ==
+        POLESLAM_OK);
+  if (g == NULL) {
+    fprintf(stderr, "create failed: %s\n", error);
+    return 1;
+  }
+  CHECK(poleslam_load_map(g, bad) == POLESLAM_E_CORRUPT);
+  x = 0.0, y = -1.0, th = 0.0;
+  CHECK(poleslam_reset(g, x, y, th) == POLESLAM_OK);
+  CHECK(poleslam_load_map(g, path) == POLESLAM_OK);
+  CHECK(poleslam_get_map(g, back, 16, &total) == POLESLAM_OK);
+  CHECK(total == 4);
+  CHECK(back[0].x_m == map[0].x_m); /* the loaded map, exactly */
+  double loc_err_max = 0.0;
+  for (step = 1; step <= 250; ++step) {
+    const double ds = v * dt, dth = w * dt;
+    const double right = (ds + 0.5 * track * dth) / r_wheel,
+                 left = (ds - 0.5 * track * dth) / r_wheel;
+    x += ds * cos(th + 0.5 * dth);
+    y += ds * sin(th + 0.5 * dth);
+    th = atan2(sin(th + dth), cos(th + dth));
+    const int n = observe(x, y, th, obs);
+    rc = poleslam_step_wheels(g, (uint64_t)step * 100000u, left, right, obs, n);
+    CHECK(rc == POLESLAM_OK);
+    if (rc != POLESLAM_OK) fprintf(stderr, "localise step %d: %s\n", step, poleslam_last_error(g));
+    double pose[3];
+    CHECK(poleslam_get_pose(g, pose, NULL, NULL) == POLESLAM_OK);
+    const double e = hypot(pose[0] - x, pose[1] - y);
+    if (e > loc_err_max) loc_err_max = e;
+  }
+  CHECK(loc_err_max < 0.05);
+  /* Still the four poles, exactly where the file put them: the localiser adds and moves none. */
+  CHECK(poleslam_get_map(g, back, 16, &total) == POLESLAM_OK);
+  CHECK(total == 4);
+  for (k = 0; k < 4 && k < total; ++k)
+    CHECK(back[k].x_m == map[k].x_m && back[k].y_m == map[k].y_m);
+  CHECK(poleslam_get_stats(g, &st) == POLESLAM_OK);
+  CHECK(st.updates == 250);
+  CHECK(st.landmark_count == 4);
+  CHECK(poleslam_save_map(g, path) == POLESLAM_OK); /* the map it localised on */
+  CHECK(poleslam_read_map_file(path, back, 16, &total, error, sizeof error) == POLESLAM_OK);
+  CHECK(total == 4);
+  /* A map of no pole (saved by a filter that saw nothing) is refused; the handle localises on. */
+  poleslam_filter* fresh = NULL;
+  char empty[512];
+  snprintf(empty, sizeof empty, "%s/poleslam_handle_api_empty.map", dir);
+  CHECK(poleslam_create("particles=10", &fresh, error, sizeof error) == POLESLAM_OK);
+  CHECK(fresh != NULL && poleslam_save_map(fresh, empty) == POLESLAM_OK);
+  CHECK(poleslam_load_map(g, empty) == POLESLAM_E_INVALID_ARGUMENT);
+  CHECK(strstr(poleslam_last_error(g), "no pole") != NULL);
+  CHECK(poleslam_get_map(g, back, 16, &total) == POLESLAM_OK && total == 4);
+  poleslam_destroy(fresh);
+  poleslam_destroy(g);
   remove(path);
   remove(bad);
+  remove(empty);
 
   /* NULL handles are refused, never dereferenced. */
   CHECK(poleslam_predict_wheels(NULL, 0, 0.0, 0.0) == POLESLAM_E_INVALID_ARGUMENT);
@@ -165,7 +222,7 @@ int main(int argc, char** argv) {
   poleslam_destroy(f);
   poleslam_destroy(NULL);
 
-  printf("handle API: %s (%d failures), max pose error %.4f m\n", failures ? "FAILED" : "ok",
-         failures, err_max);
+  printf("handle API: %s (%d failures), max pose error %.4f m (SLAM), %.4f m (localisation)\n",
+         failures ? "FAILED" : "ok", failures, err_max, loc_err_max);
   return failures ? 1 : 0;
 }

@@ -3,7 +3,7 @@
  *
  * Model: a handle owns one filter. Create it from a configuration, feed it motion (wheel rotation
  * increments or a body twist) and scans (the poles one LIDAR revolution saw), read the pose, its
- * covariance and the map, save the map, destroy it.
+ * covariance and the map, save the map, load a saved map to localise on, destroy it.
  *
  * Units: SI everywhere: metres, radians, seconds; time stamps in microseconds of the caller's
  * monotonic clock (they are carried into the estimate, never compared with a wall clock).
@@ -111,7 +111,8 @@ POLESLAM_API void poleslam_destroy(poleslam_filter* handle);
  * call on the handle. */
 POLESLAM_API const char* poleslam_last_error(const poleslam_filter* handle);
 
-/** Restarts at a pose with an empty map (no allocation). */
+/** Restarts at a pose with an empty map (no allocation). After poleslam_load_map: moves the
+ * localiser's cloud to the pose and keeps the loaded map. */
 POLESLAM_API int poleslam_reset(poleslam_filter* handle, double x_m, double y_m, double theta_rad);
 
 /** Motion: rotation of each wheel since the previous motion input, in radians at the wheel
@@ -158,10 +159,21 @@ POLESLAM_API int poleslam_get_stats(const poleslam_filter* handle, poleslam_stat
  * or the new one, never a part). @return POLESLAM_OK or POLESLAM_E_IO. */
 POLESLAM_API int poleslam_save_map(const poleslam_filter* handle, const char* path);
 
-/** Loads a saved map and localises on it (the map stays fixed). The file is checked first
- * (POLESLAM_E_IO, POLESLAM_E_CORRUPT); localisation on a fixed map needs the estimator's
- * localisation mode: until this build has it, POLESLAM_E_UNSUPPORTED, and the filter carries on
- * as it was. */
+/** Loads a saved map (poleslam_save_map, `poleslam sim --save-map`, poleslamd) and from now on
+ * localises on it: the map stays fixed, no pole is added or moved (docs/localisation.md), and may
+ * hold more poles than SLAM's 20 per particle (up to the setting loc_map_capacity). The handle's
+ * settings apply (particles, noise, mount, ...). The start: by default tracking from the handle's
+ * current pose estimate, spread by initial_sigma_xy_m / initial_sigma_theta_rad (call
+ * poleslam_reset first to set where the robot stands); with the setting loc_global_start=true an
+ * unknown start (particles over the whole map, every heading; needs many particles). Afterwards
+ * the step functions localise, poleslam_get_map returns the loaded map, poleslam_reset moves the
+ * cloud and keeps the map, poleslam_save_map writes the map (source "localisation"). Localisation
+ * runs on the CPU backend whatever `backend` says.
+ * Not a step: it allocates (the localiser's particles and map grid).
+ * @return POLESLAM_OK; POLESLAM_E_IO (unreadable), POLESLAM_E_CORRUPT (damaged, cut short, other
+ *   version), POLESLAM_E_CAPACITY (more poles than loc_map_capacity), POLESLAM_E_INVALID_ARGUMENT
+ *   (no path, no pole, a pole out of float range), POLESLAM_E_OUT_OF_MEMORY; on any failure the
+ *   filter carries on as it was. */
 POLESLAM_API int poleslam_load_map(poleslam_filter* handle, const char* path);
 
 /** Reads a map file without a handle: min(total, capacity) poles into out[], *total (may be
