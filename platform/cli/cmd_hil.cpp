@@ -817,6 +817,8 @@ int run_hil(int argc, char** argv) {
   uint64_t can_sent = 0, can_dropped = 0, can_send_failures = 0, ticks = 0, scans = 0;
   uint64_t late_ticks = 0, max_late_us = 0;
   uint64_t plc_status_or = 0, plc_bits[16] = {}, plc_tallied = 0;
+  uint64_t plc_flips[16] = {};  // tallied reads whose bit differs from the read before
+  int plc_last_status = -1;
   constexpr double kWarmupS = 2.0;
   bool unplug_done = false, silent_done = false, kill_done = false;
   bool frozen = false;
@@ -975,6 +977,11 @@ int run_hil(int argc, char** argv) {
         ++plc_tallied;
         plc_status_or |= rd.status;
         for (int b = 0; b < 16; ++b) plc_bits[b] += (rd.status >> b) & 1u;
+        if (plc_last_status >= 0) {
+          const unsigned changed = static_cast<unsigned>(plc_last_status) ^ rd.status;
+          for (int b = 0; b < 16; ++b) plc_flips[b] += (changed >> b) & 1u;
+        }
+        plc_last_status = rd.status;
       }
     }
     if (!daemon_died && reaped(daemon, &daemon_status)) daemon_died = true;  // never expected
@@ -1104,14 +1111,17 @@ int run_hil(int argc, char** argv) {
     j["localisation"] = l;
   }
   json bits = json::object();
+  json flips = json::object();
   json seen = json::array();
   for (int b = 0; b < 16; ++b) {
     if (plc_bits[b] > 0) bits[kStatusNames[b]] = plc_bits[b];
+    if (plc_flips[b] > 0) flips[kStatusNames[b]] = plc_flips[b];
     if ((plc_status_or >> b) & 1u) seen.push_back(kStatusNames[b]);
   }
   j["modbus_status"] = {{"reads", plc.reads},          {"failures", plc.failures},
                         {"tallied_after_s", kWarmupS}, {"tallied", plc_tallied},
-                        {"bits_seen", seen},           {"reads_with_bit", bits}};
+                        {"bits_seen", seen},           {"reads_with_bit", bits},
+                        {"transitions", flips}};
   j["counters"] = {{"hil",
                     {{"ticks", ticks},
                      {"late_ticks", late_ticks},

@@ -78,6 +78,35 @@ TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recov
   CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
 }
 
+TEST_CASE("hil with LIDAR bytes corrupted in bursts: every intact scan used, no reconnect") {
+  // 5 % of the bytes in bursts of 64 on average: about a quarter of the telegrams come through
+  // intact. The daemon must decode each of them and not reconnect a line that is only noisy.
+  const Run r = hil("--duration 12 --faults lidar-corrupt-burst");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["daemon_exited_on_its_own"] == false);
+  const auto& h = r.j["counters"]["hil"];
+  const double fraction =
+      h["lidar_bytes_corrupted"].get<double>() / std::max(1.0, h["lidar_bytes"].get<double>());
+  CHECK(fraction > 0.03);
+  CHECK(fraction < 0.08);
+  CHECK(h["lidar_corruption_bursts"].get<int>() > 50);
+  const int intact = h["lidar_scan_telegrams_intact"].get<int>();
+  CHECK(intact > 10);
+  CHECK(intact < h["lidar_scan_telegrams"].get<int>() / 2);
+  const auto& l = r.j["counters"]["daemon"]["lidar"];
+  // Every intact telegram decoded (one torn by the shutdown may be missing); a corrupted one
+  // passes the 8-bit XOR one time in 256.
+  CHECK(l["scans_ok"].get<int>() >= intact - 1);
+  CHECK(l["scans_ok"].get<int>() <= intact + 3);
+  CHECK(l["telegrams_rejected"].get<int>() > intact);
+  CHECK(l["watchdog_trips"] == 0);
+  CHECK(l["reconnects"] == 0);
+  CHECK(seen(r.j, "scanner_fault"));
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+}
+
 TEST_CASE("hil daemon-kill: the restarted daemon localises on the map saved before the kill") {
   // The map is saved every 5 s (map.save_period_s of the generated config); the kill at 7 s
   // finds one saved at about 5 s, and the new daemon tracks on it from the PLC's last pose.
