@@ -39,6 +39,35 @@ static int observe(double x, double y, double th, poleslam_observation* obs) {
   return n;
 }
 
+/* Drives a circle of radius 1 m around the origin (0.5 m/s, 10 Hz) from (0, -1, 0) through
+ * poleslam_step_wheels, scanning every step (obs[8]: the last scan's poles), checking each
+ * estimate's stamp and covariance. @return the largest position error against the truth. */
+static double drive_circle(poleslam_filter* f, poleslam_observation* obs) {
+  const double r_wheel = 0.10, track = 0.53, v = 0.5, w = 0.5, dt = 0.1;
+  double x = 0.0, y = -1.0, th = 0.0, err_max = 0.0;
+  int step;
+  for (step = 1; step <= 250; ++step) {
+    const double ds = v * dt, dth = w * dt;
+    const double right = (ds + 0.5 * track * dth) / r_wheel,
+                 left = (ds - 0.5 * track * dth) / r_wheel;
+    x += ds * cos(th + 0.5 * dth);
+    y += ds * sin(th + 0.5 * dth);
+    th = atan2(sin(th + dth), cos(th + dth));
+    const int n = observe(x, y, th, obs);
+    const int rc = poleslam_step_wheels(f, (uint64_t)step * 100000u, left, right, obs, n);
+    CHECK(rc == POLESLAM_OK);
+    if (rc != POLESLAM_OK) fprintf(stderr, "step %d: %s\n", step, poleslam_last_error(f));
+    double pose[3], cov[9];
+    uint64_t stamp = 0;
+    CHECK(poleslam_get_pose(f, pose, cov, &stamp) == POLESLAM_OK);
+    CHECK(stamp == (uint64_t)step * 100000u);
+    CHECK(cov[0] >= 0.0 && cov[4] >= 0.0 && cov[8] >= 0.0 && cov[1] == cov[3]);
+    const double e = hypot(pose[0] - x, pose[1] - y);
+    if (e > err_max) err_max = e;
+  }
+  return err_max;
+}
+
 int main(int argc, char** argv) {
   const char* dir = argc > 1 ? argv[1] : "/tmp";
   char error[256];
@@ -64,31 +93,10 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  /* Drive a circle of radius 1 m around the origin (0.5 m/s, 10 Hz), scanning every step. */
-  const double r_wheel = 0.10, track = 0.53, v = 0.5, w = 0.5, dt = 0.1;
-  double x = 0.0, y = -1.0, th = 0.0, err_max = 0.0;
-  int step, rc;
+  /* Drive a circle of radius 1 m around the origin, scanning every step. */
   poleslam_observation obs[8];
-  CHECK(poleslam_reset(f, x, y, th) == POLESLAM_OK);
-  for (step = 1; step <= 250; ++step) {
-    const double ds = v * dt, dth = w * dt;
-    const double right = (ds + 0.5 * track * dth) / r_wheel,
-                 left = (ds - 0.5 * track * dth) / r_wheel;
-    x += ds * cos(th + 0.5 * dth);
-    y += ds * sin(th + 0.5 * dth);
-    th = atan2(sin(th + dth), cos(th + dth));
-    const int n = observe(x, y, th, obs);
-    rc = poleslam_step_wheels(f, (uint64_t)step * 100000u, left, right, obs, n);
-    CHECK(rc == POLESLAM_OK);
-    if (rc != POLESLAM_OK) fprintf(stderr, "step %d: %s\n", step, poleslam_last_error(f));
-    double pose[3], cov[9];
-    uint64_t stamp = 0;
-    CHECK(poleslam_get_pose(f, pose, cov, &stamp) == POLESLAM_OK);
-    CHECK(stamp == (uint64_t)step * 100000u);
-    CHECK(cov[0] >= 0.0 && cov[4] >= 0.0 && cov[8] >= 0.0 && cov[1] == cov[3]);
-    const double e = hypot(pose[0] - x, pose[1] - y);
-    if (e > err_max) err_max = e;
-  }
+  CHECK(poleslam_reset(f, 0.0, -1.0, 0.0) == POLESLAM_OK);
+  const double err_max = drive_circle(f, obs);
   CHECK(err_max < 0.15); /* noise-free odometry and poles: the filter stays on the circle */
 
   int32_t total = -1;
@@ -166,29 +174,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   CHECK(poleslam_load_map(g, bad) == POLESLAM_E_CORRUPT);
-  x = 0.0, y = -1.0, th = 0.0;
-  CHECK(poleslam_reset(g, x, y, th) == POLESLAM_OK);
+  CHECK(poleslam_reset(g, 0.0, -1.0, 0.0) == POLESLAM_OK);
   CHECK(poleslam_load_map(g, path) == POLESLAM_OK);
   CHECK(poleslam_get_map(g, back, 16, &total) == POLESLAM_OK);
   CHECK(total == 4);
   CHECK(back[0].x_m == map[0].x_m); /* the loaded map, exactly */
-  double loc_err_max = 0.0;
-  for (step = 1; step <= 250; ++step) {
-    const double ds = v * dt, dth = w * dt;
-    const double right = (ds + 0.5 * track * dth) / r_wheel,
-                 left = (ds - 0.5 * track * dth) / r_wheel;
-    x += ds * cos(th + 0.5 * dth);
-    y += ds * sin(th + 0.5 * dth);
-    th = atan2(sin(th + dth), cos(th + dth));
-    const int n = observe(x, y, th, obs);
-    rc = poleslam_step_wheels(g, (uint64_t)step * 100000u, left, right, obs, n);
-    CHECK(rc == POLESLAM_OK);
-    if (rc != POLESLAM_OK) fprintf(stderr, "localise step %d: %s\n", step, poleslam_last_error(g));
-    double pose[3];
-    CHECK(poleslam_get_pose(g, pose, NULL, NULL) == POLESLAM_OK);
-    const double e = hypot(pose[0] - x, pose[1] - y);
-    if (e > loc_err_max) loc_err_max = e;
-  }
+  const double loc_err_max = drive_circle(g, obs);
   CHECK(loc_err_max < 0.05);
   /* Still the four poles, exactly where the file put them: the localiser adds and moves none. */
   CHECK(poleslam_get_map(g, back, 16, &total) == POLESLAM_OK);
