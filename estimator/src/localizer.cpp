@@ -374,7 +374,7 @@ Status Localizer::update(const Scan& scan) {
   note_convergence(scan.stamp_us);
   // The odometry calibration compares the estimate with the raw odometry: only a converged
   // estimate is a reference. A window opened during a global search (the best particle jumps
-  // metres between scans) taught scale errors of up to 2.5 % that the fit kept for dozens of
+  // metres between scans) taught scale errors of up to 5 % that the fit kept for dozens of
   // windows, and the filter then drifted 5-15 cm between poles (docs/localisation.md).
   if (state_.converged) {
     odometry_.observe(particles_[best].pose);
