@@ -53,15 +53,20 @@ struct CloudBuffers {
 struct NormalisedWeights {
   int32_t best;  ///< the particle of largest log weight (lowest index of equals)
   double neff;   ///< from the exact fixed-point sums
-  uint64_t total_fixed;
 };
 
-namespace cloud_detail {
-inline void block_range(int32_t blk, int32_t m, int32_t* lo, int32_t* hi) {
-  *lo = blk * kWeightBlock;
-  *hi = *lo + kWeightBlock < m ? *lo + kWeightBlock : m;
+/// fn(blk, lo, hi) for every block of the m particles (particles [lo, hi)), blocks spread over
+/// the pool.
+template <typename Fn>
+void for_each_block(WorkerPool& pool, const CloudBuffers& b, int32_t m, Fn fn) {
+  auto body = [&](int32_t lo_blk, int32_t hi_blk) {
+    for (int32_t blk = lo_blk; blk < hi_blk; ++blk) {
+      const int32_t lo = blk * kWeightBlock;
+      fn(blk, lo, lo + kWeightBlock < m ? lo + kWeightBlock : m);
+    }
+  };
+  pool.for_ranges(b.block_count, body);
 }
-}  // namespace cloud_detail
 
 /// Log weights made relative to the largest (so they never drift out of range), the relative
 /// weights exp(log_w) normalised into b.weights and their fixed-point values into b.fixed.
@@ -70,24 +75,18 @@ inline void block_range(int32_t blk, int32_t m, int32_t* lo, int32_t* hi) {
 template <typename P>
 NormalisedWeights normalise_weights(P* particles, int32_t m, const CloudBuffers& b,
                                     WorkerPool& pool) {
-  auto block_max = [&](int32_t lo_blk, int32_t hi_blk) {
-    for (int32_t blk = lo_blk; blk < hi_blk; ++blk) {
-      int32_t lo;
-      int32_t hi;
-      cloud_detail::block_range(blk, m, &lo, &hi);
-      WeightBlock& bk = b.blocks[blk];
-      // From -inf, so that a NaN log weight never becomes the maximum (its weight is then 0).
-      bk.max_lw = -std::numeric_limits<float>::infinity();
-      bk.argmax = lo;
-      for (int32_t i = lo; i < hi; ++i) {
-        if (particles[i].log_w > bk.max_lw) {
-          bk.max_lw = particles[i].log_w;
-          bk.argmax = i;
-        }
+  for_each_block(pool, b, m, [&](int32_t blk, int32_t lo, int32_t hi) {
+    WeightBlock& bk = b.blocks[blk];
+    // From -inf, so that a NaN log weight never becomes the maximum (its weight is then 0).
+    bk.max_lw = -std::numeric_limits<float>::infinity();
+    bk.argmax = lo;
+    for (int32_t i = lo; i < hi; ++i) {
+      if (particles[i].log_w > bk.max_lw) {
+        bk.max_lw = particles[i].log_w;
+        bk.argmax = i;
       }
     }
-  };
-  pool.for_ranges(b.block_count, block_max);
+  });
   float max_lw = b.blocks[0].max_lw;
   int32_t best = b.blocks[0].argmax;
   for (int32_t blk = 1; blk < b.block_count; ++blk) {
@@ -102,30 +101,24 @@ NormalisedWeights normalise_weights(P* particles, int32_t m, const CloudBuffers&
     best = 0;
   }
   const int32_t frac_bits = weight_fixed_bits(m);
-  auto block_exp = [&](int32_t lo_blk, int32_t hi_blk) {
-    for (int32_t blk = lo_blk; blk < hi_blk; ++blk) {
-      int32_t lo;
-      int32_t hi;
-      cloud_detail::block_range(blk, m, &lo, &hi);
-      double sum = 0.0;
-      uint64_t sum_q = 0;
-      U128 sum_q2{0, 0};
-      for (int32_t i = lo; i < hi; ++i) {
-        particles[i].log_w -= max_lw;
-        const double w = relative_weight(particles[i].log_w);
-        const uint64_t q = weight_to_fixed(w, frac_bits);
-        b.weights[i] = w;
-        b.fixed[i] = q;
-        sum += w;
-        sum_q += q;
-        sum_q2 = u128_add(sum_q2, u128_mul(q, q));
-      }
-      b.blocks[blk].sum_w = sum;
-      b.blocks[blk].sum_q = sum_q;
-      b.blocks[blk].sum_q2 = sum_q2;
+  for_each_block(pool, b, m, [&](int32_t blk, int32_t lo, int32_t hi) {
+    double sum = 0.0;
+    uint64_t sum_q = 0;
+    U128 sum_q2{0, 0};
+    for (int32_t i = lo; i < hi; ++i) {
+      particles[i].log_w -= max_lw;
+      const double w = relative_weight(particles[i].log_w);
+      const uint64_t q = weight_to_fixed(w, frac_bits);
+      b.weights[i] = w;
+      b.fixed[i] = q;
+      sum += w;
+      sum_q += q;
+      sum_q2 = u128_add(sum_q2, u128_mul(q, q));
     }
-  };
-  pool.for_ranges(b.block_count, block_exp);
+    b.blocks[blk].sum_w = sum;
+    b.blocks[blk].sum_q = sum_q;
+    b.blocks[blk].sum_q2 = sum_q2;
+  });
   double total = 0.0;
   uint64_t total_q = 0;
   U128 total_q2{0, 0};
@@ -139,7 +132,7 @@ NormalisedWeights normalise_weights(P* particles, int32_t m, const CloudBuffers&
     for (int32_t i = lo; i < hi; ++i) b.weights[i] *= inv_total;
   };
   pool.for_ranges(m, norm);
-  return NormalisedWeights{best, neff_from_fixed(total_q, total_q2), total_q};
+  return NormalisedWeights{best, neff_from_fixed(total_q, total_q2)};
 }
 
 /// The weighted mean pose and covariance of the cloud into out->pose and out->cov. The heading
@@ -150,24 +143,18 @@ void weighted_pose(const P* particles, int32_t m, int32_t ref_index, const Cloud
                    WorkerPool& pool, Estimate* out) {
   const float ref = particles[ref_index].pose.theta_rad;
   const double* weights = b.weights;
-  auto pass_a = [&](int32_t lo_blk, int32_t hi_blk) {
-    for (int32_t blk = lo_blk; blk < hi_blk; ++blk) {
-      int32_t lo;
-      int32_t hi;
-      cloud_detail::block_range(blk, m, &lo, &hi);
-      double sx = 0.0, sy = 0.0, st = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights[i];
-        sx += w * particles[i].pose.x_m;
-        sy += w * particles[i].pose.y_m;
-        st += w * wrap_angle(particles[i].pose.theta_rad - ref);
-      }
-      b.blocks[blk].sx = sx;
-      b.blocks[blk].sy = sy;
-      b.blocks[blk].st = st;
+  for_each_block(pool, b, m, [&](int32_t blk, int32_t lo, int32_t hi) {
+    double sx = 0.0, sy = 0.0, st = 0.0;
+    for (int32_t i = lo; i < hi; ++i) {
+      const double w = weights[i];
+      sx += w * particles[i].pose.x_m;
+      sy += w * particles[i].pose.y_m;
+      st += w * wrap_angle(particles[i].pose.theta_rad - ref);
     }
-  };
-  pool.for_ranges(b.block_count, pass_a);
+    b.blocks[blk].sx = sx;
+    b.blocks[blk].sy = sy;
+    b.blocks[blk].st = st;
+  });
   double mx = 0.0, my = 0.0, mt = 0.0;
   for (int32_t blk = 0; blk < b.block_count; ++blk) {
     mx += b.blocks[blk].sx;
@@ -175,28 +162,22 @@ void weighted_pose(const P* particles, int32_t m, int32_t ref_index, const Cloud
     mt += b.blocks[blk].st;
   }
   const double mean_theta = wrap_angle(static_cast<double>(ref) + mt);
-  auto pass_b = [&](int32_t lo_blk, int32_t hi_blk) {
-    for (int32_t blk = lo_blk; blk < hi_blk; ++blk) {
-      int32_t lo;
-      int32_t hi;
-      cloud_detail::block_range(blk, m, &lo, &hi);
-      WeightBlock& bk = b.blocks[blk];
-      bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
-      for (int32_t i = lo; i < hi; ++i) {
-        const double w = weights[i];
-        const double dx = particles[i].pose.x_m - mx;
-        const double dy = particles[i].pose.y_m - my;
-        const double dt = wrap_angle(static_cast<double>(particles[i].pose.theta_rad) - mean_theta);
-        bk.cxx += w * dx * dx;
-        bk.cxy += w * dx * dy;
-        bk.cxt += w * dx * dt;
-        bk.cyy += w * dy * dy;
-        bk.cyt += w * dy * dt;
-        bk.ctt += w * dt * dt;
-      }
+  for_each_block(pool, b, m, [&](int32_t blk, int32_t lo, int32_t hi) {
+    WeightBlock& bk = b.blocks[blk];
+    bk.cxx = bk.cxy = bk.cxt = bk.cyy = bk.cyt = bk.ctt = 0.0;
+    for (int32_t i = lo; i < hi; ++i) {
+      const double w = weights[i];
+      const double dx = particles[i].pose.x_m - mx;
+      const double dy = particles[i].pose.y_m - my;
+      const double dt = wrap_angle(static_cast<double>(particles[i].pose.theta_rad) - mean_theta);
+      bk.cxx += w * dx * dx;
+      bk.cxy += w * dx * dy;
+      bk.cxt += w * dx * dt;
+      bk.cyy += w * dy * dy;
+      bk.cyt += w * dy * dt;
+      bk.ctt += w * dt * dt;
     }
-  };
-  pool.for_ranges(b.block_count, pass_b);
+  });
   double c[6] = {0, 0, 0, 0, 0, 0};
   for (int32_t blk = 0; blk < b.block_count; ++blk) {
     c[0] += b.blocks[blk].cxx;
