@@ -36,8 +36,10 @@
 extern "C" {
 #endif
 
-/** Version of this interface; bumped when a function's meaning or a struct's layout changes. */
-#define POLESLAM_API_VERSION 1
+/** Version of this interface; bumped when a function's meaning or a struct's layout changes.
+ * 2: poleslam_load_map localises on the loaded map (1 answered POLESLAM_E_UNSUPPORTED), and
+ *    poleslam_reset after it keeps that map. Layouts and the other functions are as in 1. */
+#define POLESLAM_API_VERSION 2
 
 /** Status codes. */
 enum {
