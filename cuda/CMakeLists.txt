@@ -1,8 +1,10 @@
-# cuda: the CUDA backend (the only room that includes CUDA headers). Kernels in one .cu file
-# (kept small: CI compiles it on 2 cores without a GPU); the host class is plain C++ over the
-# CUDA runtime API.
+# cuda: the CUDA backend (the only room that includes CUDA headers). The SLAM filter's kernels in
+# one .cu file and the localiser's weighing in another (kept small: CI compiles them on 2 cores
+# without a GPU); the host classes are plain C++ over the CUDA runtime API.
 add_library(poleslam_cuda STATIC
   src/filter_kernels.cu
+  src/loc_kernels.cu
+  src/loc_weigher_cuda.cpp
   src/particle_filter_cuda.cpp)
 target_include_directories(poleslam_cuda PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -14,17 +14,12 @@
 #include "estimator/fast_math.hpp"
 #include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
+#include "cuda_check.hpp"
 #include "filter_kernels.hpp"
 
-// Every CUDA call goes through this: on failure the filter records the call, the CUDA error,
-// file and line (last_error()), becomes failed, and the calling function returns kBackendError.
-#define PS_CUDA_CHECK(call)                                                   \
-  do {                                                                        \
-    const cudaError_t ps_cuda_err_ = (call);                                  \
-    if (ps_cuda_err_ != cudaSuccess) {                                        \
-      return fail(static_cast<int>(ps_cuda_err_), #call, __FILE__, __LINE__); \
-    }                                                                         \
-  } while (0)
+// Every CUDA call goes through PS_CUDA_CHECK: on failure the filter records the call, the CUDA
+// error, file and line (last_error()), becomes failed, and the calling function returns
+// kBackendError.
 
 namespace poleslam::cuda_backend {
 
@@ -87,9 +82,7 @@ ParticleFilterCuda::~ParticleFilterCuda() {
 }
 
 Status ParticleFilterCuda::fail(int code, const char* call, const char* file, int line) const {
-  const char* base = std::strrchr(file, '/');
-  std::snprintf(last_error_, sizeof(last_error_), "%s failed: %s (%s:%d)", call,
-                cudaGetErrorString(static_cast<cudaError_t>(code)), base ? base + 1 : file, line);
+  format_cuda_error(last_error_, sizeof(last_error_), code, call, file, line);
   failed_ = true;
   return Status::kBackendError;
 }

@@ -22,6 +22,17 @@ export LD_LIBRARY_PATH=$W
 # 1. parity
 echo "== test_cuda_filter" >> "$L"; timeout 150 $W/test_cuda_filter >> "$L" 2>&1; note "test_cuda_filter rc=$?"
 echo "== test_cuda_sim_parity" >> "$L"; timeout 150 $W/test_cuda_sim_parity >> "$L" 2>&1; note "test_cuda_sim_parity rc=$?"
+echo "== test_cuda_localizer" >> "$L"; timeout 120 $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
+# 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the default
+# world's saved map (the same results by design; the step time is the figure)
+[ -d "$R/loc" ] && for run in "cuda 65536" "cpu 65536" "cuda 1048576" "cpu 1048576"; do
+  set -- $run
+  have 70 || break
+  echo "## localise global $1 $2" >> "$AL"
+  timeout 60 $W/poleslam replay "$R/loc/world.log" --localise-map "$R/loc/world.map" --global --backend $1 --particles $2 --threads 16 --json > /tmp/loc.json 2>&1
+  echo "rc=$?" >> "$AL"
+  grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|mean_step_us|time_to_converge_s|backend)":[^,}]*' /tmp/loc.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
+done
 # 2. speed: ours (word), thesis kernels, main's record layout, same card
 for mode in fastslam1 thesis fastslam2; do
   have 60 || break

@@ -2,12 +2,14 @@
 # cuda/tools/stage_device.sh DEST [BUILD [BASE_BUILD]]: everything cuda/tools/device_quick.sh runs,
 # copied into DEST so that a GPU session spends no device time compiling (the GPU machine has no
 # package registry):
-#   DEST/bin        stripped test_cuda_filter, test_cuda_sim_parity, poleslam-bench, poleslam from
+#   DEST/bin        stripped test_cuda_filter, test_cuda_sim_parity, test_cuda_localizer,
+#                   poleslam-bench, poleslam from
 #                   BUILD (default build), the shared libraries they need, and the 2013 thesis
 #                   kernels built with nvcc for sm_90 (THESIS_SRC)
 #   DEST/base/bin   poleslam-bench of BASE_BUILD (optional: an older build, timed on the same card)
 #   DEST/suite      the unseen-world suite files (platform/sim/suite)
 #   DEST/mrclam     MRCLAM Dataset 1 robot 1 (MRCLAM_DIR, if present: ~8 MB)
+#   DEST/loc        the default world's log and saved map (`poleslam sim`), for localisation
 #   DEST/device_quick.sh
 # Then, on the device: `run` with carry [DEST relative to the repository root] and the command
 # `LIMIT=540 bash DEST/device_quick.sh`.
@@ -31,7 +33,10 @@ stage_bins() {  # from-build to-dir names...
   done
 }
 stage_bins "$BUILD" "$DEST/bin" tests/test_cuda_filter tests/test_cuda_sim_parity \
-  bin/poleslam-bench bin/poleslam
+  tests/test_cuda_localizer bin/poleslam-bench bin/poleslam
+mkdir -p "$DEST/loc"
+"$BUILD/bin/poleslam" sim --write-log "$DEST/loc/world.log" --save-map "$DEST/loc/world.map" \
+  > /dev/null
 if [ -n "$BASE" ]; then
   mkdir -p "$DEST/base/bin"
   stage_bins "$BASE" "$DEST/base/bin" bin/poleslam-bench

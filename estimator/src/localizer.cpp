@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <new>
+#include <utility>
 
 #include "estimator/particle_steps.hpp"
 #include "estimator/resample.hpp"
@@ -36,6 +37,7 @@ bool finite_pole(const SiteLandmark& l) {
 }  // namespace
 
 Localizer::Localizer() = default;
+Localizer::Localizer(std::unique_ptr<LocWeigher> weigher) : weigher_(std::move(weigher)) {}
 Localizer::~Localizer() = default;
 
 Status Localizer::init(const FilterConfig& config) {
@@ -72,6 +74,12 @@ Status Localizer::init(const FilterConfig& config) {
   }
   if (site_.init(capacity_) != Status::kOk) return Status::kOutOfMemory;
   if (!pool_.init(config.threads)) return Status::kBackendError;
+  if (weigher_) {
+    log_lik_.reset(new (std::nothrow) float[m]);
+    if (!log_lik_) return Status::kOutOfMemory;
+    const Status ws = weigher_->init(m, capacity_, cell_capacity_);
+    if (ws != Status::kOk) return ws;
+  }
   stats_ = FilterStats{};
   lstats_ = LocalizerStats{};
   map_ = LocMapView{};
@@ -82,6 +90,8 @@ Status Localizer::init(const FilterConfig& config) {
   map_.pyy = pyy_.get();
   map_.cell_start = cell_start_.get();
   build_grid(0.0f);  // the empty map: one cell, no pole
+  weigher_ok_ = !weigher_ || weigher_->set_map(map_) == Status::kOk;
+  if (!weigher_ok_) return Status::kBackendError;
   initialized_ = true;
   // Without a map there is no box to spread over: an empty map always tracks.
   return reset(config.initial_pose);
@@ -173,6 +183,10 @@ Status Localizer::set_map(const SiteLandmark* poles, int32_t count) {
   map_.count = count;
   build_grid(max_var);
   (void)site_.assign(poles, count);  // count <= capacity: always kOk
+  if (weigher_) {
+    weigher_ok_ = weigher_->set_map(map_) == Status::kOk;
+    if (!weigher_ok_) return Status::kBackendError;
+  }
   if (config_.localisation.global_start && count > 0) return reset_global();
   return reset(config_.initial_pose);
 }
@@ -338,13 +352,27 @@ Status Localizer::update(const Scan& scan) {
     jitter_xy = kJitterFraction * exy;
     jitter_th = kJitterFraction * eth;
   }
-  auto weigh = [&](int32_t b, int32_t e) {
-    for (int32_t i = b; i < e; ++i) {
-      particles_[i].log_w +=
-          loc_scan_log_likelihood(particles_[i].pose, loc_scan_, map_, params_, wp, &matched_[i]);
+  if (weigher_) {
+    // The same function on the device; nothing of the cloud changes before it answers.
+    if (!weigher_ok_ || weigher_->weigh(particles_.get(), m, loc_scan_, params_, wp,
+                                        log_lik_.get(), matched_.get()) != Status::kOk) {
+      stats_.rejected_inputs++;
+      return Status::kBackendError;
     }
-  };
-  pool_.for_ranges(m, weigh);
+    const float* ll = log_lik_.get();
+    auto add = [&](int32_t b, int32_t e) {
+      for (int32_t i = b; i < e; ++i) particles_[i].log_w += ll[i];
+    };
+    pool_.for_ranges(m, add);
+  } else {
+    auto weigh = [&](int32_t b, int32_t e) {
+      for (int32_t i = b; i < e; ++i) {
+        particles_[i].log_w += loc_scan_log_likelihood(particles_[i].pose, loc_scan_, map_,
+                                                       params_, wp, &matched_[i]);
+      }
+    };
+    pool_.for_ranges(m, weigh);
+  }
 
   // 2. Normalised weights, in block order (weighted_cloud.hpp).
   const NormalisedWeights nw = normalise_weights(particles_.get(), m, cloud(), pool_);

@@ -5,8 +5,10 @@
 #include <string>
 
 #include "estimator/filter.hpp"
+#include "estimator/localizer.hpp"
 #include "estimator/particle_filter_cpu.hpp"
 #if defined(POLESLAM_HAVE_CUDA_BACKEND)
+#include "cuda_backend/loc_weigher_cuda.hpp"
 #include "cuda_backend/particle_filter_cuda.hpp"
 #endif
 
@@ -54,6 +56,29 @@ inline std::unique_ptr<estimator::Filter> make_filter(
   return nullptr;
 }
 
+/// A localiser on a fixed map (estimator::Localizer) for `backend`: "cpu" weighs its particles
+/// on the CPU worker pool, "cuda" on the GPU (estimator/loc_weigher.hpp; the same results).
+/// @return the localiser (not initialised), or nullptr with *why as make_filter says.
+inline std::unique_ptr<estimator::Localizer> make_localizer(const std::string& backend,
+                                                            std::string* why) {
+  if (backend == "cpu") return std::make_unique<estimator::Localizer>();
+  if (backend == "cuda") {
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+    std::string reason;
+    if (!cuda_backend::cuda_device_available(&reason)) {
+      *why = "no usable CUDA device: " + reason;
+      return nullptr;
+    }
+    return std::make_unique<estimator::Localizer>(cuda_backend::make_loc_weigher_cuda());
+#else
+    *why = "this build has no CUDA backend (configure with nvcc present)";
+    return nullptr;
+#endif
+  }
+  *why = "unknown backend '" + backend + "' (cpu or cuda)";
+  return nullptr;
+}
+
 /// The instruction set a CPU filter's update runs with (after init), "-" for other backends.
 inline const char* filter_cpu_isa(const estimator::Filter& f) {
   const auto* cpu = dynamic_cast<const estimator::ParticleFilterCpu*>(&f);
@@ -69,6 +94,9 @@ inline std::string init_failure(const estimator::Filter& f, estimator::Status st
   if (gpu != nullptr && gpu->last_error()[0] != '\0')
     why += std::string(" (") + gpu->last_error() + ")";
 #endif
+  const auto* loc = dynamic_cast<const estimator::Localizer*>(&f);
+  if (loc != nullptr && loc->weigher_error()[0] != '\0')
+    why += std::string(" (") + loc->weigher_error() + ")";
   return why;
 }
 

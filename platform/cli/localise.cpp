@@ -22,14 +22,12 @@ bool LocaliseOptions::check(const std::string& backend, std::string* error) cons
     *error = "--global needs --localise-map";
     return false;
   }
-  if (localising() && backend != "cpu") {
-    *error = "localisation on a saved map runs on the cpu backend only (--backend " + backend + ")";
-    return false;
-  }
+  (void)backend;  // both backends localise (the cuda one weighs on the GPU)
   return true;
 }
 
 std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
+                                                  const std::string& backend,
                                                   estimator::FilterConfig cfg, std::string* error) {
   if (!o.localising()) return nullptr;
   mapio::PoleMap map;
@@ -45,10 +43,11 @@ std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
   }
   if (o.global) cfg.localisation.global_start = true;
   const std::vector<estimator::SiteLandmark> poles = mapio::site_landmarks(map);
-  auto loc = std::make_unique<estimator::Localizer>();
+  std::unique_ptr<estimator::Localizer> loc = bench::make_localizer(backend, error);
+  if (!loc) return nullptr;
   estimator::Status st = loc->init(cfg);
   if (st != estimator::Status::kOk) {
-    *error = std::string("localiser init failed: ") + estimator::to_string(st);
+    *error = "localiser: " + bench::init_failure(*loc, st);
     return nullptr;
   }
   st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
@@ -65,7 +64,7 @@ std::unique_ptr<estimator::Filter> make_run_filter(const LocaliseOptions& o,
                                                    const estimator::FilterConfig& cfg,
                                                    std::unique_ptr<estimator::Filter> slam,
                                                    std::string* error) {
-  if (o.localising()) return make_localizer(o, cfg, error);
+  if (o.localising()) return make_localizer(o, backend, cfg, error);
   std::unique_ptr<estimator::Filter> f =
       slam ? std::move(slam) : bench::make_filter(backend, error);
   if (!f) return nullptr;

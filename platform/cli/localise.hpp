@@ -20,14 +20,16 @@ struct LocaliseOptions {
   std::string save_map;  ///< --save-map: write the final map here
   void add_to(CLI::App* app);
   bool localising() const { return !map_file.empty(); }
-  /// --global without --localise-map, or localisation on a backend other than cpu: *error.
+  /// --global without --localise-map: *error.
   bool check(const std::string& backend, std::string* error) const;
 };
 
-/// With --localise-map: loads and checks the map file, builds an estimator::Localizer, inits it
-/// with `cfg` (loc_global_start set by --global) and gives it the map. Without: nullptr and no
-/// error (the caller builds its SLAM filter). @return the filter or nullptr with *error.
+/// With --localise-map: loads and checks the map file, builds an estimator::Localizer weighing on
+/// `backend` (cpu: the worker pool, cuda: the GPU), inits it with `cfg` (loc_global_start set by
+/// --global) and gives it the map. Without: nullptr and no error (the caller builds its SLAM
+/// filter). @return the filter or nullptr with *error.
 std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
+                                                  const std::string& backend,
                                                   estimator::FilterConfig cfg, std::string* error);
 
 /// The run's filter, initialised with `cfg`: the Localizer on the saved map with --localise-map,

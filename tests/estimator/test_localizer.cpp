@@ -5,110 +5,25 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "estimator/localizer.hpp"
 #include "estimator/step_setup.hpp"
+#include "fakes/loc_drive.hpp"
 #include "fakes/synthetic_world.hpp"
 
 using namespace poleslam;
 using namespace poleslam::estimator;
+using poleslam::test::config_for;
+using poleslam::test::Drive;
+using poleslam::test::drive;
+using poleslam::test::grid_map;
+using poleslam::test::Step;
 
 namespace {
-
-/// `n` x `n` poles `spacing` apart from (0, 0), each nudged (seeded) so the map is not a perfect
-/// lattice.
-std::vector<SiteLandmark> grid_map(int n, double spacing, uint64_t seed, double jitter_m) {
-  test::TestRng rng(seed);
-  std::vector<SiteLandmark> out;
-  for (int iy = 0; iy < n; ++iy) {
-    for (int ix = 0; ix < n; ++ix) {
-      SiteLandmark l;
-      l.x_m = static_cast<float>(ix * spacing + jitter_m * (rng.uniform() - 0.5));
-      l.y_m = static_cast<float>(iy * spacing + jitter_m * (rng.uniform() - 0.5));
-      l.cov_xx = l.cov_yy = 1e-4f;
-      l.id = static_cast<int32_t>(out.size());
-      out.push_back(l);
-    }
-  }
-  return out;
-}
-
-struct Drive {
-  double cx = 13.5, cy = 13.5, radius = 6.0;  // a circle inside the map
-  double speed = 0.5, dt = 0.1;
-  double mount_x = 0.2, mount_y = 0.05, mount_yaw = 0.1;
-  double sigma_r = 0.01, sigma_b = 0.003, max_range = 8.0;
-  double miss_prob = 0.0;    ///< each visible pole is missed with this probability
-  int clutter_per_scan = 0;  ///< stray reflectors anywhere in the field
-};
-
-struct Step {
-  WheelInput wheels;
-  Scan scan;
-  double x, y, theta;
-};
-
-/// The robot drives the circle counter-clockwise from its bottom point; observations are in the
-/// scanner frame (mounted as `d` says), with noise, misses and clutter.
-std::vector<Step> drive(const Drive& d, const std::vector<SiteLandmark>& map, int steps,
-                        uint64_t seed) {
-  test::TestRng rng(seed);
-  std::vector<Step> out;
-  const double omega = d.speed / d.radius;
-  const double wheel_r = 0.10, track = 0.53;
-  for (int i = 1; i <= steps; ++i) {
-    Step s{};
-    const double ds = d.speed * d.dt;
-    const double dth = omega * d.dt;
-    s.wheels.stamp_us = static_cast<uint64_t>(i) * 100000u;
-    s.wheels.left_rad = static_cast<float>((ds - 0.5 * track * dth) / wheel_r);
-    s.wheels.right_rad = static_cast<float>((ds + 0.5 * track * dth) / wheel_r);
-    const double t = i * d.dt * omega;
-    s.x = d.cx + d.radius * std::sin(t);
-    s.y = d.cy - d.radius * std::cos(t);
-    s.theta = std::atan2(std::sin(t), std::cos(t));
-    const double sx = s.x + std::cos(s.theta) * d.mount_x - std::sin(s.theta) * d.mount_y;
-    const double sy = s.y + std::sin(s.theta) * d.mount_x + std::cos(s.theta) * d.mount_y;
-    const double sth = s.theta + d.mount_yaw;
-    s.scan.stamp_us = s.wheels.stamp_us;
-    for (const SiteLandmark& l : map) {
-      const double dx = l.x_m - sx;
-      const double dy = l.y_m - sy;
-      const double r = std::hypot(dx, dy);
-      double b = std::atan2(dy, dx) - sth;
-      b = std::atan2(std::sin(b), std::cos(b));
-      if (r > d.max_range || r < 0.2 || std::fabs(b) > units::kHalfPi) continue;
-      if (rng.uniform() < d.miss_prob) continue;
-      if (s.scan.count >= kMaxObservations) break;
-      Observation& o = s.scan.obs[s.scan.count++];
-      o.range_m = static_cast<float>(r + d.sigma_r * rng.normal());
-      o.bearing_rad = static_cast<float>(b + d.sigma_b * rng.normal());
-    }
-    for (int c = 0; c < d.clutter_per_scan && s.scan.count < kMaxObservations; ++c) {
-      Observation& o = s.scan.obs[s.scan.count++];
-      o.range_m = static_cast<float>(0.5 + 7.0 * rng.uniform());
-      o.bearing_rad = static_cast<float>(units::kPi * (rng.uniform() - 0.5));
-    }
-    out.push_back(s);
-  }
-  return out;
-}
-
-FilterConfig config_for(const Drive& d, const Step& start, int particles) {
-  FilterConfig c;
-  c.particles = particles;
-  c.sensor.mount_x_m = static_cast<float>(d.mount_x);
-  c.sensor.mount_y_m = static_cast<float>(d.mount_y);
-  c.sensor.mount_yaw_rad = static_cast<float>(d.mount_yaw);
-  c.sensor.sigma_range_m = 0.015f;
-  c.sensor.sigma_bearing_rad = 0.0045f;
-  c.initial_pose = Pose2{static_cast<float>(start.x), static_cast<float>(start.y),
-                         static_cast<float>(start.theta)};
-  c.initial_sigma_xy_m = 0.02f;
-  c.initial_sigma_theta_rad = 0.01f;
-  return c;
-}
 
 double pos_err(const Estimate& e, const Step& s) {
   return std::hypot(e.pose.x_m - s.x, e.pose.y_m - s.y);
@@ -442,4 +357,135 @@ TEST_CASE(
       CHECK_FALSE(f.state().converged);
     }
   }
+}
+
+namespace {
+
+/// A weigher on the host that copies the map as a device weigher must (the Localizer's arrays
+/// are not its to keep) and counts its calls; `fail_at`: the weigh call (1-based) that fails.
+class CountingWeigher final : public LocWeigher {
+ public:
+  explicit CountingWeigher(int fail_at = 0) : fail_at_(fail_at) {}
+  Status init(int32_t particles, int32_t poles, int32_t cells) override {
+    particles_ = particles;
+    x_.resize(static_cast<size_t>(poles > 0 ? poles : 1));
+    y_ = pxx_ = pxy_ = pyy_ = x_;
+    cells_.resize(static_cast<size_t>(cells) + 1);
+    return Status::kOk;
+  }
+  Status set_map(const LocMapView& m) override {
+    ++maps;
+    if (m.count > static_cast<int32_t>(x_.size()) ||
+        m.nx * m.ny + 1 > static_cast<int32_t>(cells_.size())) {
+      return Status::kCapacity;
+    }
+    for (int32_t i = 0; i < m.count; ++i) {
+      x_[i] = m.x_m[i];
+      y_[i] = m.y_m[i];
+      pxx_[i] = m.pxx[i];
+      pxy_[i] = m.pxy[i];
+      pyy_[i] = m.pyy[i];
+    }
+    for (int32_t c = 0; c <= m.nx * m.ny; ++c) cells_[c] = m.cell_start[c];
+    map_ = m;
+    map_.x_m = x_.data();
+    map_.y_m = y_.data();
+    map_.pxx = pxx_.data();
+    map_.pxy = pxy_.data();
+    map_.pyy = pyy_.data();
+    map_.cell_start = cells_.data();
+    return Status::kOk;
+  }
+  Status weigh(const LocParticle* p, int32_t m, const LocScan& sc, const UpdateParams& u,
+               const LocWeighParams& w, float* ll, int32_t* matched) override {
+    ++calls;
+    if (m > particles_) return Status::kInvalidArgument;
+    if (fail_at_ > 0 && calls == fail_at_) return Status::kBackendError;
+    for (int32_t i = 0; i < m; ++i) {
+      ll[i] = loc_scan_log_likelihood(p[i].pose, sc, map_, u, w, &matched[i]);
+    }
+    return Status::kOk;
+  }
+  const char* backend_name() const override { return "counting"; }
+  const char* last_error() const override {
+    return fail_at_ > 0 && calls >= fail_at_ ? "the test failed it" : "";
+  }
+  int calls = 0;
+  int maps = 0;
+
+ private:
+  int fail_at_;
+  int32_t particles_ = 0;
+  std::vector<float> x_, y_, pxx_, pxy_, pyy_;
+  std::vector<int32_t> cells_;
+  LocMapView map_{};
+};
+
+}  // namespace
+
+TEST_CASE("localizer: an injected weigher gives the worker pool's results, bit for bit") {
+  const auto map = grid_map(10, 3.0, 5, 0.6);
+  Drive d;
+  d.clutter_per_scan = 1;
+  d.miss_prob = 0.1;
+  const auto data = drive(d, map, 150, 6);
+  Step start{};
+  start.x = d.cx;
+  start.y = d.cy - d.radius;
+  FilterConfig c = config_for(d, start, 3000);
+  c.threads = 2;
+  Localizer cpu;
+  auto owned = std::make_unique<CountingWeigher>();
+  CountingWeigher* counting = owned.get();
+  Localizer injected(std::move(owned));
+  for (Localizer* f : {&cpu, &injected}) {
+    REQUIRE(f->init(c) == Status::kOk);
+    REQUIRE(f->set_map(map.data(), static_cast<int32_t>(map.size())) == Status::kOk);
+  }
+  CHECK(std::string(injected.backend_name()) == "counting");
+  CHECK(std::string(cpu.backend_name()) == "cpu");
+  CHECK(counting->maps == 2);  // the empty map at init, then this one
+  for (size_t i = 0; i < data.size(); ++i) {
+    for (Localizer* f : {&cpu, &injected}) {
+      REQUIRE(f->predict(data[i].wheels) == Status::kOk);
+      REQUIRE(f->update(data[i].scan) == Status::kOk);
+    }
+    REQUIRE(std::memcmp(cpu.particles(), injected.particles(),
+                        sizeof(LocParticle) * static_cast<size_t>(c.particles)) == 0);
+    REQUIRE(std::memcmp(&cpu.estimate().pose, &injected.estimate().pose, sizeof(Pose2)) == 0);
+    REQUIRE(cpu.state().matched_last == injected.state().matched_last);
+  }
+  CHECK(counting->calls == static_cast<int>(data.size()));
+  CHECK(cpu.stats().resamples > 0);
+  CHECK(cpu.stats().resamples == injected.stats().resamples);
+}
+
+TEST_CASE("localizer: a failing weigher fails the update and leaves the cloud as it was") {
+  const auto map = grid_map(8, 3.0, 7, 0.6);
+  Drive d;
+  const auto data = drive(d, map, 20, 2);
+  Step start{};
+  start.x = d.cx;
+  start.y = d.cy - d.radius;
+  Localizer f(std::make_unique<CountingWeigher>(5));
+  REQUIRE(f.init(config_for(d, start, 500)) == Status::kOk);
+  REQUIRE(f.set_map(map.data(), static_cast<int32_t>(map.size())) == Status::kOk);
+  for (size_t i = 0; i < 4; ++i) {
+    REQUIRE(f.predict(data[i].wheels) == Status::kOk);
+    REQUIRE(f.update(data[i].scan) == Status::kOk);
+  }
+  CHECK(std::string(f.weigher_error()).empty());
+  REQUIRE(f.predict(data[4].wheels) == Status::kOk);
+  const Pose2 before = f.estimate().pose;
+  const std::vector<LocParticle> cloud(f.particles(), f.particles() + f.particle_count());
+  const uint64_t updates = f.stats().updates;
+  CHECK(f.update(data[4].scan) == Status::kBackendError);
+  CHECK(std::memcmp(cloud.data(), f.particles(), sizeof(LocParticle) * cloud.size()) == 0);
+  CHECK(std::memcmp(&before, &f.estimate().pose, sizeof(Pose2)) == 0);
+  CHECK(f.stats().updates == updates);
+  CHECK(f.stats().rejected_inputs == 1);
+  CHECK(std::string(f.weigher_error()) == "the test failed it");
+  // The next scan goes through again.
+  REQUIRE(f.predict(data[5].wheels) == Status::kOk);
+  CHECK(f.update(data[5].scan) == Status::kOk);
 }

@@ -522,7 +522,13 @@ TEST_CASE("sim --save-map, then --localise-map tracks on it; damaged maps and ba
   CHECK(refused.output.find("checksum") != std::string::npos);
   CHECK(run("sim --localise-map /nonexistent/site.map").exit_code == 1);
   CHECK(run("sim --global").exit_code == 2);
-  CHECK(run("sim --localise-map " + map + " --backend cuda").exit_code == 2);
+  // The localiser weighs on the GPU with --backend cuda: without one (or without CUDA in the
+  // build) the run fails before it starts, saying why; with one it runs.
+  const Outcome gpu = run("sim --localise-map " + map + " --backend cuda --particles 200");
+  if (gpu.exit_code != 0) {
+    CHECK(gpu.exit_code == 1);
+    CHECK((gpu.output.find("CUDA") != std::string::npos));
+  }
   CHECK(run("replay x.log --localise-map " + map + " --dead-reckoning").exit_code == 2);
   std::remove(map.c_str());
   std::remove(bad.c_str());

@@ -10,8 +10,10 @@
 // (resample.hpp). Start: tracking from initial_pose, or global localisation (loc_global_start).
 // A `converged` flag (the cloud's sd below loc_converged_sigma_*) and the time it took.
 //
-// config.mode is ignored (there is no map to build); the motion is the exact arc. The CUDA
-// backend has no localiser yet: this class is the only implementation.
+// config.mode is ignored (there is no map to build); the motion is the exact arc. The weighing
+// (every particle against the map, the step's hot loop) runs on the CPU worker pool, or on the
+// LocWeigher handed to the constructor (loc_weigher.hpp: cuda_backend::make_loc_weigher_cuda()
+// for the GPU, bit-identical results); everything else runs here on the host.
 //
 // Memory: init() allocates the particles, the weights, the map (map_capacity poles) and its grid
 // (a fixed number of cells); set_map() copies into that storage. Nothing allocates afterwards.
@@ -24,6 +26,7 @@
 #include <memory>
 
 #include "estimator/filter.hpp"
+#include "estimator/loc_weigher.hpp"
 #include "estimator/localizer_steps.hpp"
 #include "estimator/odometry_calibration.hpp"
 #include "estimator/scan_context.hpp"
@@ -66,10 +69,13 @@ struct CloudBuffers;
 class Localizer final : public Filter {
  public:
   Localizer();
+  /// Weighs on `weigher` (owned; null: the CPU worker pool).
+  explicit Localizer(std::unique_ptr<LocWeigher> weigher);
   ~Localizer() override;
 
-  /// Allocates everything (particles, map of config.localisation.map_capacity poles, grid) and
-  /// starts with an empty map (every observation an outlier) per the configured start mode.
+  /// Allocates everything (particles, map of config.localisation.map_capacity poles, grid; the
+  /// weigher's storage) and starts with an empty map (every observation an outlier) per the
+  /// configured start mode. kBackendError: the weigher failed (weigher_error() says why).
   Status init(const FilterConfig& config) override;
   /// Tracking restart from `pose`, spread by initial_sigma_* (keeps the map).
   Status reset(const Pose2& pose) override;
@@ -80,18 +86,25 @@ class Localizer final : public Filter {
   /// the grid and restarts as configured (global, or tracking from config().initial_pose). No
   /// allocation. @return kOk; kNotInitialized; kCapacity (count > map_capacity) or
   /// kInvalidArgument (a non-finite position, a covariance that is not positive semi-definite),
-  /// both counted in rejected_maps, the old map kept.
+  /// both counted in rejected_maps, the old map kept; kBackendError: the weigher could not take
+  /// the map (the localiser is then unusable until init() again).
   Status set_map(const SiteLandmark* poles, int32_t count);
 
   Status predict(const WheelInput& input) override;
   Status predict(const TwistInput& input) override;
+  /// kBackendError: the weigher failed; the particles, weights and estimate are as before the
+  /// scan (counted in rejected_inputs).
   Status update(const Scan& scan) override;
   const Estimate& estimate() const override;
   const FilterStats& stats() const override { return stats_; }
   /// The map in use (assigned, never merged into).
   const SiteMap& site_map() const override { return site_; }
   const FilterConfig& config() const override { return config_; }
-  const char* backend_name() const override { return "cpu"; }
+  const char* backend_name() const override {
+    return weigher_ ? weigher_->backend_name() : "cpu";
+  }
+  /// The weigher's last failure in words ("" for none, or without a weigher).
+  const char* weigher_error() const { return weigher_ ? weigher_->last_error() : ""; }
 
   const LocalizerState& state() const { return state_; }
   const LocalizerStats& localizer_stats() const { return lstats_; }
@@ -128,6 +141,9 @@ class Localizer final : public Filter {
   std::unique_ptr<int32_t[]> copy_src_;
   std::unique_ptr<int32_t[]> copy_dst_;
   std::unique_ptr<int32_t[]> matched_;     ///< per particle: observations matched this scan
+  std::unique_ptr<LocWeigher> weigher_;    ///< null: weigh on pool_
+  std::unique_ptr<float[]> log_lik_;       ///< the weigher's output (with a weigher only)
+  bool weigher_ok_ = true;                 ///< false after a failed set_map on the weigher
   std::unique_ptr<WeightBlock[]> blocks_;  ///< per-block partial sums of the reductions
   int32_t block_count_ = 0;
   // The map: poles sorted by grid cell (SoA), their ids, and the cell index.

@@ -118,6 +118,7 @@ int Session::init(const char* config_text, const est::FilterConfig& base) {
   if (rc != POLESLAM_OK) return rc;
   filter_ = std::move(f);
   config_ = cfg;
+  backend_ = backend;
   error_.clear();
   return POLESLAM_OK;
 }
@@ -285,7 +286,8 @@ int Session::load_map(const char* path) {
                                            " poles, more than loc_map_capacity (" +
                                            std::to_string(cfg.localisation.map_capacity) + ")");
     }
-    auto loc = std::make_unique<est::Localizer>();
+    std::unique_ptr<est::Localizer> loc = bench::make_localizer(backend_, &why);
+    if (!loc) return fail(POLESLAM_E_BACKEND, "load_map: backend " + backend_ + ": " + why);
     int rc = from_estimator(loc->init(cfg), "load_map: localiser init");
     if (rc != POLESLAM_OK) return rc;
     const std::vector<est::SiteLandmark> poles = mapio::site_landmarks(map);

@@ -52,6 +52,7 @@ class Session {
 
   std::unique_ptr<estimator::Filter> filter_;
   estimator::FilterConfig config_{};  ///< the handle's settings (a localiser starts from them)
+  std::string backend_ = "cpu";       ///< `backend` of the settings: a localiser weighs there too
   bool localising_ = false;           ///< filter_ is a Localizer on a loaded map
   estimator::Scan scan_{};
   uint64_t dropped_observations_ = 0;

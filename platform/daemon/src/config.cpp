@@ -339,7 +339,7 @@ void read_modbus(Reader& r, const YAML::Node& root, ModbusSettings* m, double* h
 }
 
 void read_start(Reader& r, const YAML::Node& root, const estimator::FilterConfig& filter,
-                const std::string& backend, StartSettings* st) {
+                StartSettings* st) {
   const YAML::Node s = r.section(root, "start", "start", {"mode", "map_file", "global"});
   if (!s.IsMap()) return;
   st->localise = r.choice(s, "mode", "start", {"slam", "localise"}, 0) == 1;
@@ -348,10 +348,6 @@ void read_start(Reader& r, const YAML::Node& root, const estimator::FilterConfig
       if (s[k]) r.fail(s[k], std::string("start.") + k, "only with start.mode: localise");
     }
     return;
-  }
-  if (backend != "cpu") {
-    r.fail(s["mode"], "start.mode",
-           "'localise' runs on the cpu backend only (backend: " + backend + ")");
   }
   r.boolean(s, "global", "start", &st->global);
   r.text(s, "map_file", "start", &st->map_file);
@@ -432,7 +428,7 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     const YAML::Node lg = r.section(root, "logging", "logging", {"trajectory", "status_period_s"});
     r.text(lg, "trajectory", "logging", &c.trajectory);
     r.number(lg, "status_period_s", "logging", 0.0, 86400.0, &c.status_period_s);
-    read_start(r, root, c.filter, c.backend, &c.start);
+    read_start(r, root, c.filter, &c.start);
   } catch (const ConfigError& e) {
     if (error) *error = e.what();
     return false;

@@ -84,15 +84,16 @@ uint64_t scanner_faults(const sick::SickDriverStats& s) {
 
 /// A localiser on `map`: tracking from `pose` (spread by initial_sigma_*), or global. The map was
 /// checked by mapio; the localiser's own checks (float range, covariances) are the last word.
-std::unique_ptr<est::Localizer> make_localiser(est::FilterConfig fc, const mapio::PoleMap& map,
-                                               bool global, const est::Pose2& pose,
-                                               std::string* error) {
+std::unique_ptr<est::Localizer> make_localiser(const std::string& backend, est::FilterConfig fc,
+                                               const mapio::PoleMap& map, bool global,
+                                               const est::Pose2& pose, std::string* error) {
   fc.localisation.global_start = global;
   fc.initial_pose = pose;
-  auto loc = std::make_unique<est::Localizer>();
+  std::unique_ptr<est::Localizer> loc = bench::make_localizer(backend, error);
+  if (!loc) return nullptr;
   est::Status st = loc->init(fc);
   if (st != est::Status::kOk) {
-    *error = std::string("localiser init: ") + est::to_string(st);
+    *error = "localiser: " + bench::init_failure(*loc, st);
     return nullptr;
   }
   const std::vector<est::SiteLandmark> poles = mapio::site_landmarks(map);
@@ -182,7 +183,7 @@ struct Daemon::Impl : runtime::Sink {
   bool init(std::string* error) {
     std::string why;
     if (cfg.start.localise) {
-      auto loc = make_localiser(cfg.filter, cfg.start.map, cfg.start.global,
+      auto loc = make_localiser(cfg.backend, cfg.filter, cfg.start.map, cfg.start.global,
                                 cfg.filter.initial_pose, &why);
       if (!loc) {
         *error = "start.map_file: " + cfg.start.map_file + ": " + why;
@@ -452,10 +453,10 @@ struct Daemon::Impl : runtime::Sink {
   /// The Modbus "localise on the saved map" command: the map last saved to map.file replaces the
   /// running filter with a localiser tracking from the current pose (the saved map and the pose
   /// are in the same frame when this daemon saved it). The runtime applies the old filter's
-  /// pending motion first. Unsupported without map.file or on the cuda backend; failed (the
-  /// running filter kept) when the file is missing or damaged.
+  /// pending motion first; the localiser weighs on the configured backend. Unsupported without
+  /// map.file; failed (the running filter kept) when the file is missing or damaged.
   pm::CommandResult localise_on_saved_map() {
-    if (cfg.map_file.empty() || cfg.backend != "cpu") return pm::CommandResult::kUnsupported;
+    if (cfg.map_file.empty()) return pm::CommandResult::kUnsupported;
     mapio::PoleMap map;
     std::string err;
     if (mapio::load_map_file(cfg.map_file, &map, &err) != mapio::LoadStatus::kOk ||
@@ -468,7 +469,7 @@ struct Daemon::Impl : runtime::Sink {
     }
     rt->finish();
     const est::Pose2 pose = filter->estimate().pose;
-    auto loc = make_localiser(cfg.filter, map, false, pose, &err);
+    auto loc = make_localiser(cfg.backend, cfg.filter, map, false, pose, &err);
     if (!loc) {
       log_line("error", "localise on the saved map: " + cfg.map_file + ": " + err);
       return pm::CommandResult::kFailed;

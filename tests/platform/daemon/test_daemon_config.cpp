@@ -222,9 +222,6 @@ TEST_CASE("start.mode localise: a missing, absent, damaged or empty map names st
   const std::string empty = write_map(0);
   e = error_of(std::string(kBase) + "start: {mode: localise, map_file: " + empty + "}\n");
   CHECK(e.find("no poles") != std::string::npos);
-  e = error_of(std::string(kBase) + "backend: cuda\nstart: {mode: localise, map_file: " + empty +
-               "}\n");
-  CHECK(e.find("cpu backend only") != std::string::npos);
   e = error_of(std::string(kBase) + "map: {save_period_s: 5}\n");
   CHECK(e.find("map.save_period_s") != std::string::npos);
 }

@@ -37,8 +37,9 @@ extern "C" {
 #endif
 
 /** Version of this interface; bumped when a function's meaning or a struct's layout changes.
- * 2: poleslam_load_map localises on the loaded map (1 answered POLESLAM_E_UNSUPPORTED), and
- *    poleslam_reset after it keeps that map. Layouts and the other functions are as in 1. */
+ * 2: poleslam_load_map localises on the loaded map (1 answered POLESLAM_E_UNSUPPORTED), on the
+ *    handle's backend, and poleslam_reset after it keeps that map. Layouts and the other
+ *    functions are as in 1. */
 #define POLESLAM_API_VERSION 2
 
 /** Status codes. */
@@ -170,7 +171,7 @@ POLESLAM_API int poleslam_save_map(const poleslam_filter* handle, const char* pa
  * unknown start (particles over the whole map, every heading; needs many particles). Afterwards
  * the step functions localise, poleslam_get_map returns the loaded map, poleslam_reset moves the
  * cloud and keeps the map, poleslam_save_map writes the map (source "localisation"). Localisation
- * runs on the CPU backend whatever `backend` says.
+ * weighs its particles where `backend` says (cuda: on the GPU, the same results).
  * Not a step: it allocates (the localiser's particles and map grid).
  * @return POLESLAM_OK; POLESLAM_E_IO (unreadable), POLESLAM_E_CORRUPT (damaged, cut short, other
  *   version), POLESLAM_E_CAPACITY (more poles than loc_map_capacity), POLESLAM_E_INVALID_ARGUMENT
