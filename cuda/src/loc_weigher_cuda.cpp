@@ -60,13 +60,8 @@ class LocWeigherCuda final : public estimator::LocWeigher {
                                   (static_cast<size_t>(cells) + 1) * sizeof(int32_t),
                                   cudaMemcpyHostToDevice, stream_));
     PS_CUDA_CHECK(cudaStreamSynchronize(stream_));
-    map_ = map;
-    map_.x_m = pole_arrays_[0];
-    map_.y_m = pole_arrays_[1];
-    map_.pxx = pole_arrays_[2];
-    map_.pxy = pole_arrays_[3];
-    map_.pyy = pole_arrays_[4];
-    map_.cell_start = cell_start_;
+    map_ = estimator::loc_map_on(map, pole_arrays_[0], pole_arrays_[1], pole_arrays_[2],
+                                 pole_arrays_[3], pole_arrays_[4], cell_start_);
     have_map_ = true;
     return Status::kOk;
   }

@@ -82,13 +82,8 @@ Status Localizer::init(const FilterConfig& config) {
   }
   stats_ = FilterStats{};
   lstats_ = LocalizerStats{};
-  map_ = LocMapView{};
-  map_.x_m = px_.get();
-  map_.y_m = py_.get();
-  map_.pxx = pxx_.get();
-  map_.pxy = pxy_.get();
-  map_.pyy = pyy_.get();
-  map_.cell_start = cell_start_.get();
+  map_ = loc_map_on(LocMapView{}, px_.get(), py_.get(), pxx_.get(), pxy_.get(), pyy_.get(),
+                    cell_start_.get());
   build_grid(0.0f);  // the empty map: one cell, no pole
   weigher_ok_ = !weigher_ || weigher_->set_map(map_) == Status::kOk;
   if (!weigher_ok_) return Status::kBackendError;

@@ -63,9 +63,7 @@ TEST_CASE("GPU localiser: tracking with clutter and misses, bit-identical to the
   d.clutter_per_scan = 2;
   d.miss_prob = 0.15;
   const auto data = test::drive(d, map, 300, 4);
-  test::Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const test::Step start = test::start_of(d);
   FilterConfig c = test::config_for(d, start, 5000);
   c.threads = 2;
   CHECK(compare(c, map, data) == 300);

@@ -17,11 +17,7 @@
 
 using namespace poleslam;
 using namespace poleslam::estimator;
-using poleslam::test::config_for;
-using poleslam::test::Drive;
-using poleslam::test::drive;
-using poleslam::test::grid_map;
-using poleslam::test::Step;
+using namespace poleslam::test;  // the localiser's test world (fakes/loc_drive.hpp)
 
 namespace {
 
@@ -59,9 +55,7 @@ TEST_CASE("localizer: tracks on a 100-pole map with a mounted scanner") {
   for (uint64_t seed : {1u, 2u, 3u}) {
     const auto data = drive(d, map, 600, seed);
     // The start is the pose just before the first step (the bottom of the circle).
-    Step start{};
-    start.x = d.cx;
-    start.y = d.cy - d.radius;
+    Step start = start_of(d);
     start.theta = 0.0;
     Localizer f;
     FilterConfig c = config_for(d, start, 500);
@@ -85,9 +79,7 @@ TEST_CASE("localizer: a wrong mount is worse than the right one (the mount appli
   const auto map = grid_map(10, 3.0, 1, 0.6);
   Drive d;
   const auto data = drive(d, map, 400, 5);
-  Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const Step start = start_of(d);
   Localizer right, wrong;
   FilterConfig c = config_for(d, start, 300);
   REQUIRE(right.init(c) == Status::kOk);
@@ -110,9 +102,7 @@ TEST_CASE("localizer: clutter and missed poles do not break tracking") {
   d.miss_prob = 0.3;
   d.clutter_per_scan = 3;
   const auto data = drive(d, map, 600, 11);
-  Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const Step start = start_of(d);
   Localizer f;
   REQUIRE(f.init(config_for(d, start, 500)) == Status::kOk);
   REQUIRE(f.set_map(map.data(), static_cast<int32_t>(map.size())) == Status::kOk);
@@ -202,9 +192,7 @@ TEST_CASE("localizer: bit-identical for 1 and 3 threads, and for the same seed t
   Drive d;
   d.clutter_per_scan = 1;
   const auto data = drive(d, map, 200, 4);
-  Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const Step start = start_of(d);
   std::vector<std::vector<LocParticle>> clouds;
   std::vector<Estimate> ests;
   for (int threads : {1, 3, 3}) {
@@ -387,13 +375,8 @@ class CountingWeigher final : public LocWeigher {
       pyy_[i] = m.pyy[i];
     }
     for (int32_t c = 0; c <= m.nx * m.ny; ++c) cells_[c] = m.cell_start[c];
-    map_ = m;
-    map_.x_m = x_.data();
-    map_.y_m = y_.data();
-    map_.pxx = pxx_.data();
-    map_.pxy = pxy_.data();
-    map_.pyy = pyy_.data();
-    map_.cell_start = cells_.data();
+    map_ = loc_map_on(m, x_.data(), y_.data(), pxx_.data(), pxy_.data(), pyy_.data(),
+                      cells_.data());
     return Status::kOk;
   }
   Status weigh(const LocParticle* p, int32_t m, const LocScan& sc, const UpdateParams& u,
@@ -429,9 +412,7 @@ TEST_CASE("localizer: an injected weigher gives the worker pool's results, bit f
   d.clutter_per_scan = 1;
   d.miss_prob = 0.1;
   const auto data = drive(d, map, 150, 6);
-  Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const Step start = start_of(d);
   FilterConfig c = config_for(d, start, 3000);
   c.threads = 2;
   Localizer cpu;
@@ -464,9 +445,7 @@ TEST_CASE("localizer: a failing weigher fails the update and leaves the cloud as
   const auto map = grid_map(8, 3.0, 7, 0.6);
   Drive d;
   const auto data = drive(d, map, 20, 2);
-  Step start{};
-  start.x = d.cx;
-  start.y = d.cy - d.radius;
+  const Step start = start_of(d);
   Localizer f(std::make_unique<CountingWeigher>(5));
   REQUIRE(f.init(config_for(d, start, 500)) == Status::kOk);
   REQUIRE(f.set_map(map.data(), static_cast<int32_t>(map.size())) == Status::kOk);

@@ -117,4 +117,12 @@ inline FilterConfig config_for(const Drive& d, const Step& start, int particles)
   return c;
 }
 
+/// The circle's bottom point, where drive() starts (heading 0).
+inline Step start_of(const Drive& d) {
+  Step s{};
+  s.x = d.cx;
+  s.y = d.cy - d.radius;
+  return s;
+}
+
 }  // namespace poleslam::test

@@ -49,6 +49,21 @@ struct LocMapView {
   int32_t ny;
 };
 
+/// `m` on other storage: the same map and grid with its arrays at `x`, `y`, `pxx`, `pxy`, `pyy`
+/// and `cells` (the localiser's own, or a copy on a device).
+PS_HD_INLINE LocMapView loc_map_on(const LocMapView& m, const float* x, const float* y,
+                                   const float* pxx, const float* pxy, const float* pyy,
+                                   const int32_t* cells) {
+  LocMapView v = m;
+  v.x_m = x;
+  v.y_m = y;
+  v.pxx = pxx;
+  v.pxy = pxy;
+  v.pyy = pyy;
+  v.cell_start = cells;
+  return v;
+}
+
 /// One scan as localisation weighs it: observations in the scanner frame, Cartesian, with their
 /// covariance there (from sigma_range_m, sigma_range_rel and sigma_bearing_rad).
 struct LocScan {
