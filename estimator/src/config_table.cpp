@@ -141,6 +141,7 @@ const Setting kRows[] = {
   PS_FLOAT("unmatched_log_likelihood", fastslam.unmatched_log_likelihood, "1", PS_ANY, "log weight factor of an observation between the two gates"),
   // confirm_seen <= 128 and tentative_max_misses <= 65535: the map-full eviction ranks tentative
   // landmarks by one packed integer of both (particle_new_slot).
+  PS_FLOAT("new_landmark_margin", fastslam.new_landmark_margin, "1", PS_IN(0.0, 100.0), "> 0: new and unmatched observations are charged a match's log likelihood at the new-landmark gate with their own noise, less this (0: the constants)"),
   PS_INT("confirm_seen", fastslam.confirm_seen, "sightings", PS_IN(1, 128), "sightings that confirm a landmark (reported, kept longer)"),
   PS_INT("tentative_max_misses", fastslam.tentative_max_misses, "scans", PS_IN(1, 65535), "a tentative landmark expected but missed this often is removed"),
   PS_INT("confirmed_max_misses", fastslam.confirmed_max_misses, "scans", PS_IN(1, 2147483647), "a confirmed landmark missed this many scans in a row is removed"),

@@ -29,6 +29,7 @@ UpdateParams make_update_params(const FilterConfig& c) {
   u.same_pole2 = c.fastslam.same_pole_m * c.fastslam.same_pole_m;
   u.new_log_lik = c.fastslam.new_landmark_log_likelihood;
   u.unmatched_log_lik = c.fastslam.unmatched_log_likelihood;
+  u.new_margin = c.fastslam.new_landmark_margin;
   u.confirm_seen = c.fastslam.confirm_seen;
   u.tentative_max_misses = c.fastslam.tentative_max_misses;
   u.confirmed_max_misses = c.fastslam.confirmed_max_misses;

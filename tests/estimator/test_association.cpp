@@ -121,6 +121,45 @@ TEST_CASE("an observation in the ambiguous band changes only the weight") {
   CHECK(f.p.log_w == doctest::Approx(f.cfg.fastslam.unmatched_log_likelihood));
 }
 
+TEST_CASE("new_landmark_margin: the charge is a match at the new-landmark gate, less the margin") {
+  // Log N at squared distance 13.8 for R = diag(sd_r^2, (r sd_b)^2), less the margin: it follows
+  // the sensor's precision (a sensor ten times noisier in both is charged 2 ln 100 = 9.2 more),
+  // for new landmarks and for the ambiguous band alike.
+  auto charge = [](float sd_r, float sd_b, float r, float margin) {
+    return -0.5 * 13.8 - std::log(2.0 * poleslam::units::kPi) -
+           0.5 * std::log(double(sd_r) * sd_r * r * r * sd_b * sd_b) - margin;
+  };
+  for (const float scale : {1.0f, 10.0f}) {
+    Fixture f;
+    f.cfg.sensor.sigma_range_m *= scale;
+    f.cfg.sensor.sigma_bearing_rad *= scale;
+    f.cfg.fastslam.new_landmark_margin = 7.9f;
+    f.u = make_update_params(f.cfg);
+    f.add_landmark(4.0f, 0.0f, 0.01f, 5);
+    Scan s;
+    s.count = 1;
+    s.obs[0] = Fixture::obs_of(f.p.pose, 2.0f, 3.0f);  // far from the landmark: a new one
+    f.run(s);
+    REQUIRE(f.p.n == 2);
+    const float r = std::hypot(2.0f, 3.0f);
+    CHECK(f.p.log_w == doctest::Approx(charge(f.cfg.sensor.sigma_range_m,
+                                              f.cfg.sensor.sigma_bearing_rad, r, 7.9f))
+                           .epsilon(1e-5));
+  }
+  // The ambiguous band (see above) is charged the same way.
+  Fixture f;
+  f.cfg.fastslam.same_pole_m = 0.0f;
+  f.cfg.fastslam.new_landmark_margin = 7.9f;
+  f.u = make_update_params(f.cfg);
+  f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
+  Scan s;
+  s.count = 1;
+  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
+  f.run(s);
+  CHECK(f.p.n == 1);
+  CHECK(f.p.log_w == doctest::Approx(charge(0.05f, 0.01f, s.obs[0].range_m, 7.9f)).epsilon(1e-5));
+}
+
 TEST_CASE("within same_pole_m an observation is its landmark, whatever the configured noise") {
   // The same 17 cm offset as the ambiguous band above (d2 ~ 11.6) and a noise configured ten
   // times too low (d2 ~ 1160): with the floor the pole is matched and moves, never mapped twice.

@@ -108,6 +108,10 @@ struct FastSlamParams {
   float new_landmark_mahalanobis2 = 13.8f;    ///< chi2(2) 99.9%: beyond this start a landmark
   float new_landmark_log_likelihood = -8.0f;  ///< log weight factor charged for a new landmark
   float unmatched_log_likelihood = -8.0f;     ///< observation in the ambiguous band (gate..new)
+  /// > 0: both of the above are instead the log likelihood a match would have at the
+  /// new-landmark gate with the observation's own noise, less this margin (nats): the charge
+  /// follows the sensor's precision. 0: the constants above.
+  float new_landmark_margin = 0.0f;
   int32_t confirm_seen = 3;          ///< seen this often = confirmed landmark (reported, kept)
   int32_t tentative_max_misses = 3;  ///< tentative landmark expected but missed this often: removed
   int32_t confirmed_max_misses =

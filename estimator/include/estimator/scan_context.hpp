@@ -64,6 +64,7 @@ struct UpdateParams {
   float same_pole2;  ///< same_pole_m squared
   float new_log_lik;
   float unmatched_log_lik;
+  float new_margin;  ///< FastSlamParams::new_landmark_margin (0: the constants)
   int32_t confirm_seen;
   int32_t tentative_max_misses;
   int32_t confirmed_max_misses;
