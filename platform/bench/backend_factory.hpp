@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "estimator/filter.hpp"
 #include "estimator/localizer.hpp"
@@ -26,6 +27,18 @@ inline bool parse_cpu_isa(const std::string& text, estimator::CpuIsa* out) {
   return false;
 }
 
+/// Whether the CUDA backend can run here: built in, and a usable device. Otherwise false with *why.
+inline bool cuda_ready(std::string* why) {
+#if defined(POLESLAM_HAVE_CUDA_BACKEND)
+  std::string reason;
+  if (cuda_backend::cuda_device_available(&reason)) return true;
+  *why = "no usable CUDA device: " + reason;
+#else
+  *why = "this build has no CUDA backend (configure with nvcc present)";
+#endif
+  return false;
+}
+
 /// @return the filter, or nullptr with *why (unknown name, CUDA not built, no GPU present, CPU
 /// instruction set not available here). `isa` applies to the CPU backend.
 inline std::unique_ptr<estimator::Filter> make_filter(
@@ -40,16 +53,9 @@ inline std::unique_ptr<estimator::Filter> make_filter(
     return std::make_unique<estimator::ParticleFilterCpu>(isa);
   }
   if (backend == "cuda") {
+    if (!cuda_ready(why)) return nullptr;
 #if defined(POLESLAM_HAVE_CUDA_BACKEND)
-    std::string reason;
-    if (!cuda_backend::cuda_device_available(&reason)) {
-      *why = "no usable CUDA device: " + reason;
-      return nullptr;
-    }
     return std::make_unique<cuda_backend::ParticleFilterCuda>();
-#else
-    *why = "this build has no CUDA backend (configure with nvcc present)";
-    return nullptr;
 #endif
   }
   *why = "unknown backend '" + backend + "' (cpu or cuda)";
@@ -63,16 +69,9 @@ inline std::unique_ptr<estimator::Localizer> make_localizer(const std::string& b
                                                             std::string* why) {
   if (backend == "cpu") return std::make_unique<estimator::Localizer>();
   if (backend == "cuda") {
+    if (!cuda_ready(why)) return nullptr;
 #if defined(POLESLAM_HAVE_CUDA_BACKEND)
-    std::string reason;
-    if (!cuda_backend::cuda_device_available(&reason)) {
-      *why = "no usable CUDA device: " + reason;
-      return nullptr;
-    }
     return std::make_unique<estimator::Localizer>(cuda_backend::make_loc_weigher_cuda());
-#else
-    *why = "this build has no CUDA backend (configure with nvcc present)";
-    return nullptr;
 #endif
   }
   *why = "unknown backend '" + backend + "' (cpu or cuda)";
@@ -98,6 +97,27 @@ inline std::string init_failure(const estimator::Filter& f, estimator::Status st
   if (loc != nullptr && loc->weigher_error()[0] != '\0')
     why += std::string(" (") + loc->weigher_error() + ")";
   return why;
+}
+
+/// make_localizer, then init(cfg) and set_map(poles): a localiser ready to step, or nullptr with
+/// *why ("localiser: <init failure>" or "the localiser refused the map (...)").
+inline std::unique_ptr<estimator::Localizer> start_localizer(
+    const std::string& backend, const estimator::FilterConfig& cfg,
+    const std::vector<estimator::SiteLandmark>& poles, std::string* why) {
+  std::unique_ptr<estimator::Localizer> loc = make_localizer(backend, why);
+  if (!loc) return nullptr;
+  estimator::Status st = loc->init(cfg);
+  if (st != estimator::Status::kOk) {
+    *why = "localiser: " + init_failure(*loc, st);
+    return nullptr;
+  }
+  st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
+  if (st != estimator::Status::kOk) {
+    *why = std::string("the localiser refused the map (") + estimator::to_string(st) +
+           "; a pole's values out of float range?)";
+    return nullptr;
+  }
+  return loc;
 }
 
 }  // namespace poleslam::bench

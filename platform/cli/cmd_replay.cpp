@@ -138,7 +138,7 @@ int run(int argc, char** argv) {
   const bool is_mrclam = format == "mrclam";
   {
     std::string why;
-    if (!loc.check(backend, &why)) return fail(kCmd, why, kExitUsage);
+    if (!loc.check(&why)) return fail(kCmd, why, kExitUsage);
     if (dead_reckoning && loc.localising()) {
       return fail(kCmd, "--dead-reckoning and --localise-map exclude each other", kExitUsage);
     }

@@ -56,7 +56,7 @@ int run(int argc, char** argv) {
   }
 
   std::string err;
-  if (!loc.check(backend, &err)) return fail(kCmd, err, kExitUsage);
+  if (!loc.check(&err)) return fail(kCmd, err, kExitUsage);
   sim::WorldConfig world;
   if (world_file.empty()) {
     world = sim::default_world();

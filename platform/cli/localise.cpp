@@ -17,12 +17,11 @@ void LocaliseOptions::add_to(CLI::App* app) {
   app->add_option("--save-map", save_map, "write the map at the end of the run (map file)");
 }
 
-bool LocaliseOptions::check(const std::string& backend, std::string* error) const {
+bool LocaliseOptions::check(std::string* error) const {
   if (global && !localising()) {
     *error = "--global needs --localise-map";
     return false;
   }
-  (void)backend;  // both backends localise (the cuda one weighs on the GPU)
   return true;
 }
 
@@ -43,19 +42,8 @@ std::unique_ptr<estimator::Filter> make_localizer(const LocaliseOptions& o,
   }
   if (o.global) cfg.localisation.global_start = true;
   const std::vector<estimator::SiteLandmark> poles = mapio::site_landmarks(map);
-  std::unique_ptr<estimator::Localizer> loc = bench::make_localizer(backend, error);
-  if (!loc) return nullptr;
-  estimator::Status st = loc->init(cfg);
-  if (st != estimator::Status::kOk) {
-    *error = "localiser: " + bench::init_failure(*loc, st);
-    return nullptr;
-  }
-  st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
-  if (st != estimator::Status::kOk) {
-    *error = o.map_file + ": the localiser refused the map (" + estimator::to_string(st) +
-             "; a pole's values out of float range?)";
-    return nullptr;
-  }
+  std::unique_ptr<estimator::Localizer> loc = bench::start_localizer(backend, cfg, poles, error);
+  if (!loc) *error = o.map_file + ": " + *error;
   return loc;
 }
 

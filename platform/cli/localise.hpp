@@ -21,7 +21,7 @@ struct LocaliseOptions {
   void add_to(CLI::App* app);
   bool localising() const { return !map_file.empty(); }
   /// --global without --localise-map: *error.
-  bool check(const std::string& backend, std::string* error) const;
+  bool check(std::string* error) const;
 };
 
 /// With --localise-map: loads and checks the map file, builds an estimator::Localizer weighing on

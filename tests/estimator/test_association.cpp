@@ -45,6 +45,18 @@ struct Fixture {
     s.obs[1] = obs_of(p.pose, x1, y1);
     return s;
   }
+  // The Mahalanobis gates alone, one landmark at (4, 0), and an observation 3.4 range sigma off
+  // it: d2 ~ 11.6, between the gate (9.21) and the new-landmark threshold (13.8). @return it.
+  Scan run_ambiguous_band() {
+    cfg.fastslam.same_pole_m = 0.0f;
+    u = make_update_params(cfg);
+    add_landmark(4.0f, 0.0f, 0.0001f, 5);
+    Scan s;
+    s.count = 1;
+    s.obs[0] = obs_of(p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
+    run(s);
+    return s;
+  }
   void run(const Scan& scan, Mode mode = Mode::kFastSlam1) {
     ScanContext sc;
     make_scan_context(scan, cfg.sensor, ++scan_index, &sc);
@@ -108,14 +120,7 @@ TEST_CASE("a far observation starts a new landmark with covariance G R G^T") {
 
 TEST_CASE("an observation in the ambiguous band changes only the weight") {
   Fixture f;
-  f.cfg.fastslam.same_pole_m = 0.0f;  // the Mahalanobis gates alone
-  f.u = make_update_params(f.cfg);
-  f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
-  // Range off by ~3.4 sigma: d2 ~ 11.6, between gate 9.21 and new 13.8.
-  Scan s;
-  s.count = 1;
-  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
-  f.run(s);
+  (void)f.run_ambiguous_band();
   CHECK(f.p.n == 1);
   CHECK(f.p.seen[0] == 5);
   CHECK(f.p.log_w == doctest::Approx(f.cfg.fastslam.unmatched_log_likelihood));
@@ -148,14 +153,8 @@ TEST_CASE("new_landmark_margin: the charge is a match at the new-landmark gate, 
   }
   // The ambiguous band (see above) is charged the same way.
   Fixture f;
-  f.cfg.fastslam.same_pole_m = 0.0f;
   f.cfg.fastslam.new_landmark_margin = 7.9f;
-  f.u = make_update_params(f.cfg);
-  f.add_landmark(4.0f, 0.0f, 0.0001f, 5);
-  Scan s;
-  s.count = 1;
-  s.obs[0] = Fixture::obs_of(f.p.pose, 4.0f + 3.4f * 0.05f, 0.0f);
-  f.run(s);
+  const Scan s = f.run_ambiguous_band();
   CHECK(f.p.n == 1);
   CHECK(f.p.log_w == doctest::Approx(charge(0.05f, 0.01f, s.obs[0].range_m, 7.9f)).epsilon(1e-5));
 }

@@ -698,11 +698,13 @@ PS_HD_INLINE int32_t recall_best(const SensorPose& sp, const ScanContext& sc, in
   return best;
 }
 
-/// What an observation at range r that no landmark explains is charged under new_landmark_margin:
-/// log N at the new-landmark gate for the observation's own noise R = diag(sd_r^2, r^2 sd_b^2),
-/// less the margin.
+/// What an observation at range r that no landmark explains is charged: `constant` (the
+/// configured new-landmark or ambiguous-band factor), or under new_landmark_margin > 0 log N at
+/// the new-landmark gate for the observation's own noise R = diag(sd_r^2, r^2 sd_b^2), less the
+/// margin.
 PS_HD_INLINE float unexplained_log_lik(const UpdateParams& u, float sr_m, float sr_rel, float sb2,
-                                       float r) {
+                                       float r, float constant) {
+  if (!(u.new_margin > 0.0f)) return constant;
   const float det_r = observation_range_var(sr_m, sr_rel, r) * r * r * sb2;
   return -0.5f * u.new_d2 - 1.8378770664093453f - 0.5f * ps_log(det_r) - u.new_margin;
 }
@@ -1001,9 +1003,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
       create = (best_d2[j] >= u.new_d2) & (best_e2[j] >= u.same_pole2);
     }
     if (!create) {
-      log_w += u.new_margin > 0.0f
-                   ? unexplained_log_lik(u, sr_m, sr_rel, sb2, sc.range_m[j])
-                   : u.unmatched_log_lik;
+      log_w += unexplained_log_lik(u, sr_m, sr_rel, sb2, sc.range_m[j], u.unmatched_log_lik);
       continue;
     }
     // A pole of the site map that this particle does not carry (it was evicted, or this
@@ -1020,8 +1020,7 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
     }
     // log N(nu; 0, S) with the shared logarithm (the same bits on both backends).
     log_w += r >= 0 ? -0.5f * ev.d2 - 1.8378770664093453f - 0.5f * ps_log(ev.det)
-                    : (u.new_margin > 0.0f ? unexplained_log_lik(u, sr_m, sr_rel, sb2, sc.range_m[j])
-                                           : u.new_log_lik);
+                    : unexplained_log_lik(u, sr_m, sr_rel, sb2, sc.range_m[j], u.new_log_lik);
     if (map_locked) {
       // particle_new_slot would say -1 again: what is left are confirmed slots and this scan's
       // (never evicted), and a drop changes neither.

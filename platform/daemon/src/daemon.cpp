@@ -89,21 +89,7 @@ std::unique_ptr<est::Localizer> make_localiser(const std::string& backend, est::
                                                const est::Pose2& pose, std::string* error) {
   fc.localisation.global_start = global;
   fc.initial_pose = pose;
-  std::unique_ptr<est::Localizer> loc = bench::make_localizer(backend, error);
-  if (!loc) return nullptr;
-  est::Status st = loc->init(fc);
-  if (st != est::Status::kOk) {
-    *error = "localiser: " + bench::init_failure(*loc, st);
-    return nullptr;
-  }
-  const std::vector<est::SiteLandmark> poles = mapio::site_landmarks(map);
-  st = loc->set_map(poles.data(), static_cast<int32_t>(poles.size()));
-  if (st != est::Status::kOk) {
-    *error = std::string("the localiser refused the map (") + est::to_string(st) +
-             "; a pole's values out of float range?)";
-    return nullptr;
-  }
-  return loc;
+  return bench::start_localizer(backend, fc, mapio::site_landmarks(map), error);
 }
 
 json wheel_json(const ce::WheelStats& w) {
