@@ -467,12 +467,17 @@ int32_t format_setting_value(const Setting& s, const SettingValue& v, char* buf,
   const size_t n = size > 0 ? static_cast<size_t>(size) : 0;
   switch (s.type) {
     case SettingType::kFloat: {
-      // The shortest decimal that reads back to the same float.
+      // The shortest decimal that reads back to the same float, without an exponent where a
+      // person would not write one ("30", not "3e+01"; "1e-06" stays).
+      const double a = std::fabs(static_cast<double>(v.f));
+      const bool plain = a >= 1e-4 && a < 1e9;
       int len = 0;
       for (int p = 1; p <= 9; ++p) {
         char tmp[48];
         len = std::snprintf(tmp, sizeof tmp, "%.*g", p, static_cast<double>(v.f));
-        if (std::strtof(tmp, nullptr) == v.f || p == 9 || !std::isfinite(v.f)) {
+        const bool exact = std::strtof(tmp, nullptr) == v.f;
+        const bool readable = !plain || std::strchr(tmp, 'e') == nullptr;
+        if ((exact && readable) || p == 9 || !std::isfinite(v.f)) {
           return std::snprintf(buf, n, "%s", tmp);
         }
       }

@@ -141,6 +141,34 @@ void SiteMap::remove_entry(int32_t i) {
   count_ = last;
 }
 
+int32_t SiteMap::takeover_candidate(const MapLandmark& l, const MapLandmark* map, int32_t count,
+                                    float same2) const {
+  if (l.id >= 0) {
+    // A known id names the pole whatever the drift: the entry of the same id that the particle
+    // does not carry is that pole (by distance alone a loop closed after more than same_pole_m
+    // of drift would archive the pole twice).
+    for (int32_t i = 0; i < count_; ++i) {
+      if (entries_[i].id == l.id && !carried_uid(map, count, entries_[i].uid)) return i;
+    }
+  }
+  // Another line of particles may have mapped this pole under another uid: the nearest entry
+  // within same_pole_m that the particle does not carry is that pole. An entry with another
+  // known id is another pole, however near.
+  int32_t e = -1;
+  float best2 = same2;
+  for (int32_t i = 0; i < count_; ++i) {
+    if (l.id >= 0 && entries_[i].id >= 0 && entries_[i].id != l.id) continue;
+    const float dx = entries_[i].x_m - l.x_m;
+    const float dy = entries_[i].y_m - l.y_m;
+    const float d2 = dx * dx + dy * dy;
+    if (d2 < best2 && !carried_uid(map, count, entries_[i].uid)) {
+      best2 = d2;
+      e = i;
+    }
+  }
+  return e;
+}
+
 void SiteMap::merge(const MapLandmark* map, int32_t count, const SensorPose& sensor,
                     const UpdateParams& u, float same_pole_m, uint32_t scan_index) {
   if (capacity_ == 0) return;
@@ -149,18 +177,7 @@ void SiteMap::merge(const MapLandmark* map, int32_t count, const SensorPose& sen
     const MapLandmark& l = map[k];
     int32_t e = find(l.uid);
     if (e < 0) {
-      // Another line of particles may have mapped this pole under another uid: the nearest
-      // entry within same_pole_m that the particle does not carry is that pole.
-      float best2 = same2;
-      for (int32_t i = 0; i < count_; ++i) {
-        const float dx = entries_[i].x_m - l.x_m;
-        const float dy = entries_[i].y_m - l.y_m;
-        const float d2 = dx * dx + dy * dy;
-        if (d2 < best2 && !carried_uid(map, count, entries_[i].uid)) {
-          best2 = d2;
-          e = i;
-        }
-      }
+      e = takeover_candidate(l, map, count, same2);
       if (e >= 0) {
         index_erase(entries_[e].uid);
         index_insert(l.uid, e);

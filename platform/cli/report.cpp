@@ -116,9 +116,12 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
                           std::to_string(runner.truths().size()) + " truth poses)";
   }
   const auto est = estimated_map(filter);
-  r.map = eval::score_map(truth_landmarks, est, nullptr);
-  r.map_aligned = eval::score_map(truth_landmarks, est, &r.trajectory.alignment);
-  r.map_scored = !truth_landmarks.empty();
+  // Only poles the sensor had in view from the true path are scored (eval::landmarks_in_view).
+  const std::vector<eval::TrueLandmark> in_view = eval::landmarks_in_view(
+      truth_landmarks, pairs, filter.config().sensor, &r.landmarks_never_in_view);
+  r.map = eval::score_map(in_view, est, nullptr);
+  r.map_aligned = eval::score_map(in_view, est, &r.trajectory.alignment);
+  r.map_scored = !in_view.empty();
   const pipeline::RunnerCounters& c = runner.counters();
   const estimator::FilterStats& fs = filter.stats();
   const estimator::FilterConfig& cfg = filter.config();
@@ -138,7 +141,8 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
   j["map_rmse_aligned_m"] = if_scored(ms && ps, number_or_null(r.map_aligned.map_rmse_m));
   j["landmarks_found"] = if_scored(ms, r.map.landmarks_found);
   j["landmarks_spurious"] = if_scored(ms, r.map.landmarks_spurious);
-  j["landmarks_true"] = r.map.landmarks_true;
+  j["landmarks_true"] = r.map.landmarks_true + r.landmarks_never_in_view;
+  j["landmarks_never_in_view"] = r.landmarks_never_in_view;
   j["landmarks_estimated"] = r.map.landmarks_estimated;
   j["steps"] = c.scans;
   j["mean_step_us"] = c.scans > 0 ? nlohmann::json(c.step_us_total / static_cast<double>(c.scans))
@@ -186,6 +190,26 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
                   last.noise_scale_range, last.noise_scale_bearing);
     r.warnings.push_back(t);
   }
+  if (cfg.odometry.enabled && cfg.odometry.max_rel > 0.0f) {
+    // A factor at its bound is a measurement clipped, not a calibration: the true error is at
+    // least that large, or the calibration follows an estimate that drifts (it compares the
+    // odometry with the filter's own motion).
+    const double bound = 0.999 * static_cast<double>(cfg.odometry.max_rel);
+    const double dd = std::fabs(static_cast<double>(last.odometry_distance_scale) - 1.0);
+    const double dt = std::fabs(static_cast<double>(last.odometry_turn_scale) - 1.0);
+    if (dd >= bound || dt >= bound) {
+      char t[400];
+      std::snprintf(t, sizeof t,
+                    "the online odometry calibration ended at its bound "
+                    "(odometry_calibration_max_rel=%g): distance scale %.4f, turn scale %.4f; "
+                    "either the odometry is off by at least that much (check wheel_radius_m, "
+                    "track_width_m) or the calibration followed a drifting estimate "
+                    "(odometry_calibration=false to rule it out)",
+                    static_cast<double>(cfg.odometry.max_rel), last.odometry_distance_scale,
+                    last.odometry_turn_scale);
+      r.warnings.push_back(t);
+    }
+  }
   if (fs.map_full_drops > 0) {
     r.warnings.push_back("the map is full: " + std::to_string(fs.map_full_drops) +
                          " new landmarks were dropped (summed over particles and scans) for lack "
@@ -212,11 +236,17 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
 void print_summary(const RunReport& r) {
   const nlohmann::json& j = r.json;
   const nlohmann::json& k = j["counters"];
-  std::printf("mode %s, %d particles, seed %llu, backend %s, %lld steps",
-              j["mode"].get<std::string>().c_str(), j["particles"].get<int>(),
-              static_cast<unsigned long long>(j["seed"].get<uint64_t>()),
-              j["backend"].get<std::string>().c_str(),
-              static_cast<long long>(j["steps"].get<int64_t>()));
+  if (j["mode"].get<std::string>() == "dead-reckoning") {
+    // No particles and no random draws: the odometry integrated alone.
+    std::printf("dead reckoning (odometry only, no filter), %lld scans",
+                static_cast<long long>(j["steps"].get<int64_t>()));
+  } else {
+    std::printf("mode %s, %d particles, seed %llu, backend %s, %lld steps",
+                j["mode"].get<std::string>().c_str(), j["particles"].get<int>(),
+                static_cast<unsigned long long>(j["seed"].get<uint64_t>()),
+                j["backend"].get<std::string>().c_str(),
+                static_cast<long long>(j["steps"].get<int64_t>()));
+  }
   if (j["mean_step_us"].is_number())
     std::printf(", %.1f us/step mean", j["mean_step_us"].get<double>());
   std::printf("\n");
@@ -236,8 +266,17 @@ void print_summary(const RunReport& r) {
     if (r.pose_scored && std::isfinite(r.map_aligned.map_rmse_m)) {
       std::printf(" (aligned %.4f m)", r.map_aligned.map_rmse_m);
     }
-    std::printf(", landmarks found %d of %d, spurious %d\n", r.map.landmarks_found,
+    std::printf(", landmarks found %d of %d, spurious %d", r.map.landmarks_found,
                 r.map.landmarks_true, r.map.landmarks_spurious);
+    if (r.landmarks_never_in_view > 0) {
+      std::printf(" (%d more true landmarks never in the sensor's view: not scored)",
+                  r.landmarks_never_in_view);
+    }
+    std::printf("\n");
+  } else if (r.landmarks_never_in_view > 0) {
+    std::printf("map NOT SCORED: none of the %d true landmarks was ever in the sensor's view "
+                "(%d estimated)\n",
+                r.landmarks_never_in_view, r.map.landmarks_estimated);
   } else {
     std::printf("map NOT SCORED: the input has no true landmarks (%d estimated)\n",
                 r.map.landmarks_estimated);

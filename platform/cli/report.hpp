@@ -35,7 +35,10 @@ struct RunReport {
   eval::MapScore map;
   eval::MapScore map_aligned;
   bool pose_scored = false;  ///< at least one estimate paired with truth
-  bool map_scored = false;   ///< the input had true landmarks
+  bool map_scored = false;   ///< the input had true landmarks the sensor had in view
+  /// True landmarks never inside the sensor's field from the true path: not scored (map RMSE,
+  /// found and spurious are over the others).
+  int32_t landmarks_never_in_view = 0;
   std::string pose_unscored_why;
   std::vector<std::string> warnings;  ///< printed on stderr by print_warnings
   nlohmann::json json;

@@ -156,6 +156,20 @@ TEST_CASE("floats format as the shortest decimal that reads back") {
   v.f = 3.14159265f;
   format_setting_value(row("fov_rad"), v, buf, sizeof buf);
   CHECK(std::string(buf) == "3.1415927");
+  // Whole numbers and moderate magnitudes without an exponent (was "3e+01", "1e+02").
+  v.f = 30.0f;
+  format_setting_value(row("max_range_m"), v, buf, sizeof buf);
+  CHECK(std::string(buf) == "30");
+  v.f = 100.0f;
+  format_setting_value(row("max_range_m"), v, buf, sizeof buf);
+  CHECK(std::string(buf) == "100");
+  v.f = 0.0005f;
+  format_setting_value(row("sigma_range_m"), v, buf, sizeof buf);
+  CHECK(std::string(buf) == "0.0005");
+  // Far from 1 the exponent stays: it is the shorter and the clearer text.
+  v.f = 1e-6f;
+  format_setting_value(row("sigma_range_m"), v, buf, sizeof buf);
+  CHECK(std::string(buf) == "1e-06");
 }
 
 TEST_CASE("NaN, infinity, garbage and out-of-range values are refused, naming the range") {

@@ -73,9 +73,10 @@ class SiteMap {
 
   /// Merges the most likely particle's confirmed landmarks `map[0, count)` after an update of
   /// scan `scan_index`; `sensor` is that particle's scanner pose. A landmark whose uid is known
-  /// updates its entry; a new uid takes over an entry the particle does not carry that lies
-  /// within `same_pole_m` of it (the same pole, seen by another line of particles), else gets a
-  /// new entry (counted in dropped_full when none is free). Entries the particle does not carry
+  /// updates its entry; a new uid takes over an entry the particle does not carry that has the
+  /// same known id (however far: drift does not rename a pole), or, failing that, lies within
+  /// `same_pole_m` of it and has no other known id (the same pole, seen by another line of
+  /// particles), else gets a new entry (counted in dropped_full when none is free). Entries the particle does not carry
   /// but should see count a miss.
   void merge(const MapLandmark* map, int32_t count, const SensorPose& sensor, const UpdateParams& u,
              float same_pole_m, uint32_t scan_index);
@@ -88,6 +89,9 @@ class SiteMap {
 
  private:
   int32_t find(uint32_t uid) const;  ///< entry index or -1
+  /// The entry a landmark of a new uid takes over (merge's rules), or -1.
+  int32_t takeover_candidate(const MapLandmark& l, const MapLandmark* map, int32_t count,
+                             float same2) const;
   void index_insert(uint32_t uid, int32_t entry);
   void index_erase(uint32_t uid);
   void remove_entry(int32_t i);

@@ -176,6 +176,46 @@ MapScore score_map(const std::vector<TrueLandmark>& truth, const std::vector<Est
   return m;
 }
 
+std::vector<TrueLandmark> landmarks_in_view(const std::vector<TrueLandmark>& truth,
+                                            const std::vector<PosePair>& pairs,
+                                            const estimator::SensorModel& sensor,
+                                            int32_t* never_in_view) {
+  if (never_in_view != nullptr) *never_in_view = 0;
+  if (pairs.empty()) return truth;
+  const double max2 = static_cast<double>(sensor.max_range_m) * sensor.max_range_m;
+  const double min2 = static_cast<double>(sensor.min_range_m) * sensor.min_range_m;
+  const double half_fov = 0.5 * static_cast<double>(sensor.fov_rad);
+  std::vector<bool> seen(truth.size(), false);
+  size_t remaining = truth.size();
+  for (const PosePair& pp : pairs) {
+    if (remaining == 0) break;
+    const TimedPose& t = pp.truth;
+    const double c = std::cos(t.theta_rad), s = std::sin(t.theta_rad);
+    const double sx = t.x_m + c * sensor.mount_x_m - s * sensor.mount_y_m;
+    const double sy = t.y_m + s * sensor.mount_x_m + c * sensor.mount_y_m;
+    const double sth = t.theta_rad + sensor.mount_yaw_rad;
+    for (size_t i = 0; i < truth.size(); ++i) {
+      if (seen[i]) continue;
+      const double dx = truth[i].x_m - sx, dy = truth[i].y_m - sy;
+      const double r2 = dx * dx + dy * dy;
+      if (r2 > max2 || r2 < min2) continue;
+      const double b = wrap_angle(std::atan2(dy, dx) - sth);
+      if (std::fabs(b) > half_fov) continue;
+      seen[i] = true;
+      --remaining;
+    }
+  }
+  std::vector<TrueLandmark> out;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (seen[i]) {
+      out.push_back(truth[i]);
+    } else if (never_in_view != nullptr) {
+      ++*never_in_view;
+    }
+  }
+  return out;
+}
+
 std::vector<EstLandmark> landmarks_from(const estimator::Estimate& e) {
   std::vector<EstLandmark> out;
   const int32_t n = std::max(0, std::min(e.landmark_count, estimator::kMaxLandmarks));

@@ -309,8 +309,8 @@ RunResult run_world(const RunSpec& spec) {
     if (!log->ok() || !log_stream) return failed("writing " + spec.log_path + " failed");
   }
 
-  const eval::TrajectoryScore traj =
-      eval::score_trajectory(eval::pair_by_time(runner.truths(), runner.estimates()));
+  const std::vector<eval::PosePair> pairs = eval::pair_by_time(runner.truths(), runner.estimates());
+  const eval::TrajectoryScore traj = eval::score_trajectory(pairs);
   const pipeline::RunnerCounters& rc = runner.counters();
   if (traj.count == 0) {
     return failed("no pose was scored (" + std::to_string(rc.scans) + " scans, " +
@@ -318,6 +318,8 @@ RunResult run_world(const RunSpec& spec) {
   }
   std::vector<eval::TrueLandmark> truth_map;
   for (const sim::Pole& p : world.poles) truth_map.push_back({p.id, p.centre.x_m, p.centre.y_m});
+  // As sim and replay score: only poles the sensor had in view from the true path.
+  truth_map = eval::landmarks_in_view(truth_map, pairs, filter.config().sensor, nullptr);
   const std::vector<eval::EstLandmark> est = eval::reported_map(filter);
   const eval::MapScore map = eval::score_map(truth_map, est, nullptr);
   const eval::MapScore map_aligned = eval::score_map(truth_map, est, &traj.alignment);

@@ -283,3 +283,41 @@ TEST_CASE("register_map recovers the rigid offset of a map, spurious estimates a
   CHECK(kept.theta_rad == 0.5);
   CHECK(kept.tx_m == 1.0);
 }
+
+TEST_CASE("landmarks_in_view: only poles inside the scanner's field from the true path") {
+  poleslam::estimator::SensorModel sensor;
+  sensor.max_range_m = 10.0f;
+  sensor.min_range_m = 0.5f;
+  sensor.fov_rad = static_cast<float>(kPi);  // 180 degrees, ahead
+  sensor.mount_x_m = 4.0f;                   // the scanner 4 m ahead of the robot centre
+  // The robot drives along +x from 0 to 10 m, heading 0.
+  std::vector<PosePair> pairs;
+  for (int k = 0; k <= 10; ++k) {
+    PosePair p;
+    p.truth = TimedPose{static_cast<uint64_t>(k) * 1000000u, static_cast<double>(k), 0.0, 0.0};
+    p.est = p.truth;
+    pairs.push_back(p);
+  }
+  const std::vector<TrueLandmark> truth = {
+      {0, 20.0, 3.0},    // 6 m ahead of the scanner at the end: in view
+      {1, 2.0, 0.0},     // behind the scanner (at x = 4..14) all the way, ahead of the centre
+      {2, 5.0, 30.0},    // 30 m to the side: beyond max range
+      {3, 24.5, 0.0},    // 10.5 m ahead of the last scanner pose: just beyond the range
+      {4, 23.5, 0.0}};   // 9.5 m: in view
+  int32_t never = -1;
+  const std::vector<TrueLandmark> kept = landmarks_in_view(truth, pairs, sensor, &never);
+  CHECK(never == 3);
+  REQUIRE(kept.size() == 2u);
+  CHECK(kept[0].id == 0);
+  CHECK(kept[1].id == 4);
+  // Without the mount the scanner is at the centre (x = 0..10): landmark 1 (x = 2) is ahead of
+  // it at the start, and the far ones (0, 3, 4) are now beyond the range.
+  sensor.mount_x_m = 0.0f;
+  const std::vector<TrueLandmark> centre = landmarks_in_view(truth, pairs, sensor, &never);
+  REQUIRE(centre.size() == 1u);
+  CHECK(centre[0].id == 1);
+  CHECK(never == 4);
+  // Nothing scored: every landmark is kept (nothing to judge the view from).
+  CHECK(landmarks_in_view(truth, {}, sensor, &never).size() == truth.size());
+  CHECK(never == 0);
+}

@@ -99,6 +99,16 @@ struct MapScore {
 MapScore score_map(const std::vector<TrueLandmark>& truth, const std::vector<EstLandmark>& est,
                    const Rigid2* alignment, double match_radius_m = 0.3);
 
+/// The true landmarks that were inside the scanner's field (min/max range, field of view; no
+/// occlusion) from the TRUE scanner pose of at least one scored pose (`pairs`, the mount from
+/// `sensor`): the ones the run could have mapped. *never_in_view (may be null) counts the rest.
+/// A map score over a landmark the sensor never had in view measures the world, not the
+/// filter. Empty `pairs` (nothing scored): every landmark is kept.
+std::vector<TrueLandmark> landmarks_in_view(const std::vector<TrueLandmark>& truth,
+                                            const std::vector<PosePair>& pairs,
+                                            const estimator::SensorModel& sensor,
+                                            int32_t* never_in_view);
+
 /// The rigid transform that puts an estimated map on the true landmarks, for runs whose frame no
 /// trajectory truth fixes (a robot without pose truth): from `initial`, alternately match
 /// (score_map's one-to-one matching within max_match_m) and refit to the matched pairs
