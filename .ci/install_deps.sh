@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev doctest-dev librandom123-dev
   libmodbus-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
-  mbpoll can-utils
+  mbpoll can-utils python3
   clang libclang-rt-14-dev
 )
 

@@ -19,3 +19,8 @@ poleslam_add_test(NAME test_mrclam_cli SOURCES test_mrclam_cli.cpp
   LIBS poleslam_logio nlohmann_json::nlohmann_json)
 target_compile_definitions(test_mrclam_cli PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>")
 add_dependencies(test_mrclam_cli poleslam)
+# A third, independent simulator on one of Tim Bailey's FastSLAM worlds (python3; skipped without).
+add_test(NAME bailey_loop2
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bailey_loop2.sh $<TARGET_FILE:poleslam> ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR}/bailey-work)
+set_tests_properties(bailey_loop2 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS accuracy)

@@ -1,0 +1,29 @@
+#!/bin/sh
+# ctest bailey_loop2: one of Tim Bailey's FastSLAM worlds (tests/data/bailey), simulated by
+# platform/sim/tools/bailey_sim.py (an independent simulator: a steered vehicle, noisy controls,
+# a 10 m range-bearing sensor), replayed with the .ini's noise and our defaults. The filter must
+# beat dead reckoning by 4x and stay within 1 m; the map must be scored over the landmarks in
+# view. Exit 77 (skipped) without python3. Usage: bailey_loop2.sh POLESLAM SOURCE_DIR WORK_DIR
+set -eu
+POLESLAM=$1 SRC=$2 WORK=$3
+command -v python3 > /dev/null 2>&1 || { echo "python3 not found: skipped"; exit 77; }
+mkdir -p "$WORK"
+python3 "$SRC/platform/sim/tools/bailey_sim.py" --world "$SRC/tests/data/bailey/example_loop2.mat.txt" \
+  --ini "$SRC/tests/data/bailey/example_loop2.ini" --seed 1 --out "$WORK/loop2.log"
+"$POLESLAM" replay "$WORK/loop2.log" --json --mode fastslam1 --particles 1000 --seed 1 \
+  | tail -1 > "$WORK/slam.json"
+"$POLESLAM" replay "$WORK/loop2.log" --json --dead-reckoning | tail -1 > "$WORK/dr.json"
+python3 - "$WORK/slam.json" "$WORK/dr.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1])); d = json.load(open(sys.argv[2]))
+print("slam pose %.3f m (aligned %.3f), map %.3f m, found %s of %s in view; dead reckoning %.3f m"
+      % (s["pose_rmse_m"], s["pose_rmse_aligned_m"], s["map_rmse_m"], s["landmarks_found"],
+         s["landmarks_true"] - s["landmarks_never_in_view"], d["pose_rmse_m"]))
+bad = []
+if not s["pose_scored"] or not s["map_scored"]: bad.append("not scored")
+if s["pose_rmse_m"] > 1.0: bad.append("pose RMSE above 1 m")
+if s["pose_rmse_m"] * 4 > d["pose_rmse_m"]: bad.append("not 4x better than dead reckoning")
+if s["landmarks_true"] != 25: bad.append("landmarks_true != 25")
+if s["rejected_inputs"] != 0 or s["dropped_observations"] != 0: bad.append("inputs rejected")
+if bad: sys.exit("FAIL: " + "; ".join(bad))
+PY
