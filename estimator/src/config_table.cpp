@@ -164,6 +164,9 @@ const Setting kRows[] = {
   PS_FLOAT("thesis_sigma_range_m", thesis.weight_sigma_range_m, "m", PS_GT(0.0), "range sd of the weight function"),
   PS_INT("thesis_prune_min_seen", thesis.prune_min_seen, "sightings", PS_IN(0, 2147483647), "landmarks seen fewer times than this ..."),
   PS_INT("thesis_prune_after_scans", thesis.prune_after_steps, "scans", PS_IN(0, 2147483647), "... and unseen this many scans are removed"),
+  PS_FLOAT("track_gate_mahalanobis2", track.gate_mahalanobis2, "1", PS_GT(0.0), "track monitor: an observation within this squared Mahalanobis distance of a confirmed landmark (observation, landmark and pose covariance together) is explained"),
+  PS_FLOAT("track_window_observations", track.window_observations, "observations", PS_IN(1.0, 1.0e6), "track monitor: time constant of the explained fraction's moving average"),
+  PS_FLOAT("track_degraded_below", track.degraded_below, "1", PS_IN(0.0, 1.0), "track monitor: the track is degraded while the explained fraction is below this (0: never)"),
 };
 // clang-format on
 
@@ -199,6 +202,7 @@ const Group kGroups[] = {
     {"site_capacity", "Site map"},
     {"loc_map_capacity", "Localisation on a saved map"},
     {"thesis_gate_m", "Thesis mode"},
+    {"track_gate_mahalanobis2", "Track monitor"},
 };
 
 void say(SettingError* why, const char* fmt, ...) __attribute__((format(printf, 2, 3)));

@@ -21,6 +21,8 @@ static_assert(sizeof(pipeline::ExtractionCounters) == 10 * sizeof(int64_t),
               "ExtractionCounters changed: report the new counter in make_report/print_summary");
 static_assert(sizeof(estimator::SiteMapStats) == 4 * sizeof(uint64_t),
               "SiteMapStats changed: report the new counter in make_report/print_summary");
+static_assert(sizeof(estimator::TrackQuality) == 9 * 8,
+              "TrackQuality changed: report the new member in make_report/print_summary");
 static_assert(sizeof(logio::ReaderStats) == 9 * sizeof(int64_t),
               "ReaderStats changed: report the new counter in make_report/print_summary");
 
@@ -85,6 +87,18 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
                        {"dropped_capacity", x.dropped_capacity},
                        {"invalid_beams", x.invalid_beams}};
   }
+  const estimator::TrackQuality& t = runner.track();
+  j["track"] = {{"explained_ratio", t.judged ? nlohmann::json(t.explained_ratio) : nlohmann::json(nullptr)},
+                {"min_explained_ratio", t.judged ? nlohmann::json(t.min_explained_ratio) : nlohmann::json(nullptr)},
+                {"degraded", t.degraded},
+                {"scans_counted", t.scans_counted},
+                {"scans_degraded", t.scans_degraded},
+                {"episodes", t.episodes},
+                {"observations_explained", t.observations_explained},
+                {"observations_unexplained", t.observations_unexplained},
+                {"first_degraded_s", t.scans_degraded > 0
+                                         ? nlohmann::json(static_cast<double>(t.first_degraded_us) * 1e-6)
+                                         : nlohmann::json(nullptr)}};
   if (log != nullptr) {
     j["log"] = {{"lines", log->lines},
                 {"records", log->records},
@@ -202,6 +216,21 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
                          " observations (first at t=" + t + " s); " +
                          std::to_string(c.dropped_observations) + " observations were dropped");
   }
+  const estimator::TrackQuality& tq = runner.track();
+  if (tq.episodes > 0) {
+    char t[320];
+    std::snprintf(t, sizeof t,
+                  "the track degraded %llu times (first at t=%.3f s; %llu of %llu judged scans): "
+                  "the estimate explained under %.0f %% of the observations near its confirmed "
+                  "map (lowest %.0f %%); the pose may have been lost there (counters.track)",
+                  static_cast<unsigned long long>(tq.episodes),
+                  static_cast<double>(tq.first_degraded_us) * 1e-6,
+                  static_cast<unsigned long long>(tq.scans_degraded),
+                  static_cast<unsigned long long>(tq.scans_counted),
+                  100.0 * static_cast<double>(cfg.track.degraded_below),
+                  100.0 * tq.min_explained_ratio);
+    r.warnings.push_back(t);
+  }
   if (c.rejected_inputs > 0) {
     r.warnings.push_back(std::to_string(c.rejected_inputs) +
                          " inputs were rejected by the filter (see counters.filter)");
@@ -278,6 +307,17 @@ void print_summary(const RunReport& r) {
         x["rejected_edge"].get<long long>(), x["rejected_range"].get<long long>(),
         x["rejected_flush"].get<long long>(), x["dropped_capacity"].get<long long>(),
         x["invalid_beams"].get<long long>());
+  }
+  const nlohmann::json& t = k["track"];
+  if (t["explained_ratio"].is_number()) {
+    std::printf(
+        "track: %.0f %% of the observations near the confirmed map explained now (lowest %.0f %%), "
+        "%llu of %llu judged scans degraded in %llu episodes\n",
+        100.0 * t["explained_ratio"].get<double>(), 100.0 * t["min_explained_ratio"].get<double>(),
+        t["scans_degraded"].get<unsigned long long>(), t["scans_counted"].get<unsigned long long>(),
+        t["episodes"].get<unsigned long long>());
+  } else {
+    std::printf("track: not judged (no confirmed landmark was ever expected in view)\n");
   }
   if (k.contains("log")) {
     const nlohmann::json& l = k["log"];

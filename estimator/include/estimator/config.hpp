@@ -159,6 +159,19 @@ struct LocalisationParams {
   int32_t relocalise_after_scans = 0;
 };
 
+/// The track monitor (track_monitor.hpp): whether the estimate still explains what the scanner
+/// sees. It watches, never steers: no setting here changes the estimate.
+struct TrackMonitorParams {
+  /// An observation is explained when it lies within this squared Mahalanobis distance of a
+  /// confirmed landmark of the reported map, with the observation's noise, the landmark's
+  /// covariance and the pose's covariance together (chi2(2) 99.9 %: 13.8).
+  float gate_mahalanobis2 = 13.8f;
+  /// Time constant, in observations, of the explained fraction's moving average.
+  float window_observations = 30.0f;
+  /// The track is degraded while that average is below this (0: never).
+  float degraded_below = 0.5f;
+};
+
 struct FilterConfig {
   Mode mode = Mode::kFastSlam1;
   int32_t particles = 1000;
@@ -176,6 +189,7 @@ struct FilterConfig {
   SiteMapParams site;
   LocalisationParams localisation;
   MapFullPolicy map_full = MapFullPolicy::kReplaceStale;
+  TrackMonitorParams track;
 };
 
 /// Checks every setting against its range (the table in config_table.hpp) and the rules between

@@ -24,7 +24,7 @@ const char* to_string(MotionPolicy p) {
 }
 
 Runtime::Runtime(est::Filter* filter, const RuntimeConfig& config, Sink* sink)
-    : filter_(filter), config_(config), sink_(sink) {}
+    : filter_(filter), config_(config), sink_(sink), monitor_(filter->config()) {}
 
 void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
   est::WheelInput in;
@@ -94,6 +94,7 @@ void Runtime::publish(StepKind kind, uint64_t stamp_us, bool ok) {
   p.stamp_us = stamp_us;
   p.filter_ok = ok;
   p.estimate = &filter_->estimate();
+  p.track = &monitor_.quality();
   sink_->on_published(p);
 }
 
@@ -107,6 +108,7 @@ void Runtime::on_scan(const est::Scan& scan, int32_t dropped_observations) {
   ++stats_.scans;
   if (scan.count == 0) ++stats_.empty_scans;
   if (!ok) ++stats_.rejected_scans;
+  if (ok) monitor_.observe(scan, filter_->estimate());
   publish(StepKind::kScan, scan.stamp_us, ok);
 }
 

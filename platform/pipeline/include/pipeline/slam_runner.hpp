@@ -74,6 +74,8 @@ class SlamRunner : private runtime::Sink {
   const RunnerCounters& counters() const;
   const ExtractionCounters& extraction() const { return extraction_; }
   const runtime::RuntimeStats& runtime_stats() const { return runtime_.stats(); }
+  /// The runtime's track monitor (estimator/track_monitor.hpp).
+  const estimator::TrackQuality& track() const { return runtime_.track(); }
 
  private:
   void on_published(const runtime::Published& p) override;

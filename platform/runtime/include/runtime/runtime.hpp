@@ -22,6 +22,7 @@
 
 #include "estimator/filter.hpp"
 #include "estimator/reflector_extraction.hpp"
+#include "estimator/track_monitor.hpp"
 #include "hal/scan_frame.hpp"
 
 namespace poleslam::runtime {
@@ -68,6 +69,8 @@ struct Published {
   uint64_t stamp_us = 0;  ///< the scan's stamp, or the motion's for an odometry-only step
   bool filter_ok = true;  ///< the step's filter call succeeded
   const estimator::Estimate* estimate = nullptr;
+  /// The track monitor after this step (estimator/track_monitor.hpp): judged at scan steps only.
+  const estimator::TrackQuality* track = nullptr;
 };
 
 class Sink {
@@ -94,12 +97,18 @@ class Runtime {
   void finish();
 
   const RuntimeStats& stats() const { return stats_; }
+  /// Whether the estimate explains the scans (every successful scan step is judged).
+  const estimator::TrackQuality& track() const { return monitor_.quality(); }
   const RuntimeConfig& config() const { return config_; }
   estimator::Filter& filter() { return *filter_; }
   void set_sink(Sink* sink) { sink_ = sink; }
   /// Drives another initialised filter from now on (the daemon's switch from SLAM to
   /// localisation). Call finish() first: motion pending for the old filter is not carried over.
-  void set_filter(estimator::Filter* filter) { filter_ = filter; }
+  /// The track monitor starts afresh with the new filter's settings.
+  void set_filter(estimator::Filter* filter) {
+    filter_ = filter;
+    monitor_.configure(filter->config());
+  }
   /// RuntimeConfig::odometry_only_after_us, changed between calls (0: never).
   void set_odometry_only_after_us(uint32_t us) { config_.odometry_only_after_us = us; }
 
@@ -112,6 +121,7 @@ class Runtime {
   RuntimeConfig config_;
   Sink* sink_;
   RuntimeStats stats_;
+  estimator::TrackMonitor monitor_;
   double pending_left_ = 0.0;
   double pending_right_ = 0.0;
   bool pending_odom_ = false;
