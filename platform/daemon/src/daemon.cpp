@@ -412,6 +412,7 @@ struct Daemon::Impl : runtime::Sink {
     if (scan_fault_seen && now - scan_fault_at_us <= hold)
       s.status_bits |= pm::status_bits::kScannerFault;
     if (map_saved) s.status_bits |= pm::status_bits::kMapSaved;
+    if (rt->track().degraded) s.status_bits |= pm::status_bits::kTrackDegraded;
     s.cmd_done_seq = cmd_done_seq;
     s.cmd_result = cmd_result;
     if (modbus_up) server.publish(s);
@@ -600,6 +601,13 @@ struct Daemon::Impl : runtime::Sink {
                      {"faults", enc_fault_sum}};
     const runtime::RuntimeStats& r = rt->stats();
     const est::FilterStats& f = filter->stats();
+    const est::TrackQuality& tq = rt->track();
+    j["track"] = {{"explained_ratio", tq.judged ? nlohmann::json(tq.explained_ratio)
+                                                : nlohmann::json(nullptr)},
+                  {"degraded", tq.degraded},
+                  {"episodes", tq.episodes},
+                  {"scans_counted", tq.scans_counted},
+                  {"scans_degraded", tq.scans_degraded}};
     j["filter"] = {{"backend", filter->backend_name()},
                    {"wheel_inputs", r.wheel_inputs},
                    {"motion_steps", r.motion_steps},

@@ -124,6 +124,8 @@ constexpr uint16_t kEncoderFault = 1u << 5;  ///< encoder fault counted since th
 constexpr uint16_t kScannerFault = 1u << 6;  ///< scanner fault counted since the last publish
 constexpr uint16_t kMapFull = 1u << 7;       ///< landmark capacity reached
 constexpr uint16_t kMapSaved = 1u << 8;      ///< a saved map is available for localisation
+/// The estimate no longer explains what the scanner sees (estimator/track_monitor.hpp).
+constexpr uint16_t kTrackDegraded = 1u << 9;
 constexpr uint16_t kSimulated = 1u << 13;    ///< data comes from the simulator, not a robot
 constexpr uint16_t kPublisherMask = 0x3FFFu;
 constexpr uint16_t kStale = 1u << 14;           ///< server: no publish within stale_after_ms
