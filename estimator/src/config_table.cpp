@@ -112,6 +112,7 @@ const Setting kRows[] = {
   PS_FLOAT("initial_sigma_theta_rad", initial_sigma_theta_rad, "rad", PS_GE(0.0), "sd of the initial particle cloud's heading"),
   PS_FLOAT("wheel_radius_m", geometry.wheel_radius_m, "m", PS_GT(0.0), "drive wheel radius"),
   PS_FLOAT("track_width_m", geometry.track_width_m, "m", PS_GT(0.0), "distance between the wheel contact points"),
+  PS_FLOAT("twist_delay_s", geometry.twist_delay_s, "s", PS_IN(0.0, 1.0), "a commanded twist moves the robot this long after its stamp (drive lag; applied by the runtime)"),
   PS_FLOAT("wheel_rw_sigma", motion.wheel_rw_sigma, "rad/sqrt(rad)", PS_GE(0.0), "wheel input: random-walk sd of each wheel's rotation per square root of a radian turned (slip)"),
   PS_FLOAT("wheel_rel_sigma", motion.wheel_rel_sigma, "1", PS_GE(0.0), "wheel input: sd of each wheel's rotation per radian turned (calibration error)"),
   PS_FLOAT("wheel_abs_sigma_rad", motion.wheel_abs_sigma_rad, "rad", PS_GE(0.0), "wheel input: additive sd of each wheel's rotation per input"),

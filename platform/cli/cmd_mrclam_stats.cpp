@@ -68,6 +68,9 @@ nlohmann::json report_json(const mrclam::DatasetReport& r) {
                        {"w_gain_error", o.w_gain_error},
                        {"w_bias_radps", o.w_bias_radps},
                        {"v_gain_error", o.v_gain_error},
+                       {"command_lag_s", o.command_lag_s},
+                       {"command_lag_rms_radps", o.command_lag_rms_radps},
+                       {"command_no_lag_rms_radps", o.command_no_lag_rms_radps},
                        {"heading_var_per_m", o.heading_var_per_m},
                        {"heading_var_per_rad", o.heading_var_per_rad},
                        {"along_var_per_m", o.along_var_per_m},
@@ -146,6 +149,10 @@ void print_motion(const mrclam::MotionStats& o) {
       "  systematic (%.0f s windows): turn-rate gain error %+.4f, turn-rate bias %+.5f "
       "rad/s, speed gain error %+.4f\n",
       o.systematic_window_s, o.w_gain_error, o.w_bias_radps, o.v_gain_error);
+  std::printf(
+      "  drive lag (twist_delay_s): the truth's turn rate follows the commanded one by %.2f s "
+      "(r.m.s. difference %.4f rad/s at it, %.4f without)\n",
+      o.command_lag_s, o.command_lag_rms_radps, o.command_no_lag_rms_radps);
   std::printf(
       "  random walk (%.0f s windows): heading %.5f rad^2/m (%.4f rad/sqrt(m)) + %.5f "
       "rad^2/rad (%.4f rad/sqrt(rad)); along-track %.6f m^2/m (%.4f m/sqrt(m))\n",

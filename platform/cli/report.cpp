@@ -255,6 +255,14 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
                   100.0 * tq.min_explained_ratio);
     r.warnings.push_back(t);
   }
+  const uint64_t overflows = runner.runtime_stats().twist_queue_overflows;
+  r.json["counters"]["runner"]["twist_queue_overflows"] = overflows;
+  if (overflows > 0) {
+    r.warnings.push_back(std::to_string(overflows) +
+                         " delayed twists were applied early: more were in flight than the "
+                         "runtime's queue holds (twist_delay_s x the input rate > " +
+                         std::to_string(runtime::Runtime::kTwistQueue) + ")");
+  }
   if (c.rejected_inputs > 0) {
     r.warnings.push_back(std::to_string(c.rejected_inputs) +
                          " inputs were rejected by the filter (see counters.filter)");

@@ -33,6 +33,10 @@ enum class MapFullPolicy : uint8_t {
 struct RobotGeometry {
   float wheel_radius_m = 0.10f;
   float track_width_m = 0.53f;  ///< distance between the wheel contact points
+  /// A commanded twist moves the robot this long after its stamp (the drive's lag; MRCLAM's
+  /// robots: about 0.17 s, docs/mrclam.md). The runtime (platform/runtime) holds each twist
+  /// until then; the filter itself never reads it. Wheel inputs measure motion: no delay.
+  float twist_delay_s = 0.0f;
 };
 
 struct MotionNoise {

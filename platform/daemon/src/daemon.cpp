@@ -610,6 +610,8 @@ struct Daemon::Impl : runtime::Sink {
                   {"scans_degraded", tq.scans_degraded}};
     j["filter"] = {{"backend", filter->backend_name()},
                    {"wheel_inputs", r.wheel_inputs},
+                   {"twist_inputs", r.twist_inputs},
+                   {"twist_queue_overflows", r.twist_queue_overflows},
                    {"motion_steps", r.motion_steps},
                    {"scans", r.scans},
                    {"empty_scans", r.empty_scans},

@@ -528,7 +528,46 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / static_cast<double>(v.size());
 }
 
+/// MotionStats::command_lag_s: the commanded turn rate against the truth's, over delays.
+void command_lag(const Data& d, MotionStats* m) {
+  if (d.twists.size() < 2 || d.truth.size() < 2) return;
+  const uint64_t grid = 50000, half = 50000;
+  std::vector<uint64_t> t;
+  std::vector<double> rate;
+  const uint64_t end = std::min(d.twists.back().t_us, d.truth.back().t_us);
+  for (uint64_t s = d.truth.front().t_us + half; s + half <= end; s += grid) {
+    Pose a, b;
+    if (!d.truth_at(s - half, &a) || !d.truth_at(s + half, &b)) continue;
+    t.push_back(s);
+    rate.push_back(units::wrap_angle(b.th - a.th) / (2e-6 * static_cast<double>(half)));
+  }
+  if (t.empty()) return;
+  double best = -1.0;
+  for (int k = 0; k <= 50; ++k) {
+    const uint64_t lag = static_cast<uint64_t>(k) * 10000;
+    double s2 = 0.0;
+    int64_t n = 0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < lag) continue;
+      const int64_t j = d.twist_index(t[i] - lag);
+      if (j < 0) continue;
+      const double e = rate[i] - d.twists[static_cast<size_t>(j)].w;
+      s2 += e * e;
+      ++n;
+    }
+    if (n == 0) continue;
+    const double r = std::sqrt(s2 / static_cast<double>(n));
+    if (k == 0) m->command_no_lag_rms_radps = r;
+    if (best < 0.0 || r < best) {
+      best = r;
+      m->command_lag_s = static_cast<double>(lag) * 1e-6;
+      m->command_lag_rms_radps = r;
+    }
+  }
+}
+
 void motion_stats(const Data& d, const StatsOptions& opt, MotionStats* m) {
+  command_lag(d, m);
   estimator::MotionNoise defaults;
   m->twist_w_abs_radps = defaults.twist_w_abs_radps;
   m->twist_v_abs_mps = defaults.twist_v_abs_mps;

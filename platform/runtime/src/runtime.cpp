@@ -24,7 +24,16 @@ const char* to_string(MotionPolicy p) {
 }
 
 Runtime::Runtime(est::Filter* filter, const RuntimeConfig& config, Sink* sink)
-    : filter_(filter), config_(config), sink_(sink), monitor_(filter->config()) {}
+    : filter_(filter), config_(config), sink_(sink), monitor_(filter->config()) {
+  set_twist_delay(filter->config().geometry.twist_delay_s);
+}
+
+void Runtime::set_twist_delay(float delay_s) {
+  // The config validation keeps it in [0, 1] s; anything else (NaN) is no delay.
+  twist_delay_us_ = delay_s > 0.0f && delay_s <= 1.0f
+                        ? static_cast<uint64_t>(static_cast<double>(delay_s) * 1e6 + 0.5)
+                        : 0;
+}
 
 void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
   est::WheelInput in;
@@ -54,20 +63,29 @@ void Runtime::on_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
 
 void Runtime::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
   ++stats_.twist_inputs;
-  flush_motion(stamp_us);
   last_motion_us_ = stamp_us;
-  have_twist_ = true;
-  twist_stamp_ = stamp_us;
-  twist_v_ = v_mps;
-  twist_w_ = omega_radps;
+  if (twist_delay_us_ == 0) {
+    flush_motion(stamp_us);
+    have_twist_ = true;
+    twist_stamp_ = stamp_us;
+    twist_v_ = v_mps;
+    twist_w_ = omega_radps;
+    return;
+  }
+  if (queue_count_ == kTwistQueue) {
+    // Full: the oldest takes effect now (the motion up to its time is applied early) rather
+    // than be lost; counted. flush_motion pops it (its time is the one flushed to).
+    ++stats_.twist_queue_overflows;
+    flush_motion(twist_queue_[queue_head_].effective_us);
+  }
+  QueuedTwist& q = twist_queue_[(queue_head_ + queue_count_) % kTwistQueue];
+  q.effective_us = stamp_us + twist_delay_us_;
+  q.v_mps = v_mps;
+  q.omega_radps = omega_radps;
+  ++queue_count_;
 }
 
-void Runtime::flush_motion(uint64_t until_us) {
-  if (pending_odom_) {
-    predict_wheels(pending_odom_stamp_, pending_left_, pending_right_);
-    pending_left_ = pending_right_ = 0.0;
-    pending_odom_ = false;
-  }
+void Runtime::integrate_twist(uint64_t until_us) {
   if (have_twist_ && until_us > twist_stamp_) {
     est::TwistInput in;
     in.stamp_us = until_us;
@@ -82,6 +100,26 @@ void Runtime::flush_motion(uint64_t until_us) {
     }
     twist_stamp_ = until_us;
   }
+}
+
+void Runtime::flush_motion(uint64_t until_us) {
+  if (pending_odom_) {
+    predict_wheels(pending_odom_stamp_, pending_left_, pending_right_);
+    pending_left_ = pending_right_ = 0.0;
+    pending_odom_ = false;
+  }
+  // Delayed twists whose time has come: the one before holds until each takes over.
+  while (queue_count_ > 0 && twist_queue_[queue_head_].effective_us <= until_us) {
+    const QueuedTwist& q = twist_queue_[queue_head_];
+    integrate_twist(q.effective_us);
+    twist_stamp_ = q.effective_us;
+    have_twist_ = true;
+    twist_v_ = q.v_mps;
+    twist_w_ = q.omega_radps;
+    queue_head_ = (queue_head_ + 1) % kTwistQueue;
+    --queue_count_;
+  }
+  integrate_twist(until_us);
 }
 
 void Runtime::publish(StepKind kind, uint64_t stamp_us, bool ok) {
@@ -136,19 +174,27 @@ void Runtime::on_raw_scan(const hal::ScanFrame& frame, uint64_t stamp_us) {
 
 void Runtime::on_tick(uint64_t now_us) {
   if (config_.odometry_only_after_us == 0) return;
-  const bool motion =
-      pending_odom_ || motion_since_publish_ || (have_twist_ && now_us > twist_stamp_);
+  const bool queued = queue_count_ > 0 && twist_queue_[queue_head_].effective_us <= now_us;
+  const bool motion = pending_odom_ || motion_since_publish_ || queued ||
+                      (have_twist_ && now_us > twist_stamp_);
   if (!motion) return;
   const uint64_t since = have_published_ ? last_publish_us_ : 0;
   if (now_us < since + config_.odometry_only_after_us) return;
   // The thesis's withoutMeasurements: the motion so far becomes a published estimate.
-  flush_motion(have_twist_ ? now_us : last_motion_us_);
+  flush_motion(have_twist_ || queued ? now_us : last_motion_us_);
   ++stats_.odometry_only_steps;
   publish(StepKind::kOdometryOnly, now_us, true);
 }
 
 void Runtime::finish() {
-  flush_motion(have_twist_ ? twist_stamp_ : 0);
+  // Delayed twists still queued take effect in turn, each held until the next (the last one,
+  // like an undelayed last twist, for no time).
+  uint64_t until = have_twist_ ? twist_stamp_ : 0;
+  if (queue_count_ > 0) {
+    const uint64_t last = twist_queue_[(queue_head_ + queue_count_ - 1) % kTwistQueue].effective_us;
+    until = last > until ? last : until;
+  }
+  flush_motion(until);
 }
 
 est::RawScanView view_of(const hal::ScanFrame& frame, uint64_t stamp_us, uint8_t* reflective,

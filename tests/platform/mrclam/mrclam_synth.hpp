@@ -58,6 +58,8 @@ struct SynthOptions {
   double turn_noise_radps = 0.0;
   /// The same, proportional to the commanded turn rate: +- this * |omega| (sigma_w = this |w|).
   double turn_noise_rel = 0.0;
+  /// The robot turns as it was commanded this long ago (a drive lag; whole 10 ms inputs).
+  double command_lag_s = 0.0;
   bool write_truth = true;
 };
 
@@ -89,11 +91,16 @@ inline void write_synthetic_robot(const TempDataset& d, const SynthOptions& o) {
   int k = 0;
   char buf[160];
   const int steps = static_cast<int>(std::llround(o.seconds * 100.0));
+  const int lag = static_cast<int>(std::llround(o.command_lag_s * 100.0));
+  auto commanded_w = [](int i) {
+    return std::round((0.1 + 0.1 * std::sin(2.0 * 3.14159265358979323846 * i / 2000.0)) * 1e6) /
+           1e6;
+  };
   for (int i = 0; i <= steps; ++i) {
     const double t = kSynthEpochS + i * 0.01;
     const double v = 0.1;
-    const double w =
-        std::round((0.1 + 0.1 * std::sin(2.0 * 3.14159265358979323846 * i / 2000.0)) * 1e6) / 1e6;
+    const double w = commanded_w(i);
+    const double w_true = commanded_w(i - lag);
     std::snprintf(buf, sizeof buf, "%.3f\t%.6f\t%.6f\n", t, v * o.commanded_v_scale, w);
     odom += buf;
     std::snprintf(buf, sizeof buf, "%.3f\t%.9f\t%.9f\t%.9f\n", t, p.x, p.y, p.th);
@@ -117,7 +124,7 @@ inline void write_synthetic_robot(const TempDataset& d, const SynthOptions& o) {
     lcg = lcg * 1664525u + 1013904223u;
     const double amp = o.turn_noise_radps + o.turn_noise_rel * std::fabs(w);
     const double n = (lcg >> 31) ? amp : -amp;
-    p = synth_arc(p, v * 0.01, (w + n) * 0.01);
+    p = synth_arc(p, v * 0.01, (w_true + n) * 0.01);
   }
   d.write("Robot1_Odometry.dat", odom);
   d.write("Robot1_Measurement.dat", meas);

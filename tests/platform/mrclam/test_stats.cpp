@@ -106,6 +106,19 @@ TEST_CASE("turn-rate noise proportional to the turn rate is put on twist_w_rel")
   }
 }
 
+TEST_CASE("a drive that turns 0.2 s after the command: twist_delay_s measured as 0.2 s") {
+  test::SynthOptions so;
+  so.seconds = 120.0;
+  const mrclam::DatasetReport none = stats_of(so);
+  CHECK(none.motion.command_lag_s == doctest::Approx(0.0));
+  CHECK(none.motion.command_lag_rms_radps < 1e-3);
+  so.command_lag_s = 0.2;
+  const mrclam::DatasetReport r = stats_of(so);
+  CHECK(r.motion.command_lag_s == doctest::Approx(0.2).epsilon(0.06));
+  CHECK(r.motion.command_lag_rms_radps < 1e-3);
+  CHECK(r.motion.command_no_lag_rms_radps > 10.0 * r.motion.command_lag_rms_radps);
+}
+
 TEST_CASE("a robot without ground truth has no statistics") {
   TempDataset d("nostats");
   test::SynthOptions so;

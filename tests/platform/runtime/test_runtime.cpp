@@ -177,6 +177,62 @@ TEST_CASE("a twist is held until the next motion record or scan") {
   CHECK(rt.stats().twist_inputs == 2);
 }
 
+TEST_CASE("twist_delay_s: a twist moves the robot that long after its stamp") {
+  // The same twists and scans, once with a 30 ms drive lag and once with the stamps shifted by
+  // hand: the filter sees the same motion calls.
+  estimator::FilterConfig cfg;
+  cfg.geometry.twist_delay_s = 0.03f;
+  RecordingFilter lag;
+  REQUIRE(lag.init(cfg) == estimator::Status::kOk);
+  Runtime rt(&lag, RuntimeConfig{});
+  rt.on_twist(1000000, 0.5, 0.1);
+  rt.on_twist(1050000, 0.4, 0.0);
+  rt.on_scan(scan_at(1070000, 1));  // 0.5 from 1.03 to 1.07 s; the second is still queued
+  rt.on_twist(1100000, 0.3, 0.2);
+  rt.on_scan(scan_at(1140000, 1));  // 0.5 to 1.08, 0.4 to 1.13, 0.3 from 1.13 to 1.14
+  rt.finish();                      // nothing left queued past 1.14 s
+
+  RecordingFilter shifted;
+  Runtime ref(&shifted, RuntimeConfig{});
+  ref.on_twist(1030000, 0.5, 0.1);
+  ref.on_scan(scan_at(1070000, 1));
+  ref.on_twist(1080000, 0.4, 0.0);
+  ref.on_twist(1130000, 0.3, 0.2);
+  ref.on_scan(scan_at(1140000, 1));
+  ref.finish();
+
+  REQUIRE(lag.calls.size() == shifted.calls.size());
+  for (size_t i = 0; i < lag.calls.size(); ++i) {
+    CAPTURE(i);
+    CHECK(lag.calls[i].kind == shifted.calls[i].kind);
+    CHECK(lag.calls[i].stamp_us == shifted.calls[i].stamp_us);
+    CHECK(lag.calls[i].a == shifted.calls[i].a);
+    CHECK(lag.calls[i].b == shifted.calls[i].b);
+    CHECK(lag.calls[i].c == shifted.calls[i].c);
+  }
+  CHECK(lag.calls[0].kind == 't');
+  CHECK(lag.calls[0].stamp_us == 1070000);
+  CHECK(lag.calls[0].c == doctest::Approx(0.04));
+  CHECK(rt.stats().twist_inputs == 3);
+  CHECK(rt.stats().twist_queue_overflows == 0);
+}
+
+TEST_CASE("twist_delay_s: more twists in flight than the queue holds are applied early, counted") {
+  estimator::FilterConfig cfg;
+  cfg.geometry.twist_delay_s = 1.0f;  // 1 s at 1 kHz: 1,000 in flight, the queue holds 256
+  RecordingFilter f;
+  REQUIRE(f.init(cfg) == estimator::Status::kOk);
+  Runtime rt(&f, RuntimeConfig{});
+  for (uint64_t k = 0; k < 300; ++k) rt.on_twist(1000000 + k * 1000, 0.1, 0.0);
+  CHECK(rt.stats().twist_queue_overflows == 300 - Runtime::kTwistQueue);
+  rt.on_scan(scan_at(1400000, 0));
+  rt.finish();
+  double travelled_s = 0.0;  // every twist but the last is held for its 1 ms
+  for (const auto& c : f.calls)
+    if (c.kind == 't') travelled_s += c.c;
+  CHECK(travelled_s == doctest::Approx(0.299));
+}
+
 TEST_CASE("refused inputs are counted and still published as failed steps") {
   RecordingFilter f;
   Recorder rec;

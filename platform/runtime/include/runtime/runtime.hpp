@@ -12,6 +12,9 @@
 //               (the thesis's iteration: odometry + scan; the historical behaviour);
 //   kPerInput - every wheel increment is predicted when it arrives.
 // A twist is held from its record to the next motion record or scan (it needs a dt), both ways.
+// With the filter's `twist_delay_s` (a drive that lags its commands) a twist takes effect that long
+// after its stamp: it waits in a fixed queue (kTwistQueue) and a scan at t integrates the twists
+// commanded up to t - delay. 0 (the default): applied at the stamp, as before, bit for bit.
 //
 // Memory: fixed after construction (no allocation in any call). Threading: one thread drives a
 // Runtime; the filter is borrowed and must outlive it. Bad inputs are refused by the filter and
@@ -46,6 +49,9 @@ struct RuntimeConfig {
 struct RuntimeStats {
   uint64_t wheel_inputs = 0;
   uint64_t twist_inputs = 0;
+  /// Delayed twists applied early because the queue was full (twist_delay_s x input rate
+  /// beyond Runtime::kTwistQueue); each one is applied at its own stamp instead.
+  uint64_t twist_queue_overflows = 0;
   uint64_t motion_steps = 0;          ///< predict() calls the filter took
   uint64_t scans = 0;                 ///< scan steps (update() calls)
   uint64_t empty_scans = 0;           ///< scans that saw no pole
@@ -81,6 +87,9 @@ class Sink {
 
 class Runtime {
  public:
+  /// Delayed twists held at most (0.17 s at 67 Hz needs 12; 1 s at 200 Hz needs 200).
+  static constexpr int32_t kTwistQueue = 256;
+
   /// `filter` must be initialised. `sink` may be null (nothing published).
   Runtime(estimator::Filter* filter, const RuntimeConfig& config, Sink* sink = nullptr);
 
@@ -108,12 +117,15 @@ class Runtime {
   void set_filter(estimator::Filter* filter) {
     filter_ = filter;
     monitor_.configure(filter->config());
+    set_twist_delay(filter->config().geometry.twist_delay_s);
   }
   /// RuntimeConfig::odometry_only_after_us, changed between calls (0: never).
   void set_odometry_only_after_us(uint32_t us) { config_.odometry_only_after_us = us; }
 
  private:
   void flush_motion(uint64_t until_us);
+  void integrate_twist(uint64_t until_us);
+  void set_twist_delay(float delay_s);
   void predict_wheels(uint64_t stamp_us, double left_rad, double right_rad);
   void publish(StepKind kind, uint64_t stamp_us, bool ok);
 
@@ -130,6 +142,15 @@ class Runtime {
   uint64_t twist_stamp_ = 0;
   double twist_v_ = 0.0;
   double twist_w_ = 0.0;
+  struct QueuedTwist {
+    uint64_t effective_us;
+    double v_mps;
+    double omega_radps;
+  };
+  uint64_t twist_delay_us_ = 0;
+  QueuedTwist twist_queue_[kTwistQueue] = {};
+  int32_t queue_head_ = 0;  ///< oldest entry
+  int32_t queue_count_ = 0;
   bool motion_since_publish_ = false;  ///< predicted motion no sink has seen yet
   uint64_t last_motion_us_ = 0;
   uint64_t last_publish_us_ = 0;
