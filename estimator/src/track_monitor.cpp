@@ -30,8 +30,8 @@ void TrackMonitor::observe(const Scan& scan, const Estimate& e) {
   const double s = std::sin(th);
   const double sx = e.pose.x_m + c * u_.mount_x_m - s * u_.mount_y_m;
   const double sy = e.pose.y_m + s * u_.mount_x_m + c * u_.mount_y_m;
-  const double yaw = th + std::atan2(static_cast<double>(u_.mount_sin),
-                                     static_cast<double>(u_.mount_cos));
+  const double yaw =
+      th + std::atan2(static_cast<double>(u_.mount_sin), static_cast<double>(u_.mount_cos));
   const double sc = std::cos(yaw);
   const double ss = std::sin(yaw);
   const int32_t n = e.landmark_count < kMaxLandmarks ? e.landmark_count : kMaxLandmarks;

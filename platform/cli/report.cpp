@@ -88,17 +88,19 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
                        {"invalid_beams", x.invalid_beams}};
   }
   const estimator::TrackQuality& t = runner.track();
-  j["track"] = {{"explained_ratio", t.judged ? nlohmann::json(t.explained_ratio) : nlohmann::json(nullptr)},
-                {"min_explained_ratio", t.judged ? nlohmann::json(t.min_explained_ratio) : nlohmann::json(nullptr)},
-                {"degraded", t.degraded},
-                {"scans_counted", t.scans_counted},
-                {"scans_degraded", t.scans_degraded},
-                {"episodes", t.episodes},
-                {"observations_explained", t.observations_explained},
-                {"observations_unexplained", t.observations_unexplained},
-                {"first_degraded_s", t.scans_degraded > 0
-                                         ? nlohmann::json(static_cast<double>(t.first_degraded_us) * 1e-6)
-                                         : nlohmann::json(nullptr)}};
+  j["track"] = {
+      {"explained_ratio", t.judged ? nlohmann::json(t.explained_ratio) : nlohmann::json(nullptr)},
+      {"min_explained_ratio",
+       t.judged ? nlohmann::json(t.min_explained_ratio) : nlohmann::json(nullptr)},
+      {"degraded", t.degraded},
+      {"scans_counted", t.scans_counted},
+      {"scans_degraded", t.scans_degraded},
+      {"episodes", t.episodes},
+      {"observations_explained", t.observations_explained},
+      {"observations_unexplained", t.observations_unexplained},
+      {"first_degraded_s", t.scans_degraded > 0
+                               ? nlohmann::json(static_cast<double>(t.first_degraded_us) * 1e-6)
+                               : nlohmann::json(nullptr)}};
   if (log != nullptr) {
     j["log"] = {{"lines", log->lines},
                 {"records", log->records},
@@ -311,9 +313,10 @@ void print_summary(const RunReport& r) {
     }
     std::printf("\n");
   } else if (r.landmarks_never_in_view > 0) {
-    std::printf("map NOT SCORED: none of the %d true landmarks was ever in the sensor's view "
-                "(%d estimated)\n",
-                r.landmarks_never_in_view, r.map.landmarks_estimated);
+    std::printf(
+        "map NOT SCORED: none of the %d true landmarks was ever in the sensor's view "
+        "(%d estimated)\n",
+        r.landmarks_never_in_view, r.map.landmarks_estimated);
   } else {
     std::printf("map NOT SCORED: the input has no true landmarks (%d estimated)\n",
                 r.map.landmarks_estimated);

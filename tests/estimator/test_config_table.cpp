@@ -148,28 +148,29 @@ TEST_CASE("every row: a non-default value formats, parses back bit-exact and lan
 }
 
 TEST_CASE("floats format as the shortest decimal that reads back") {
-  char buf[48];
-  SettingValue v;
-  v.f = 0.015f;
-  format_setting_value(row("sigma_range_m"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "0.015");
-  v.f = 3.14159265f;
-  format_setting_value(row("fov_rad"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "3.1415927");
-  // Whole numbers and moderate magnitudes without an exponent (was "3e+01", "1e+02").
-  v.f = 30.0f;
-  format_setting_value(row("max_range_m"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "30");
-  v.f = 100.0f;
-  format_setting_value(row("max_range_m"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "100");
-  v.f = 0.0005f;
-  format_setting_value(row("sigma_range_m"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "0.0005");
-  // Far from 1 the exponent stays: it is the shorter and the clearer text.
-  v.f = 1e-6f;
-  format_setting_value(row("sigma_range_m"), v, buf, sizeof buf);
-  CHECK(std::string(buf) == "1e-06");
+  struct Case {
+    const char* setting;
+    float value;
+    const char* text;
+  };
+  const Case cases[] = {
+      {"sigma_range_m", 0.015f, "0.015"},
+      {"fov_rad", 3.14159265f, "3.1415927"},
+      // Whole numbers and moderate magnitudes without an exponent (was "3e+01", "1e+02").
+      {"max_range_m", 30.0f, "30"},
+      {"max_range_m", 100.0f, "100"},
+      {"sigma_range_m", 0.0005f, "0.0005"},
+      // Far from 1 the exponent stays: it is the shorter and the clearer text.
+      {"sigma_range_m", 1e-6f, "1e-06"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.text);
+    char buf[48];
+    SettingValue v;
+    v.f = c.value;
+    format_setting_value(row(c.setting), v, buf, sizeof buf);
+    CHECK(std::string(buf) == c.text);
+  }
 }
 
 TEST_CASE("NaN, infinity, garbage and out-of-range values are refused, naming the range") {

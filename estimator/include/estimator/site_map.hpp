@@ -76,8 +76,8 @@ class SiteMap {
   /// updates its entry; a new uid takes over an entry the particle does not carry that has the
   /// same known id (however far: drift does not rename a pole), or, failing that, lies within
   /// `same_pole_m` of it and has no other known id (the same pole, seen by another line of
-  /// particles), else gets a new entry (counted in dropped_full when none is free). Entries the particle does not carry
-  /// but should see count a miss.
+  /// particles), else gets a new entry (counted in dropped_full when none is free). Entries the
+  /// particle does not carry but should see count a miss.
   void merge(const MapLandmark* map, int32_t count, const SensorPose& sensor, const UpdateParams& u,
              float same_pole_m, uint32_t scan_index);
 

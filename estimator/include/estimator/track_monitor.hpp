@@ -32,15 +32,15 @@ struct TrackQuality {
   /// Moving average of the explained fraction over the counted scans' observations; NaN before
   /// the first counted observation (nothing to judge yet: not 0, not 1).
   double explained_ratio = 0.0;
-  bool judged = false;    ///< explained_ratio has a value
-  bool degraded = false;  ///< explained_ratio < degraded_below now
-  uint64_t scans_counted = 0;       ///< scans with a confirmed landmark expected in view
-  uint64_t scans_degraded = 0;      ///< of those, scans that ended degraded
-  uint64_t episodes = 0;            ///< times the track went from healthy to degraded
+  bool judged = false;          ///< explained_ratio has a value
+  bool degraded = false;        ///< explained_ratio < degraded_below now
+  uint64_t scans_counted = 0;   ///< scans with a confirmed landmark expected in view
+  uint64_t scans_degraded = 0;  ///< of those, scans that ended degraded
+  uint64_t episodes = 0;        ///< times the track went from healthy to degraded
   uint64_t observations_explained = 0;
   uint64_t observations_unexplained = 0;
-  uint64_t first_degraded_us = 0;   ///< stamp of the first scan that ended degraded (if any)
-  double min_explained_ratio = 1.0; ///< the lowest average reached (1 until judged)
+  uint64_t first_degraded_us = 0;    ///< stamp of the first scan that ended degraded (if any)
+  double min_explained_ratio = 1.0;  ///< the lowest average reached (1 until judged)
 };
 
 class TrackMonitor {

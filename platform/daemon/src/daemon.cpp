@@ -602,8 +602,8 @@ struct Daemon::Impl : runtime::Sink {
     const runtime::RuntimeStats& r = rt->stats();
     const est::FilterStats& f = filter->stats();
     const est::TrackQuality& tq = rt->track();
-    j["track"] = {{"explained_ratio", tq.judged ? nlohmann::json(tq.explained_ratio)
-                                                : nlohmann::json(nullptr)},
+    j["track"] = {{"explained_ratio",
+                   tq.judged ? nlohmann::json(tq.explained_ratio) : nlohmann::json(nullptr)},
                   {"degraded", tq.degraded},
                   {"episodes", tq.episodes},
                   {"scans_counted", tq.scans_counted},

@@ -175,8 +175,8 @@ void Runtime::on_raw_scan(const hal::ScanFrame& frame, uint64_t stamp_us) {
 void Runtime::on_tick(uint64_t now_us) {
   if (config_.odometry_only_after_us == 0) return;
   const bool queued = queue_count_ > 0 && twist_queue_[queue_head_].effective_us <= now_us;
-  const bool motion = pending_odom_ || motion_since_publish_ || queued ||
-                      (have_twist_ && now_us > twist_stamp_);
+  const bool motion =
+      pending_odom_ || motion_since_publish_ || queued || (have_twist_ && now_us > twist_stamp_);
   if (!motion) return;
   const uint64_t since = have_published_ ? last_publish_us_ : 0;
   if (now_us < since + config_.odometry_only_after_us) return;

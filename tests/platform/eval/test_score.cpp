@@ -299,11 +299,11 @@ TEST_CASE("landmarks_in_view: only poles inside the scanner's field from the tru
     pairs.push_back(p);
   }
   const std::vector<TrueLandmark> truth = {
-      {0, 20.0, 3.0},    // 6 m ahead of the scanner at the end: in view
-      {1, 2.0, 0.0},     // behind the scanner (at x = 4..14) all the way, ahead of the centre
-      {2, 5.0, 30.0},    // 30 m to the side: beyond max range
-      {3, 24.5, 0.0},    // 10.5 m ahead of the last scanner pose: just beyond the range
-      {4, 23.5, 0.0}};   // 9.5 m: in view
+      {0, 20.0, 3.0},   // 6 m ahead of the scanner at the end: in view
+      {1, 2.0, 0.0},    // behind the scanner (at x = 4..14) all the way, ahead of the centre
+      {2, 5.0, 30.0},   // 30 m to the side: beyond max range
+      {3, 24.5, 0.0},   // 10.5 m ahead of the last scanner pose: just beyond the range
+      {4, 23.5, 0.0}};  // 9.5 m: in view
   int32_t never = -1;
   const std::vector<TrueLandmark> kept = landmarks_in_view(truth, pairs, sensor, &never);
   CHECK(never == 3);

@@ -126,7 +126,7 @@ constexpr uint16_t kMapFull = 1u << 7;       ///< landmark capacity reached
 constexpr uint16_t kMapSaved = 1u << 8;      ///< a saved map is available for localisation
 /// The estimate no longer explains what the scanner sees (estimator/track_monitor.hpp).
 constexpr uint16_t kTrackDegraded = 1u << 9;
-constexpr uint16_t kSimulated = 1u << 13;    ///< data comes from the simulator, not a robot
+constexpr uint16_t kSimulated = 1u << 13;  ///< data comes from the simulator, not a robot
 constexpr uint16_t kPublisherMask = 0x3FFFu;
 constexpr uint16_t kStale = 1u << 14;           ///< server: no publish within stale_after_ms
 constexpr uint16_t kNeverPublished = 1u << 15;  ///< server: nothing published yet

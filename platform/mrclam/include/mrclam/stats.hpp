@@ -122,7 +122,7 @@ struct MotionStats {
   /// truth's heading rate at t minus the commanded omega at t - d (rates on a 50 ms grid, central
   /// differences over +-50 ms, where the truth has no gap); the filter setting twist_delay_s.
   double command_lag_s = 0.0;
-  double command_lag_rms_radps = 0.0;  ///< that r.m.s. at the lag ...
+  double command_lag_rms_radps = 0.0;     ///< that r.m.s. at the lag ...
   double command_no_lag_rms_radps = 0.0;  ///< ... and without one
   /// Random walk densities over the same windows (least squares on squared errors; rate
   /// independent): heading variance per metre driven and per radian turned, along-track
