@@ -36,7 +36,7 @@ int run(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
   // The benchmark's own default is 1,024 particles (a multiple of the reduction block).
   estimator::FilterConfig cfg;

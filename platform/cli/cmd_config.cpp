@@ -30,7 +30,7 @@ int run(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
   if (markdown) {
     std::fputs(settings::markdown().c_str(), stdout);

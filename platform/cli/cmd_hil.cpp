@@ -692,7 +692,7 @@ int run_hil(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    return parse_exit(app, e);
   }
 
   FaultPlan faults;

@@ -28,6 +28,7 @@
 #include "estimator/reflector_extraction.hpp"
 #include "estimator/types.hpp"
 #include "hal/scan_frame.hpp"
+#include "report.hpp"
 #include "modbus_server/pose_server.hpp"
 #include "pipeline/sim_setup.hpp"
 #include "pipeline/slam_runner.hpp"
@@ -281,7 +282,7 @@ int run_modbus_serve(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return parse_exit(app, e);
   }
 
   pm::ServerConfig cfg;

@@ -194,7 +194,7 @@ int run(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
   mrclam::DatasetOptions o;
   o.dir = dir;

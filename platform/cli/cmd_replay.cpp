@@ -97,7 +97,7 @@ int run(int argc, char** argv) {
   std::string trajectory_file, truth_trajectory_file, groundtruth_file, write_log_file;
   int robot = 1;
   bool json = false, known_ids = false, dead_reckoning = false;
-  double estimate_period_s = 0.0, start_window_s = 20.0;
+  double estimate_period_s = 0.0, start_window_s = 20.0, match_radius_m = 0.3;
   FilterOptions opts;
   LocaliseOptions loc;
   app.add_option("LOG", input, "log file (--format text) or MRCLAM_DatasetN folder (mrclam)")
@@ -128,12 +128,13 @@ int run(int argc, char** argv) {
   app.add_option("--write-log", write_log_file,
                  "also write the input as a text log (docs/log_format.md): converts a data set");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  add_match_radius_option(&app, &match_radius_m);
   loc.add_to(&app);
   app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
   const bool is_mrclam = format == "mrclam";
   {
@@ -324,7 +325,8 @@ int run(int argc, char** argv) {
   runner.finish();
   if (log && !log->ok()) return fail(kCmd, "writing " + write_log_file + " failed", 1);
   RunReport report =
-      make_report(runner, *filter, truth_lm, is_mrclam ? nullptr : &log_reader.stats());
+      make_report(runner, *filter, truth_lm, is_mrclam ? nullptr : &log_reader.stats(),
+                  match_radius_m);
   report.json["log"] = input;
   report.json["format"] = format;
   if (dead_reckoning) report.json["mode"] = "dead-reckoning";

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "report.hpp"
 #include "sick_lidar/cola.hpp"
 #include "sick_lidar/counters.hpp"
 #include "sick_lidar/lms2xx.hpp"
@@ -162,7 +163,7 @@ int run(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
   sick::Lms2xxUpperBits bits = sick::Lms2xxUpperBits::kReflectorBit;
   if (bits_text == "ignore") bits = sick::Lms2xxUpperBits::kIgnore;

@@ -36,6 +36,7 @@ int run(int argc, char** argv) {
   std::string world_file, log_file, plot_file, backend = "cpu";
   std::string trajectory_file, truth_trajectory_file;
   bool json = false;
+  double match_radius_m = 0.3;
   FilterOptions opts;
   LocaliseOptions loc;
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
@@ -47,12 +48,13 @@ int run(int argc, char** argv) {
   app.add_option("--truth-trajectory", truth_trajectory_file,
                  "write the ground-truth trajectory (TUM format)");
   app.add_flag("--json", json, "print one JSON object as the last line of stdout");
+  add_match_radius_option(&app, &match_radius_m);
   loc.add_to(&app);
   app.footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return parse_exit(app, e);
   }
 
   std::string err;
@@ -159,7 +161,7 @@ int run(int argc, char** argv) {
   if (progress) std::fprintf(stderr, "\n");
   if (log && !log->ok()) return fail(kCmd, "writing " + log_file + " failed", 1);
 
-  RunReport report = make_report(runner, *filter, truth_lm);
+  RunReport report = make_report(runner, *filter, truth_lm, nullptr, match_radius_m);
   report.json["world"] = world.name;
   report.json["ticks"] = ticks;
   report_localisation(*filter, &report);

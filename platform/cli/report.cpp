@@ -2,6 +2,7 @@
 
 #include <cinttypes>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 
 #include "estimator/capacity.hpp"
@@ -119,7 +120,7 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
 
 RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filter& filter,
                       const std::vector<eval::TrueLandmark>& truth_landmarks,
-                      const logio::ReaderStats* log) {
+                      const logio::ReaderStats* log, double match_radius_m) {
   RunReport r;
   const auto pairs = eval::pair_by_time(runner.truths(), runner.estimates());
   r.trajectory = eval::score_trajectory(pairs);
@@ -135,8 +136,8 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
   // Only poles the sensor had in view from the true path are scored (eval::landmarks_in_view).
   const std::vector<eval::TrueLandmark> in_view = eval::landmarks_in_view(
       truth_landmarks, pairs, filter.config().sensor, &r.landmarks_never_in_view);
-  r.map = eval::score_map(in_view, est, nullptr);
-  r.map_aligned = eval::score_map(in_view, est, &r.trajectory.alignment);
+  r.map = eval::score_map(in_view, est, nullptr, match_radius_m);
+  r.map_aligned = eval::score_map(in_view, est, &r.trajectory.alignment, match_radius_m);
   r.map_scored = !in_view.empty();
   const pipeline::RunnerCounters& c = runner.counters();
   const estimator::FilterStats& fs = filter.stats();
@@ -159,6 +160,7 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
   j["landmarks_spurious"] = if_scored(ms, r.map.landmarks_spurious);
   j["landmarks_true"] = r.map.landmarks_true + r.landmarks_never_in_view;
   j["landmarks_never_in_view"] = r.landmarks_never_in_view;
+  j["match_radius_m"] = match_radius_m;
   j["landmarks_estimated"] = r.map.landmarks_estimated;
   j["steps"] = c.scans;
   j["mean_step_us"] = c.scans > 0 ? nlohmann::json(c.step_us_total / static_cast<double>(c.scans))
@@ -406,6 +408,25 @@ bool write_plot(const std::string& path, const std::string& title,
   for (const auto& p : runner.estimates()) d.estimated_path.push_back(eval::Point2{p.x_m, p.y_m});
   d.estimated_map = estimated_map(filter);
   return eval::write_svg(path, d, error);
+}
+
+int parse_exit(const CLI::App& app, const CLI::ParseError& e) {
+  return app.exit(e) == 0 ? kExitOk : kExitUsage;
+}
+
+void add_match_radius_option(CLI::App* app, double* match_radius_m) {
+  app->add_option("--match-radius", *match_radius_m,
+                  "metres: an estimate this near a true landmark finds it (scoring only; default "
+                  "0.3; outdoors at long range a bearing error alone exceeds it)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str(), &end);
+            return end != text.c_str() && *end == '\0' && std::isfinite(v) && v > 0.0
+                       ? std::string()
+                       : "must be a positive number of metres, not '" + text + "'";
+          },
+          "METRES > 0"));
 }
 
 void FilterOptions::add_to(CLI::App* app, const std::string& seed_help) {

@@ -49,7 +49,11 @@ struct RunReport {
 /// context. `log`: the reader's counters when the input was a log (else null).
 RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filter& filter,
                       const std::vector<eval::TrueLandmark>& truth_landmarks,
-                      const logio::ReaderStats* log = nullptr);
+                      const logio::ReaderStats* log = nullptr, double match_radius_m = 0.3);
+
+/// `--match-radius M`: how near an estimate must be to count a true landmark found (scoring
+/// only; default 0.3 m, docs/scoring.md). Registered on `app`, checked > 0.
+void add_match_radius_option(CLI::App* app, double* match_radius_m);
 
 /// Human summary on stdout (the JSON line, when asked, comes after it).
 void print_summary(const RunReport& r);
@@ -79,6 +83,10 @@ struct FilterOptions {
   /// Applies, lowest first: --config, --param, the shorthands. @return false with *error.
   bool apply(estimator::FilterConfig* cfg, std::string* error) const;
 };
+
+/// A command-line parse error: CLI11 prints it (or the help), and the exit code is kExitOk for
+/// --help, else kExitUsage (CLI11's own codes, 105 and up, are not the documented ones).
+int parse_exit(const CLI::App& app, const CLI::ParseError& e);
 
 /// Prints "poleslam <cmd>: message" to stderr and returns the exit code.
 int fail(const char* cmd, const std::string& message, int code = kExitFailure);

@@ -338,6 +338,44 @@ TEST_CASE("a scan with more observations than fit is counted and warned about") 
   std::remove(log.c_str());
 }
 
+TEST_CASE("map scores: only landmarks ever in view; --match-radius moves what counts as found") {
+  // Six poles seen from the origin, plus one 50 m away (beyond the default 8 m range: never in
+  // view) and one true pole that the observations put 0.5 m off (found only with a wider radius).
+  std::string text = standing_log(6, 20);
+  text += "landmark,50,50,0\n";
+  const std::string log = temp_file("in_view.log", text);
+  Outcome o = run("replay " + log + " --particles 50 --json");
+  REQUIRE(o.exit_code == 0);
+  CHECK(has(o.output, "1 more true landmarks never in the sensor's view: not scored"));
+  std::string j = last_json(o);
+  CHECK(has(j, "\"landmarks_true\":7"));
+  CHECK(has(j, "\"landmarks_never_in_view\":1"));
+  CHECK(has(j, "\"landmarks_found\":6"));
+  CHECK(has(j, "\"match_radius_m\":0.3"));
+  // A true pole 0.5 m from what is seen: missed and spurious at 0.3 m, found at 1 m.
+  std::string shifted = standing_log(6, 20);
+  const std::string first = "landmark,0,";
+  const size_t at = shifted.find(first);
+  REQUIRE(at != std::string::npos);
+  const size_t comma = shifted.find(',', at + first.size());
+  const double x0 = std::stod(shifted.substr(at + first.size(), comma - at - first.size()));
+  shifted.replace(at + first.size(), comma - at - first.size(), std::to_string(x0 + 0.5));
+  const std::string off = temp_file("off.log", shifted);
+  j = last_json(run("replay " + off + " --particles 50 --json"));
+  CHECK(has(j, "\"landmarks_found\":5"));
+  j = last_json(run("replay " + off + " --particles 50 --json --match-radius 1"));
+  CHECK(has(j, "\"landmarks_found\":6"));
+  o = run("replay " + off + " --match-radius -1");
+  CHECK(o.exit_code == 2);
+  CHECK(has(o.output, "--match-radius: must be a positive number of metres"));
+  // Every option CLI11 refuses exits with the documented usage code (was CLI11's 105, 109).
+  CHECK(run("replay " + off + " --backend gpu").exit_code == 2);
+  CHECK(run("sim --no-such-flag").exit_code == 2);
+  CHECK(run("replay --help").exit_code == 0);
+  std::remove(log.c_str());
+  std::remove(off.c_str());
+}
+
 TEST_CASE("every counter is in the JSON and in the text report") {
   const Outcome o =
       run("replay " + poleslam::test::data_path("golden/lab_short.log") + " --particles 50 --json");
