@@ -2,8 +2,8 @@
 
 #include <cinttypes>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 
 #include "estimator/capacity.hpp"
 #include "estimator/config_table.hpp"
@@ -72,6 +72,7 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
       {"rejected_inputs", c.rejected_inputs},
       {"overfull_scans", c.overfull_scans},
       {"dropped_observations", c.dropped_observations},
+      {"twist_queue_overflows", runner.runtime_stats().twist_queue_overflows},
       {"first_overfull_s", c.overfull_scans > 0
                                ? nlohmann::json(static_cast<double>(c.first_overfull_us) * 1e-6)
                                : nlohmann::json(nullptr)}};
@@ -260,7 +261,6 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
     r.warnings.push_back(t);
   }
   const uint64_t overflows = runner.runtime_stats().twist_queue_overflows;
-  r.json["counters"]["runner"]["twist_queue_overflows"] = overflows;
   if (overflows > 0) {
     r.warnings.push_back(std::to_string(overflows) +
                          " delayed twists were applied early: more were in flight than the "

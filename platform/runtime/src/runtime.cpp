@@ -72,6 +72,9 @@ void Runtime::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
     twist_w_ = omega_radps;
     return;
   }
+  // Twists already due take effect first: a long gap between scans must not fill the queue
+  // with entries whose time has passed (each still starts at its own time: no extra split).
+  apply_due_twists(stamp_us);
   if (queue_count_ == kTwistQueue) {
     // Full: the oldest takes effect now (the motion up to its time is applied early) rather
     // than be lost; counted. flush_motion pops it (its time is the one flushed to).
@@ -108,6 +111,11 @@ void Runtime::flush_motion(uint64_t until_us) {
     pending_left_ = pending_right_ = 0.0;
     pending_odom_ = false;
   }
+  apply_due_twists(until_us);
+  integrate_twist(until_us);
+}
+
+void Runtime::apply_due_twists(uint64_t until_us) {
   // Delayed twists whose time has come: the one before holds until each takes over.
   while (queue_count_ > 0 && twist_queue_[queue_head_].effective_us <= until_us) {
     const QueuedTwist& q = twist_queue_[queue_head_];
@@ -119,7 +127,6 @@ void Runtime::flush_motion(uint64_t until_us) {
     queue_head_ = (queue_head_ + 1) % kTwistQueue;
     --queue_count_;
   }
-  integrate_twist(until_us);
 }
 
 void Runtime::publish(StepKind kind, uint64_t stamp_us, bool ok) {

@@ -233,6 +233,22 @@ TEST_CASE("twist_delay_s: more twists in flight than the queue holds are applied
   CHECK(travelled_s == doctest::Approx(0.299));
 }
 
+TEST_CASE("twist_delay_s: a long gap between scans is no queue overflow") {
+  // 67 Hz twists, 0.16 s lag (11 in flight), 30 s without a scan: 2,000 twists, all due in turn.
+  estimator::FilterConfig cfg;
+  cfg.geometry.twist_delay_s = 0.16f;
+  RecordingFilter f;
+  REQUIRE(f.init(cfg) == estimator::Status::kOk);
+  Runtime rt(&f, RuntimeConfig{});
+  for (uint64_t k = 0; k < 2000; ++k) rt.on_twist(1000000 + k * 15000, 0.1, 0.0);
+  rt.on_scan(scan_at(31000000, 0));
+  CHECK(rt.stats().twist_queue_overflows == 0);
+  double travelled_s = 0.0;
+  for (const auto& c : f.calls)
+    if (c.kind == 't') travelled_s += c.c;
+  CHECK(travelled_s == doctest::Approx(31.0 - 1.16));  // from the first twist's time to the scan
+}
+
 TEST_CASE("refused inputs are counted and still published as failed steps") {
   RecordingFilter f;
   Recorder rec;

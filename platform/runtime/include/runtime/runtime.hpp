@@ -125,6 +125,7 @@ class Runtime {
  private:
   void flush_motion(uint64_t until_us);
   void integrate_twist(uint64_t until_us);
+  void apply_due_twists(uint64_t until_us);
   void set_twist_delay(float delay_s);
   void predict_wheels(uint64_t stamp_us, double left_rad, double right_rad);
   void publish(StepKind kind, uint64_t stamp_us, bool ok);
