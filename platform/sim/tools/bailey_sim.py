@@ -139,7 +139,8 @@ def g12(x):
     return f"{x:.12g}"
 
 
-def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, max_steps=2_000_000):
+def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_known=False,
+             max_steps=2_000_000):
     """Runs the simulation; returns (records, stats). Records are strings in time order."""
     rng = random.Random(seed)
     V, WB = p["V"], p["WHEELBASE"]
@@ -188,7 +189,9 @@ def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, max_steps=
         # Noisy controls: what the filter sees from t_k to t_{k+1}.
         Vn = V + rng.gauss(0.0, sV)
         Gn = G + rng.gauss(0.0, sG)
-        recs.append(f"twist,{fmt_t(k * dt_us)},{g9(Vn * math.cos(Gn))},{g9(Vn * math.sin(Gn) / WB)}")
+        # heading_known: the turn rate is the true one (the heading is known up to integration).
+        w = V * math.sin(G) / WB if heading_known else Vn * math.sin(Gn) / WB
+        recs.append(f"twist,{fmt_t(k * dt_us)},{g9(Vn * math.cos(Gn))},{g9(w)}")
         # True motion.
         x += V * dt * math.cos(G + phi)
         y += V * dt * math.sin(G + phi)
@@ -249,6 +252,9 @@ def main(argv=None):
     ap.add_argument("--truth-every", type=int, default=1, help="truth every N control steps")
     ap.add_argument("--ids", action="store_true",
                     help="write each observation's landmark id (known association; diagnostic)")
+    ap.add_argument("--heading-known", action="store_true",
+                    help="the twist's turn rate is the true one and the filter's turn noise is "
+                         "(almost) 0: the .ini's SWITCH_HEADING_KNOWN = 1 (diagnostic)")
     a = ap.parse_args(argv)
 
     p = read_ini(a.ini)
@@ -256,7 +262,7 @@ def main(argv=None):
     if missing:
         raise SystemExit(f"{a.ini}: missing or non-numeric: {', '.join(missing)}")
     landmarks, waypoints = read_world(a.world)
-    recs, st = simulate(landmarks, waypoints, p, a.seed, a.truth_every, a.ids)
+    recs, st = simulate(landmarks, waypoints, p, a.seed, a.truth_every, a.ids, a.heading_known)
 
     world = os.path.basename(a.world)
     for suffix in (".mat.txt", ".txt", ".mat"):
@@ -274,6 +280,7 @@ def main(argv=None):
         f"meta,ini_file,{os.path.abspath(a.ini)}",
         f"meta,sim_seed,{a.seed}",
         f"meta,known_ids,{'true' if a.ids else 'false'}",
+        f"meta,heading_known,{'true' if a.heading_known else 'false'}",
     ]
     for k in REQUIRED:
         head.append(f"meta,ini_{k},{g12(p[k])}")
@@ -290,9 +297,9 @@ def main(argv=None):
                  f"param,sigma_bearing_rad,{g12(p['sigmaB'])}",
                  "param,twist_v_rel,0",
                  f"param,twist_v_abs_mps,{g12(p['sigmaV'])}",
-                 f"param,twist_w_rel,{g12(p['sigmaV'] / V)}",
-                 f"param,twist_w_per_v_rad_per_m,{g12(p['sigmaG'] / WB)}",
-                 "param,twist_w_abs_radps,0"]
+                 f"param,twist_w_rel,{0 if a.heading_known else g12(p['sigmaV'] / V)}",
+                 f"param,twist_w_per_v_rad_per_m,{0 if a.heading_known else g12(p['sigmaG'] / WB)}",
+                 f"param,twist_w_abs_radps,{'0.0001' if a.heading_known else '0'}"]
     for i, (lx, ly) in enumerate(landmarks):
         head.append(f"landmark,{i},{g12(lx)},{g12(ly)}")
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)

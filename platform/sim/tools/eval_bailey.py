@@ -5,7 +5,7 @@ dead reckoning once per log; a markdown table of median / worst over the runs (d
 
 Usage: eval_bailey.py --data DIR [--poleslam build/bin/poleslam] [--modes fastslam1,fastslam2]
          [--sim-seeds 3] [--filter-seeds 3] [--particles 1000] [--jobs 2] [--logs DIR]
-         [--param NAME=VALUE ...]
+         [--param NAME=VALUE ...] [--match-radius M] [--sim-arg=--heading-known ...]
 DIR holds example_W.mat.txt with example_W.ini (../shared/data/sim_worlds/
 bailey_fastslam_sim_worlds/text_bushuhui). Standard library only.
 """
@@ -53,6 +53,10 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--logs", default="/tmp/bailey_logs")
     ap.add_argument("--param", action="append", default=[])
+    ap.add_argument("--match-radius", type=float, default=None,
+                    help="replay's --match-radius (scoring only; replay's default 0.3 m)")
+    ap.add_argument("--sim-arg", action="append", default=[],
+                    help="passed to bailey_sim.py (--ids, --heading-known)")
     a = ap.parse_args()
     sys.path.insert(0, HERE)
     import bailey_sim  # noqa: E402 (next to this file)
@@ -64,12 +68,15 @@ def main():
         sys.exit(f"{a.data}: no X.mat.txt with X.ini")
     os.makedirs(a.logs, exist_ok=True)
     params = [x for p in a.param for x in ("--param", p)]
+    if a.match_radius is not None:
+        params += ["--match-radius", repr(a.match_radius)]
     jobs, keys = [], []
     for w in worlds:
         for s in range(1, a.sim_seeds + 1):
             log = os.path.join(a.logs, f"{w}_s{s}.log")
             bailey_sim.main(["--world", os.path.join(a.data, w + ".mat.txt"), "--ini",
-                             os.path.join(a.data, w + ".ini"), "--seed", str(s), "--out", log])
+                             os.path.join(a.data, w + ".ini"), "--seed", str(s), "--out", log]
+                           + a.sim_arg)
             jobs.append(([a.poleslam, "replay", log, "--json", "--dead-reckoning"],))
             keys.append((w, "dead reckoning"))
             for m in a.modes.split(","):
@@ -84,7 +91,9 @@ def main():
         cells.setdefault(k, []).append(r)
     print(f"Bailey's worlds: sim seeds 1-{a.sim_seeds} x filter seeds 1-{a.filter_seeds}, "
           f"{a.particles} particles; median / worst over the runs"
-          + (f"; {' '.join(a.param)}" if a.param else ""))
+          + (f"; {' '.join(a.param)}" if a.param else "")
+          + (f"; bailey_sim.py {' '.join(a.sim_arg)}" if a.sim_arg else "")
+          + (f"; match radius {a.match_radius:g} m" if a.match_radius is not None else ""))
     print()
     print("| world | mode | pose RMSE m | aligned m | heading rad | map RMSE m | found / in view "
           "| spurious | warnings | s per run |")
