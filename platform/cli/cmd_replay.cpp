@@ -259,6 +259,9 @@ int run(int argc, char** argv) {
       case logio::RecordType::kTwist:
         log->twist(r.twist.t_s, r.twist.v_mps, r.twist.omega_radps);
         break;
+      case logio::RecordType::kGyro:
+        log->gyro(r.gyro.t_s, r.gyro.omega_radps);
+        break;
       case logio::RecordType::kScan:
         log->scan(r.scan_t_s, r.scan);
         break;
@@ -286,6 +289,9 @@ int run(int argc, char** argv) {
         break;
       case logio::RecordType::kTwist:
         runner.on_twist(logio::seconds_to_us(r.twist.t_s), r.twist.v_mps, r.twist.omega_radps);
+        break;
+      case logio::RecordType::kGyro:
+        runner.on_gyro(logio::seconds_to_us(r.gyro.t_s), r.gyro.omega_radps);
         break;
       case logio::RecordType::kScan:
         runner.on_scan(r.scan, r.scan_dropped);
@@ -324,9 +330,8 @@ int run(int argc, char** argv) {
   }
   runner.finish();
   if (log && !log->ok()) return fail(kCmd, "writing " + write_log_file + " failed", 1);
-  RunReport report =
-      make_report(runner, *filter, truth_lm, is_mrclam ? nullptr : &log_reader.stats(),
-                  match_radius_m);
+  RunReport report = make_report(runner, *filter, truth_lm,
+                                 is_mrclam ? nullptr : &log_reader.stats(), match_radius_m);
   report.json["log"] = input;
   report.json["format"] = format;
   if (dead_reckoning) report.json["mode"] = "dead-reckoning";

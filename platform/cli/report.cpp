@@ -24,7 +24,7 @@ static_assert(sizeof(estimator::SiteMapStats) == 4 * sizeof(uint64_t),
               "SiteMapStats changed: report the new counter in make_report/print_summary");
 static_assert(sizeof(estimator::TrackQuality) == 9 * 8,
               "TrackQuality changed: report the new member in make_report/print_summary");
-static_assert(sizeof(logio::ReaderStats) == 9 * sizeof(int64_t),
+static_assert(sizeof(logio::ReaderStats) == 10 * sizeof(int64_t),
               "ReaderStats changed: report the new counter in make_report/print_summary");
 
 std::vector<eval::EstLandmark> estimated_map(const estimator::Filter& filter) {
@@ -73,6 +73,10 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
       {"overfull_scans", c.overfull_scans},
       {"dropped_observations", c.dropped_observations},
       {"twist_queue_overflows", runner.runtime_stats().twist_queue_overflows},
+      {"gyro_inputs", runner.runtime_stats().gyro_inputs},
+      {"rejected_gyro", runner.runtime_stats().rejected_gyro},
+      {"gyro_fallback_steps", runner.runtime_stats().gyro_fallback_steps},
+      {"gyro_gaps", runner.runtime_stats().gyro_gaps},
       {"first_overfull_s", c.overfull_scans > 0
                                ? nlohmann::json(static_cast<double>(c.first_overfull_us) * 1e-6)
                                : nlohmann::json(nullptr)}};
@@ -110,6 +114,7 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
                 {"observations", log->observations},
                 {"dropped_observations", log->dropped_observations},
                 {"overfull_scans", log->overfull_scans},
+                {"gyros", log->gyros},
                 {"params", log->params},
                 {"metas", log->metas},
                 {"comments", log->comments}};
@@ -267,6 +272,25 @@ RunReport make_report(const pipeline::SlamRunner& runner, const estimator::Filte
                          "runtime's queue holds (twist_delay_s x the input rate > " +
                          std::to_string(runtime::Runtime::kTwistQueue) + ")");
   }
+  const runtime::RuntimeStats& rs = runner.runtime_stats();
+  if (cfg.geometry.gyro_turn && rs.gyro_fallback_steps > 0) {
+    r.warnings.push_back(
+        std::to_string(rs.gyro_fallback_steps) + " of " + std::to_string(rs.motion_steps) +
+        " motion steps took their turn from the odometry: gyro_turn is on, but no live gyro "
+        "covered them (" +
+        std::to_string(rs.gyro_inputs) + " gyro inputs, " + std::to_string(rs.gyro_gaps) +
+        " gaps longer than gyro_timeout_s)");
+  }
+  if (rs.rejected_gyro > 0) {
+    r.warnings.push_back(std::to_string(rs.rejected_gyro) + " of " +
+                         std::to_string(rs.gyro_inputs) +
+                         " gyro inputs were rejected (not finite, |rate| > 100 rad/s, or not "
+                         "later than the one before)");
+  }
+  if (!cfg.geometry.gyro_turn && rs.gyro_inputs > 0) {
+    r.warnings.push_back(std::to_string(rs.gyro_inputs) +
+                         " gyro inputs were not used: the setting gyro_turn is off");
+  }
   if (c.rejected_inputs > 0) {
     r.warnings.push_back(std::to_string(c.rejected_inputs) +
                          " inputs were rejected by the filter (see counters.filter)");
@@ -348,6 +372,13 @@ void print_summary(const RunReport& r) {
       c["scans"].get<long long>(), c["motion_steps"].get<long long>(),
       c["rejected_inputs"].get<long long>(), c["overfull_scans"].get<long long>(),
       c["dropped_observations"].get<long long>());
+  if (c["gyro_inputs"].get<long long>() > 0) {
+    std::printf(
+        "counters: gyro %lld inputs, %lld rejected, %lld motion steps on the odometry's turn, "
+        "%lld gaps\n",
+        c["gyro_inputs"].get<long long>(), c["rejected_gyro"].get<long long>(),
+        c["gyro_fallback_steps"].get<long long>(), c["gyro_gaps"].get<long long>());
+  }
   if (k.contains("extraction")) {
     const nlohmann::json& x = k["extraction"];
     std::printf(
@@ -375,11 +406,11 @@ void print_summary(const RunReport& r) {
     const nlohmann::json& l = k["log"];
     std::printf(
         "counters: log %lld lines, %lld records, %lld scans, %lld observations, %lld dropped in "
-        "%lld overfull scans, %lld params, %lld meta, %lld comments\n",
+        "%lld overfull scans, %lld gyro, %lld params, %lld meta, %lld comments\n",
         l["lines"].get<long long>(), l["records"].get<long long>(), l["scans"].get<long long>(),
         l["observations"].get<long long>(), l["dropped_observations"].get<long long>(),
-        l["overfull_scans"].get<long long>(), l["params"].get<long long>(),
-        l["metas"].get<long long>(), l["comments"].get<long long>());
+        l["overfull_scans"].get<long long>(), l["gyros"].get<long long>(),
+        l["params"].get<long long>(), l["metas"].get<long long>(), l["comments"].get<long long>());
   }
 }
 

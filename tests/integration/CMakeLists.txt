@@ -23,4 +23,4 @@ add_dependencies(test_mrclam_cli poleslam)
 add_test(NAME bailey_loop2
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bailey_loop2.sh $<TARGET_FILE:poleslam> ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/bailey-work)
-set_tests_properties(bailey_loop2 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS accuracy)
+set_tests_properties(bailey_loop2 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS accuracy)

@@ -37,6 +37,13 @@ struct RobotGeometry {
   /// robots: about 0.17 s, docs/mrclam.md). The runtime (platform/runtime) holds each twist
   /// until then; the filter itself never reads it. Wheel inputs measure motion: no delay.
   float twist_delay_s = 0.0f;
+  /// The heading change comes from a yaw-rate sensor's `gyro` inputs, the distance from the
+  /// odometry (wheels or twist). The runtime (platform/runtime) substitutes the gyro's turn over
+  /// each motion interval and hands the filter a twist, so the twist_* noise settings apply
+  /// (twist_w_abs_radps: the gyro's noise). An interval the gyro does not cover (none yet, or
+  /// none for gyro_timeout_s) keeps the odometry's own turn and is counted.
+  bool gyro_turn = false;
+  float gyro_timeout_s = 0.5f;  ///< a gyro silent this long is dead: the odometry's turn is used
 };
 
 struct MotionNoise {
@@ -60,8 +67,8 @@ struct MotionNoise {
 /// of the inputs, learnt from the estimate and applied to the inputs.
 struct OdometryCalibrationParams {
   bool enabled = true;
-  float max_rel = 0.05f;   ///< the factors stay within 1 +- this
-  float window_m = 2.0f;   ///< travel per comparison of estimate and odometry
+  float max_rel = 0.05f;  ///< the factors stay within 1 +- this
+  float window_m = 2.0f;  ///< travel per comparison of estimate and odometry
   /// Relative sd of the scale errors before any travel; added to the proportional motion noise,
   /// shrinking with the travel (OdometryCalibrator::uncertainty_rel). 0 by default: on the suite
   /// (docs/eval.md) 0.02 helped the world with a 0.5 % radius error a little and widened the

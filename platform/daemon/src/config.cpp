@@ -407,6 +407,12 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     if (estimator::validate(c.filter, &why) != estimator::Status::kOk) {
       throw ConfigError(name + ": filter: " + (why != nullptr ? why : "invalid"));
     }
+    if (c.filter.geometry.gyro_turn) {
+      // The daemon has no gyro driver yet: every step would fall back to the encoders' turn.
+      throw ConfigError(name +
+                        ": filter.gyro_turn: the daemon has no gyro device to read (gyro "
+                        "input exists in logs and replay only); set it false");
+    }
     c.extraction.max_range_m = c.filter.sensor.max_range_m;
     read_extraction(r, root, &c.extraction);
     c.backend = r.choice(root, "backend", "", {"cpu", "cuda"}, 0) == 0 ? "cpu" : "cuda";

@@ -68,6 +68,7 @@ struct LogReader::Impl {
 
   uint64_t last_t = kNoTime;       // any timed record
   uint64_t last_motion = kNoTime;  // odom / twist
+  uint64_t last_gyro = kNoTime;
   uint64_t last_truth = kNoTime;
   uint64_t last_scan = kNoTime;
   std::map<std::string, int64_t> param_lines;  // setting name -> line that set it
@@ -171,6 +172,11 @@ struct LogReader::Impl {
              parse_number(f[2], "v_mps", ln, &L.v[0]) &&
              parse_number(f[3], "omega_radps", ln, &L.v[1]);
     }
+    if (kind == "gyro") {
+      L.type = RecordType::kGyro;
+      return count(3, "gyro,t,omega_radps") && parse_time(f[1], ln, &L) &&
+             parse_number(f[2], "omega_radps", ln, &L.v[0]);
+    }
     if (kind == "obs") {
       L.type = RecordType::kScan;
       L.is_obs = true;
@@ -215,7 +221,7 @@ struct LogReader::Impl {
       return is_param ? check_param(L) : true;
     }
     return fail(ln, "unknown record type '" + kind +
-                        "' (expected odom, twist, obs, scan, truth, landmark, param, meta)");
+                        "' (expected odom, twist, gyro, obs, scan, truth, landmark, param, meta)");
   }
 
   /// A param line must name a setting with a valid value, once: a log is no weaker than --param.
@@ -294,6 +300,13 @@ struct LogReader::Impl {
           r.odom = OdomRecord{L.t_s, L.v[0], L.v[1]};
         else
           r.twist = TwistRecord{L.t_s, L.v[0], L.v[1]};
+        break;
+      case RecordType::kGyro:
+        if (last_gyro != kNoTime && L.t_us <= last_gyro)
+          return fail(L.line, "gyro time does not increase");
+        last_gyro = L.t_us;
+        r.gyro = GyroRecord{L.t_s, L.v[0]};
+        ++stats.gyros;
         break;
       case RecordType::kTruth:
         if (last_truth != kNoTime && L.t_us <= last_truth)
@@ -460,6 +473,11 @@ void LogWriter::odom(double t_s, double l, double r) {
 void LogWriter::twist(double t_s, double v, double w) {
   char b[128];
   put(out_, b, std::snprintf(b, sizeof b, "twist,%.6f,%.12g,%.12g\n", t_s, v, w));
+}
+
+void LogWriter::gyro(double t_s, double omega_radps) {
+  char b[96];
+  put(out_, b, std::snprintf(b, sizeof b, "gyro,%.6f,%.12g\n", t_s, omega_radps));
 }
 
 void LogWriter::truth(double t_s, double x, double y, double th) {

@@ -21,6 +21,10 @@ void SlamRunner::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
   runtime_.on_tick(stamp_us);
 }
 
+void SlamRunner::on_gyro(uint64_t stamp_us, double omega_radps) {
+  runtime_.on_gyro(stamp_us, omega_radps);
+}
+
 void SlamRunner::set_estimate_period_us(uint64_t period_us) {
   const uint64_t cap = 0xFFFFFFFFu;
   runtime_.set_odometry_only_after_us(static_cast<uint32_t>(period_us < cap ? period_us : cap));

@@ -1,5 +1,6 @@
 #include "runtime/runtime.hpp"
 
+#include <cmath>
 #include <cstring>
 
 namespace poleslam::runtime {
@@ -26,6 +27,62 @@ const char* to_string(MotionPolicy p) {
 Runtime::Runtime(est::Filter* filter, const RuntimeConfig& config, Sink* sink)
     : filter_(filter), config_(config), sink_(sink), monitor_(filter->config()) {
   set_twist_delay(filter->config().geometry.twist_delay_s);
+  set_gyro(filter->config().geometry);
+}
+
+void Runtime::set_gyro(const est::RobotGeometry& g) {
+  gyro_turn_ = g.gyro_turn;
+  // The config validation keeps the timeout in [0.001, 10] s; anything else is the default.
+  const double t = g.gyro_timeout_s >= 0.001f && g.gyro_timeout_s <= 10.0f ? g.gyro_timeout_s : 0.5;
+  gyro_timeout_us_ = static_cast<uint64_t>(t * 1e6 + 0.5);
+}
+
+void Runtime::on_gyro(uint64_t stamp_us, double omega_radps) {
+  ++stats_.gyro_inputs;
+  if (!std::isfinite(omega_radps) || std::fabs(omega_radps) > 100.0 ||
+      (have_gyro_ && stamp_us <= gyro_stamp_)) {
+    ++stats_.rejected_gyro;
+    return;
+  }
+  if (!have_gyro_ || stamp_us - gyro_stamp_ > gyro_timeout_us_) {
+    // A first reading, or one after the gyro was dead: its run starts here. The gap itself is
+    // not integrated (nothing is known about it); intervals reaching back into it fall back.
+    if (have_gyro_) ++stats_.gyro_gaps;
+    gyro_run_start_ = stamp_us;
+    gyro_mark_angle_ = gyro_angle_;
+  } else {
+    gyro_angle_ += gyro_rate_ * static_cast<double>(stamp_us - gyro_stamp_) * 1e-6;
+  }
+  have_gyro_ = true;
+  gyro_stamp_ = stamp_us;
+  gyro_rate_ = omega_radps;
+}
+
+bool Runtime::take_gyro_turn(uint64_t from_us, uint64_t until_us, double* turn_rad) {
+  if (!have_gyro_) return false;
+  // The rate holds forward from its stamp; a motion stamp before the latest reading (inputs
+  // slightly out of order) is extrapolated back from it.
+  const double at_until =
+      gyro_angle_ +
+      gyro_rate_ * (static_cast<double>(until_us) - static_cast<double>(gyro_stamp_)) * 1e-6;
+  const bool live = from_us >= gyro_run_start_ && until_us <= gyro_stamp_ + gyro_timeout_us_;
+  *turn_rad = at_until - gyro_mark_angle_;
+  gyro_mark_angle_ = at_until;
+  return live;
+}
+
+void Runtime::predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad, double dt_s) {
+  est::TwistInput in;
+  in.stamp_us = stamp_us;
+  in.dt_s = static_cast<float>(dt_s);
+  in.v_mps = static_cast<float>(v_mps);
+  in.omega_radps = static_cast<float>(turn_rad / dt_s);
+  if (filter_->predict(in) == est::Status::kOk) {
+    ++stats_.motion_steps;
+    motion_since_publish_ = true;
+  } else {
+    ++stats_.rejected_motion;
+  }
 }
 
 void Runtime::set_twist_delay(float delay_s) {
@@ -36,6 +93,21 @@ void Runtime::set_twist_delay(float delay_s) {
 }
 
 void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
+  if (gyro_turn_) {
+    const bool have_from = have_wheel_stamp_ && stamp_us > wheel_stamp_;
+    const uint64_t from = have_from ? wheel_stamp_ : stamp_us;
+    have_wheel_stamp_ = true;
+    wheel_stamp_ = stamp_us;
+    double turn = 0.0;
+    if (take_gyro_turn(from, stamp_us, &turn) && have_from) {
+      const est::RobotGeometry& g = filter_->config().geometry;
+      const double dt = static_cast<double>(stamp_us - from) * 1e-6;
+      const double distance = g.wheel_radius_m * (left_rad + right_rad) * 0.5;
+      predict_as_twist(stamp_us, distance / dt, turn, dt);
+      return;
+    }
+    ++stats_.gyro_fallback_steps;  // the wheels' own turn, with the wheel noise model
+  }
   est::WheelInput in;
   in.stamp_us = stamp_us;
   in.left_rad = static_cast<float>(left_rad);
@@ -95,6 +167,16 @@ void Runtime::integrate_twist(uint64_t until_us) {
     in.v_mps = static_cast<float>(twist_v_);
     in.omega_radps = static_cast<float>(twist_w_);
     in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
+    double turn = 0.0;
+    if (gyro_turn_) {
+      if (take_gyro_turn(twist_stamp_, until_us, &turn)) {
+        predict_as_twist(until_us, twist_v_, turn,
+                         static_cast<double>(until_us - twist_stamp_) * 1e-6);
+        twist_stamp_ = until_us;
+        return;
+      }
+      ++stats_.gyro_fallback_steps;  // the twist's own omega
+    }
     if (filter_->predict(in) == est::Status::kOk) {
       ++stats_.motion_steps;
       motion_since_publish_ = true;

@@ -34,6 +34,9 @@ What the log holds
              sigma_range_m = sigmaR, sigma_bearing_rad = sigmaB               (sensor noise)
              twist_* (below)                                                   (motion noise)
            --no-params leaves out everything but the geometry, to see the filter's defaults.
+  gyro     with --gyro SD: one per control step, the true turn rate V sin G / WB + bias + N(0, SD^2)
+           (a yaw-rate sensor; its own random stream), with param gyro_turn = true and the
+           filter's turn noise twist_w_abs_radps = SD (the twist's omega is then not used).
   meta     world, source, sim seed, the .ini values used, and sim statistics.
 
 Twist noise: derivation (no tuning on results)
@@ -63,7 +66,7 @@ Twist noise: derivation (no tuning on results)
 
 Usage:
   bailey_sim.py --world X.mat.txt --ini X.ini --seed S --out FILE.log [--no-params]
-                [--truth-every N] [--ids]
+                [--truth-every N] [--ids] [--heading-known | --gyro SD [--gyro-bias B]]
 Pure Python 3 standard library; the same arguments give the same file (random.Random(S)).
 """
 import argparse
@@ -140,9 +143,12 @@ def g12(x):
 
 
 def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_known=False,
-             max_steps=2_000_000):
+             gyro_sd=None, gyro_bias=0.0, max_steps=2_000_000):
     """Runs the simulation; returns (records, stats). Records are strings in time order."""
     rng = random.Random(seed)
+    # The gyro draws from its own stream, so a run with a gyro sees the same controls and
+    # observations as the run without.
+    gyro_rng = random.Random(f"gyro-{seed}")
     V, WB = p["V"], p["WHEELBASE"]
     maxg, rateg = p["MAXG"], p["RATEG"]
     dt = p["DT_CONTROLS"]
@@ -192,6 +198,10 @@ def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_kn
         # heading_known: the turn rate is the true one (the heading is known up to integration).
         w = V * math.sin(G) / WB if heading_known else Vn * math.sin(Gn) / WB
         recs.append(f"twist,{fmt_t(k * dt_us)},{g9(Vn * math.cos(Gn))},{g9(w)}")
+        if gyro_sd is not None:
+            # The true turn rate over this step, + bias + white noise: a yaw-rate sensor.
+            rate = V * math.sin(G) / WB + gyro_bias + gyro_rng.gauss(0.0, gyro_sd)
+            recs.append(f"gyro,{fmt_t(k * dt_us)},{g9(rate)}")
         # True motion.
         x += V * dt * math.cos(G + phi)
         y += V * dt * math.sin(G + phi)
@@ -255,14 +265,23 @@ def main(argv=None):
     ap.add_argument("--heading-known", action="store_true",
                     help="the twist's turn rate is the true one and the filter's turn noise is "
                          "(almost) 0: the .ini's SWITCH_HEADING_KNOWN = 1 (diagnostic)")
+    ap.add_argument("--gyro", type=float, default=None, metavar="SD",
+                    help="write a gyro record per control step (true turn rate + N(0, SD^2) "
+                         "rad/s + --gyro-bias) and the settings that use it (gyro_turn, "
+                         "twist_w_abs_radps = SD)")
+    ap.add_argument("--gyro-bias", type=float, default=0.0, metavar="RADPS",
+                    help="constant gyro bias (not told to the filter)")
     a = ap.parse_args(argv)
+    if a.gyro is not None and a.heading_known:
+        ap.error("--gyro and --heading-known are two ways to give the heading: one at a time")
 
     p = read_ini(a.ini)
     missing = [k for k in REQUIRED if not isinstance(p.get(k), float)]
     if missing:
         raise SystemExit(f"{a.ini}: missing or non-numeric: {', '.join(missing)}")
     landmarks, waypoints = read_world(a.world)
-    recs, st = simulate(landmarks, waypoints, p, a.seed, a.truth_every, a.ids, a.heading_known)
+    recs, st = simulate(landmarks, waypoints, p, a.seed, a.truth_every, a.ids, a.heading_known,
+                        a.gyro, a.gyro_bias)
 
     world = os.path.basename(a.world)
     for suffix in (".mat.txt", ".txt", ".mat"):
@@ -281,6 +300,8 @@ def main(argv=None):
         f"meta,sim_seed,{a.seed}",
         f"meta,known_ids,{'true' if a.ids else 'false'}",
         f"meta,heading_known,{'true' if a.heading_known else 'false'}",
+        f"meta,gyro_sd_radps,{'none' if a.gyro is None else g12(a.gyro)}",
+        f"meta,gyro_bias_radps,{g12(a.gyro_bias)}",
     ]
     for k in REQUIRED:
         head.append(f"meta,ini_{k},{g12(p[k])}")
@@ -300,6 +321,13 @@ def main(argv=None):
                  f"param,twist_w_rel,{0 if a.heading_known else g12(p['sigmaV'] / V)}",
                  f"param,twist_w_per_v_rad_per_m,{0 if a.heading_known else g12(p['sigmaG'] / WB)}",
                  f"param,twist_w_abs_radps,{'0.0001' if a.heading_known else '0'}"]
+        if a.gyro is not None:
+            # The turn comes from the gyro: its noise per step is the twist's omega noise.
+            head = [h for h in head if not h.startswith(("param,twist_w_",))]
+            head += ["param,gyro_turn,true",
+                     "param,twist_w_rel,0",
+                     "param,twist_w_per_v_rad_per_m,0",
+                     f"param,twist_w_abs_radps,{g12(max(a.gyro, 1e-4))}"]
     for i, (lx, ly) in enumerate(landmarks):
         head.append(f"landmark,{i},{g12(lx)},{g12(ly)}")
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)

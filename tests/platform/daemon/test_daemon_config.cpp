@@ -103,6 +103,11 @@ TEST_CASE("a bad value is an error naming the key and the value") {
         std::string::npos);
 }
 
+TEST_CASE("gyro_turn is refused by the daemon, which reads no gyro") {
+  CHECK(error_of(std::string(kBase) + "filter: {gyro_turn: true}\n")
+            .find("filter.gyro_turn: the daemon has no gyro device") != std::string::npos);
+}
+
 TEST_CASE(
     "the LIDAR's noisy-line watchdog: default 5 s, follows a longer watchdog, never shorter") {
   const std::string lidar =

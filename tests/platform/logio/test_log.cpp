@@ -110,6 +110,29 @@ TEST_CASE("round trip: the writer's output reads back into the same records") {
   CHECK(st.metas == 1);
 }
 
+TEST_CASE("gyro records: written, read back, counted; their own clock beside the motion records") {
+  std::ostringstream os;
+  LogWriter w(&os);
+  w.twist(0.0, 0.5, 0.0);
+  w.gyro(0.0, -0.0123456789012);  // the same t as a motion record: a different stream
+  w.gyro(0.01, 0.25);
+  w.twist(0.02, 0.5, 0.0);
+  REQUIRE(w.ok());
+  CHECK(os.str().find("gyro,0.010000,0.25\n") != std::string::npos);
+  std::string err;
+  ReadStatus last;
+  ReaderStats st;
+  const auto recs = read_all(os.str(), &err, &last, {}, &st);
+  REQUIRE_MESSAGE(last == ReadStatus::kEnd, err);
+  REQUIRE(recs.size() == 4);
+  CHECK(recs[1].type == RecordType::kGyro);
+  CHECK(recs[1].gyro.t_s == 0.0);
+  CHECK(recs[1].gyro.omega_radps == doctest::Approx(-0.0123456789012).epsilon(1e-11));
+  CHECK(recs[2].gyro.t_s == doctest::Approx(0.01));
+  CHECK(recs[2].gyro.omega_radps == 0.25);
+  CHECK(st.gyros == 2);
+}
+
 TEST_CASE("grouping: consecutive obs lines with one t form one scan; the next t starts another") {
   const std::string text =
       "obs,1.0,2.0,0.1\n"
@@ -197,6 +220,10 @@ TEST_CASE("malformed lines: each error names the file and the line") {
   expect_error("odom,1,0,0\nodom,1,0,0\n", 2, "motion record time does not increase");
   expect_error("odom,1,0,0\ntwist,1,0,0\n", 2, "motion record time does not increase");
   expect_error("truth,1,0,0,0\ntruth,1,0,0,0\n", 2, "truth time does not increase");
+  expect_error("gyro,0\n", 1, "expected 3 fields (gyro,t,omega_radps)");
+  expect_error("gyro,0,1,2\n", 1, "expected 3 fields");
+  expect_error("gyro,0,nan\n", 1, "not finite");
+  expect_error("gyro,1,0\ngyro,1,0\n", 2, "gyro time does not increase");
   // One scan's obs lines separated by another record: a second scan at the same t.
   expect_error("obs,1,2,0\nodom,1,0,0\nobs,1,3,0\n", 3, "scan time does not increase");
   expect_error("scan,1,0\nscan,1,0\n", 2, "scan time does not increase");

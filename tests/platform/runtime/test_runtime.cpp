@@ -249,6 +249,116 @@ TEST_CASE("twist_delay_s: a long gap between scans is no queue overflow") {
   CHECK(travelled_s == doctest::Approx(31.0 - 1.16));  // from the first twist's time to the scan
 }
 
+namespace {
+estimator::FilterConfig gyro_config() {
+  estimator::FilterConfig cfg;
+  cfg.geometry.gyro_turn = true;
+  cfg.geometry.gyro_timeout_s = 0.1f;
+  return cfg;
+}
+}  // namespace
+
+TEST_CASE("gyro_turn: the turn is the gyro's integral over each interval, the speed the twist's") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_gyro(1000000, 0.2);
+  rt.on_twist(1000000, 0.5, 9.0);   // the twist's omega is ignored
+  rt.on_gyro(1020000, 0.4);         // 0.2 rad/s for 20 ms, then 0.4
+  rt.on_twist(1050000, 0.3, 9.0);   // first interval: 0.2 * 0.02 + 0.4 * 0.03 = 0.016 rad
+  rt.on_scan(scan_at(1100000, 0));  // second: 0.4 * 0.05 = 0.02 rad
+  REQUIRE(f.calls.size() == 3);
+  CHECK(f.calls[0].kind == 't');
+  CHECK(f.calls[0].stamp_us == 1050000);
+  CHECK(f.calls[0].a == doctest::Approx(0.5));
+  CHECK(f.calls[0].b * f.calls[0].c == doctest::Approx(0.016));
+  CHECK(f.calls[0].c == doctest::Approx(0.05));
+  CHECK(f.calls[1].a == doctest::Approx(0.3));
+  CHECK(f.calls[1].b == doctest::Approx(0.4));
+  CHECK(rt.stats().gyro_inputs == 2);
+  CHECK(rt.stats().gyro_fallback_steps == 0);
+}
+
+TEST_CASE("gyro_turn: wheel increments give the distance, the gyro the turn") {
+  RecordingFilter f;
+  estimator::FilterConfig cfg = gyro_config();
+  cfg.geometry.wheel_radius_m = 0.1f;
+  REQUIRE(f.init(cfg) == estimator::Status::kOk);
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_gyro(990000, -0.5);
+  rt.on_wheels(1000000, 0.0, 0.0);  // the first increment has no interval: the wheels' own turn
+  rt.on_scan(scan_at(1000000, 0));
+  rt.on_wheels(1020000, 1.0, 3.0);  // 0.2 m over 40 ms in two increments (per scan: summed)
+  rt.on_wheels(1040000, 1.0, 3.0);
+  rt.on_scan(scan_at(1040000, 0));
+  REQUIRE(f.calls.size() == 4);
+  CHECK(f.calls[0].kind == 'w');
+  CHECK(rt.stats().gyro_fallback_steps == 1);
+  CHECK(f.calls[2].kind == 't');
+  CHECK(f.calls[2].stamp_us == 1040000);
+  CHECK(f.calls[2].a * f.calls[2].c == doctest::Approx(0.4));    // 0.1 m x (2 + 6) rad / 2
+  CHECK(f.calls[2].b * f.calls[2].c == doctest::Approx(-0.02));  // -0.5 rad/s x 40 ms
+}
+
+TEST_CASE("gyro_turn: a dead gyro falls back to the odometry's turn, counted, and resumes") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);  // timeout 0.1 s
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_twist(1000000, 0.5, 0.3);
+  rt.on_scan(scan_at(1050000, 0));  // no gyro yet: the twist's omega
+  CHECK(rt.stats().gyro_fallback_steps == 1);
+  rt.on_gyro(1050000, 0.1);
+  rt.on_scan(scan_at(1100000, 0));  // the gyro
+  rt.on_scan(scan_at(1200000, 0));  // 150 ms after the last reading: dead
+  CHECK(rt.stats().gyro_fallback_steps == 2);
+  rt.on_gyro(1400000, -0.2);  // resumes after 350 ms: a gap
+  CHECK(rt.stats().gyro_gaps == 1);
+  rt.on_scan(scan_at(1450000, 0));  // reaches back into the gap: the twist's omega
+  rt.on_scan(scan_at(1500000, 0));  // the gyro again
+  CHECK(rt.stats().gyro_fallback_steps == 3);
+  std::vector<double> omega;
+  for (const auto& c : f.calls)
+    if (c.kind == 't') omega.push_back(c.b);
+  REQUIRE(omega.size() == 5);
+  CHECK(omega[0] == doctest::Approx(0.3));
+  CHECK(omega[1] == doctest::Approx(0.1));
+  CHECK(omega[2] == doctest::Approx(0.3));
+  CHECK(omega[3] == doctest::Approx(0.3));
+  CHECK(omega[4] == doctest::Approx(-0.2));
+}
+
+TEST_CASE("gyro inputs that are not finite, too large or out of order are refused and counted") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_gyro(1000000, 0.1);
+  rt.on_gyro(1010000, std::nan(""));
+  rt.on_gyro(1020000, 500.0);
+  rt.on_gyro(1000000, 0.2);  // not later than the one before
+  rt.on_twist(1000000, 0.5, 0.0);
+  rt.on_scan(scan_at(1050000, 0));
+  CHECK(rt.stats().gyro_inputs == 4);
+  CHECK(rt.stats().rejected_gyro == 3);
+  REQUIRE(f.calls.size() == 2);
+  CHECK(f.calls[0].b == doctest::Approx(0.1));  // the accepted reading held throughout
+}
+
+TEST_CASE("gyro_turn off: gyro inputs are counted and change nothing") {
+  RecordingFilter with;
+  RecordingFilter without;
+  Runtime a(&with, RuntimeConfig{});
+  Runtime b(&without, RuntimeConfig{});
+  a.on_gyro(1000000, 0.7);
+  for (Runtime* rt : {&a, &b}) {
+    rt->on_twist(1000000, 0.5, 0.1);
+    rt->on_scan(scan_at(1050000, 0));
+  }
+  REQUIRE(with.calls.size() == without.calls.size());
+  CHECK(with.calls[0].b == without.calls[0].b);
+  CHECK(a.stats().gyro_inputs == 1);
+  CHECK(a.stats().gyro_fallback_steps == 0);
+}
+
 TEST_CASE("refused inputs are counted and still published as failed steps") {
   RecordingFilter f;
   Recorder rec;

@@ -365,6 +365,7 @@ TEST_CASE("a run's log: settings, poles, one scan per filter step, readable by t
         metas.insert(rec.meta.key);
         break;
       case logio::RecordType::kTwist:
+      case logio::RecordType::kGyro:
         break;
     }
   }

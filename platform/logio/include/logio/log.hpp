@@ -3,6 +3,7 @@
 // One record per line, comma separated, '#' starts a comment line:
 //   odom,t,left_rad,right_rad          wheel rotation increments since the previous odom
 //   twist,t,v_mps,omega_radps          body twist, held until the next motion record
+//   gyro,t,omega_radps                 a yaw-rate sensor's reading, held until the next gyro line
 //   obs,t,range_m,bearing_rad[,id]     one pole; consecutive obs lines with the same t = one scan
 //   scan,t,0                           a scan with no poles (the empty-scan marker)
 //   truth,t,x_m,y_m,theta_rad          ground-truth pose
@@ -30,7 +31,7 @@ namespace poleslam::logio {
 uint64_t seconds_to_us(double t_s);
 double us_to_seconds(uint64_t t_us);
 
-enum class RecordType : uint8_t { kOdom, kTwist, kScan, kTruth, kLandmark, kParam, kMeta };
+enum class RecordType : uint8_t { kOdom, kTwist, kScan, kTruth, kLandmark, kParam, kMeta, kGyro };
 
 struct OdomRecord {
   double t_s = 0.0;
@@ -43,6 +44,13 @@ struct OdomRecord {
 struct TwistRecord {
   double t_s = 0.0;
   double v_mps = 0.0;
+  double omega_radps = 0.0;
+};
+
+/// A yaw-rate sensor (gyro) reading, CCW positive, held until the next gyro record. The filter
+/// takes the heading from these when its setting gyro_turn is on (platform/runtime).
+struct GyroRecord {
+  double t_s = 0.0;
   double omega_radps = 0.0;
 };
 
@@ -79,6 +87,7 @@ struct Record {
   int64_t line = 0;  ///< line number of the record's (first) line, 1-based
   OdomRecord odom;
   TwistRecord twist;
+  GyroRecord gyro;
   TruthRecord truth;
   LandmarkRecord landmark;
   ParamRecord param;
@@ -102,6 +111,7 @@ struct ReaderStats {
   int64_t observations = 0;
   int64_t dropped_observations = 0;  ///< obs lines beyond kMaxObservations in a scan
   int64_t overfull_scans = 0;        ///< scans that had such lines
+  int64_t gyros = 0;                 ///< gyro records
   int64_t params = 0;
   int64_t metas = 0;
   int64_t comments = 0;
@@ -148,6 +158,7 @@ class LogWriter {
   void landmark(int32_t id, double x_m, double y_m);
   void odom(double t_s, double left_rad, double right_rad);
   void twist(double t_s, double v_mps, double omega_radps);
+  void gyro(double t_s, double omega_radps);
   void truth(double t_s, double x_m, double y_m, double theta_rad);
   /// One scan at t_s: one obs line per observation (with ",id" when known_id >= 0), or the
   /// empty-scan marker 'scan,t,0' when scan.count == 0. scan.stamp_us is not used.

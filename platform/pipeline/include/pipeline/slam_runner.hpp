@@ -52,6 +52,7 @@ class SlamRunner : private runtime::Sink {
 
   void on_odom(uint64_t stamp_us, double left_rad, double right_rad);
   void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
+  void on_gyro(uint64_t stamp_us, double omega_radps);
   /// Applies pending motion, then the scan. Records the estimate. `dropped_observations`: poles
   /// the scan lost before it got here because it had more than kMaxObservations (a log
   /// reader's Record::scan_dropped); counted in overfull_scans / dropped_observations.

@@ -15,6 +15,12 @@
 // With the filter's `twist_delay_s` (a drive that lags its commands) a twist takes effect that long
 // after its stamp: it waits in a fixed queue (kTwistQueue) and a scan at t integrates the twists
 // commanded up to t - delay. 0 (the default): applied at the stamp, as before, bit for bit.
+// With the filter's `gyro_turn` a yaw-rate sensor gives the heading: each gyro rate holds from its
+// stamp to the next (as a twist does), and every motion interval's turn is the gyro's integral
+// over it, the distance the odometry's. The filter gets that interval as a twist (v = distance /
+// dt, omega = turn / dt), so both backends run it unchanged. An interval the gyro does not cover
+// (before its first input, after a gap longer than gyro_timeout_s, or not yet resumed) keeps the
+// odometry's own turn: counted (gyro_fallback_steps), never silent. Off: nothing changes.
 //
 // Memory: fixed after construction (no allocation in any call). Threading: one thread drives a
 // Runtime; the filter is borrowed and must outlive it. Bad inputs are refused by the filter and
@@ -52,9 +58,15 @@ struct RuntimeStats {
   /// Delayed twists applied early because the queue was full (twist_delay_s x input rate
   /// beyond Runtime::kTwistQueue); each one is applied at its own stamp instead.
   uint64_t twist_queue_overflows = 0;
-  uint64_t motion_steps = 0;          ///< predict() calls the filter took
-  uint64_t scans = 0;                 ///< scan steps (update() calls)
-  uint64_t empty_scans = 0;           ///< scans that saw no pole
+  uint64_t gyro_inputs = 0;
+  uint64_t rejected_gyro = 0;  ///< gyro inputs refused (not finite, |rate| > 100 rad/s, time back)
+  /// gyro_turn on: motion steps whose turn came from the odometry because no live gyro covered
+  /// the interval (none yet, or silent for longer than gyro_timeout_s).
+  uint64_t gyro_fallback_steps = 0;
+  uint64_t gyro_gaps = 0;     ///< the gyro resumed after being silent longer than gyro_timeout_s
+  uint64_t motion_steps = 0;  ///< predict() calls the filter took
+  uint64_t scans = 0;         ///< scan steps (update() calls)
+  uint64_t empty_scans = 0;   ///< scans that saw no pole
   uint64_t odometry_only_steps = 0;   ///< motion published without a scan
   uint64_t rejected_motion = 0;       ///< predict() refused (NaN, dt <= 0, ...)
   uint64_t rejected_scans = 0;        ///< update() refused
@@ -95,6 +107,9 @@ class Runtime {
 
   void on_wheels(uint64_t stamp_us, double left_rad, double right_rad);
   void on_twist(uint64_t stamp_us, double v_mps, double omega_radps);
+  /// A yaw-rate sensor's reading (rad/s, CCW positive), held until the next one. Used for the
+  /// heading when the filter's gyro_turn is on; counted either way.
+  void on_gyro(uint64_t stamp_us, double omega_radps);
   /// Pending motion, then the scan's update, then the sink. `dropped_observations`: poles the
   /// scan lost upstream for capacity (counted).
   void on_scan(const estimator::Scan& scan, int32_t dropped_observations = 0);
@@ -118,6 +133,7 @@ class Runtime {
     filter_ = filter;
     monitor_.configure(filter->config());
     set_twist_delay(filter->config().geometry.twist_delay_s);
+    set_gyro(filter->config().geometry);
   }
   /// RuntimeConfig::odometry_only_after_us, changed between calls (0: never).
   void set_odometry_only_after_us(uint32_t us) { config_.odometry_only_after_us = us; }
@@ -128,6 +144,12 @@ class Runtime {
   void apply_due_twists(uint64_t until_us);
   void set_twist_delay(float delay_s);
   void predict_wheels(uint64_t stamp_us, double left_rad, double right_rad);
+  void set_gyro(const estimator::RobotGeometry& g);
+  /// The gyro's turn from `from_us` to `until_us` (the end of the last interval consumed and
+  /// this one's): false when no live gyro covers it. Moves the consumption mark either way.
+  bool take_gyro_turn(uint64_t from_us, uint64_t until_us, double* turn_rad);
+  /// One motion interval of `dt_s` as a twist to the filter: speed, and the turn over dt.
+  void predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad, double dt_s);
   void publish(StepKind kind, uint64_t stamp_us, bool ok);
 
   estimator::Filter* filter_;
@@ -152,6 +174,18 @@ class Runtime {
   QueuedTwist twist_queue_[kTwistQueue] = {};
   int32_t queue_head_ = 0;  ///< oldest entry
   int32_t queue_count_ = 0;
+  // gyro_turn: the gyro's integral (rad) up to gyro_stamp_, its current rate, the integral at the
+  // end of the last motion interval consumed (mark), and the first stamp of its current run.
+  bool gyro_turn_ = false;
+  uint64_t gyro_timeout_us_ = 0;
+  bool have_gyro_ = false;
+  uint64_t gyro_stamp_ = 0;
+  uint64_t gyro_run_start_ = 0;
+  double gyro_rate_ = 0.0;
+  double gyro_angle_ = 0.0;
+  double gyro_mark_angle_ = 0.0;
+  bool have_wheel_stamp_ = false;
+  uint64_t wheel_stamp_ = 0;  ///< end of the last wheel interval predicted (gyro_turn only)
   bool motion_since_publish_ = false;  ///< predicted motion no sink has seen yet
   uint64_t last_motion_us_ = 0;
   uint64_t last_publish_us_ = 0;
