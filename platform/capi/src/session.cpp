@@ -112,6 +112,18 @@ int Session::init(const char* config_text, const est::FilterConfig& base) {
   if (est::validate_settings(cfg, &invalid) != est::Status::kOk) {
     return fail(POLESLAM_E_CONFIG, std::string("config: ") + invalid.text);
   }
+  // The C ABI hands each input to the filter as given: the settings the runtime applies between
+  // inputs and filter (platform/runtime) would be ignored here, so they are refused.
+  if (cfg.geometry.gyro_turn) {
+    return fail(POLESLAM_E_CONFIG,
+                "config: gyro_turn is applied by the runtime (replay), not by this "
+                "API: pass the gyro's rate as the twist's omega_radps instead");
+  }
+  if (cfg.geometry.twist_delay_s > 0.0f) {
+    return fail(POLESLAM_E_CONFIG,
+                "config: twist_delay_s is applied by the runtime (replay, poleslamd), not by "
+                "this API: stamp each twist with the time it takes effect instead");
+  }
   std::unique_ptr<est::Filter> f = bench::make_filter(backend, &why);
   if (!f) return fail(POLESLAM_E_BACKEND, "backend " + backend + ": " + why);
   const int rc = from_estimator(f->init(cfg), "init");

@@ -85,6 +85,12 @@ int main(int argc, char** argv) {
   CHECK(strstr(error, "particles") != NULL);
   CHECK(poleslam_create("backend=quantum", &f, error, sizeof error) == POLESLAM_E_CONFIG);
   CHECK(poleslam_create(NULL, NULL, error, sizeof error) == POLESLAM_E_INVALID_ARGUMENT);
+  /* Settings the runtime applies, which this API would ignore, are refused by name. */
+  CHECK(poleslam_create("gyro_turn=true", &f, error, sizeof error) == POLESLAM_E_CONFIG);
+  CHECK(strstr(error, "gyro_turn") != NULL);
+  CHECK(poleslam_create("twist_delay_s=0.1", &f, error, sizeof error) == POLESLAM_E_CONFIG);
+  CHECK(strstr(error, "twist_delay_s") != NULL);
+  CHECK(f == NULL);
 
   CHECK(poleslam_create("particles=300\nseed=5; mount_x_m=0.3, threads=2", &f, error,
                         sizeof error) == POLESLAM_OK);
