@@ -175,17 +175,11 @@ class Runtime {
   int32_t queue_head_ = 0;  ///< oldest entry
   int32_t queue_count_ = 0;
   // gyro_turn: the gyro's integral (rad) up to gyro_stamp_, its current rate, the integral at the
-  // end of the last motion interval consumed (mark), and the first stamp of its current run.
-  bool gyro_turn_ = false;
-  uint64_t gyro_timeout_us_ = 0;
-  bool have_gyro_ = false;
-  uint64_t gyro_stamp_ = 0;
-  uint64_t gyro_run_start_ = 0;
-  double gyro_rate_ = 0.0;
-  double gyro_angle_ = 0.0;
-  double gyro_mark_angle_ = 0.0;
-  bool have_wheel_stamp_ = false;
-  uint64_t wheel_stamp_ = 0;  ///< end of the last wheel interval predicted (gyro_turn only)
+  // end of the last motion interval consumed (mark), and the first stamp of its current run;
+  // wheel_stamp_ ends the last wheel interval predicted.
+  bool gyro_turn_ = false, have_gyro_ = false, have_wheel_stamp_ = false;
+  uint64_t gyro_timeout_us_ = 0, gyro_stamp_ = 0, gyro_run_start_ = 0, wheel_stamp_ = 0;
+  double gyro_rate_ = 0.0, gyro_angle_ = 0.0, gyro_mark_angle_ = 0.0;
   bool motion_since_publish_ = false;  ///< predicted motion no sink has seen yet
   uint64_t last_motion_us_ = 0;
   uint64_t last_publish_us_ = 0;
