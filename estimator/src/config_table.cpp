@@ -115,6 +115,7 @@ const Setting kRows[] = {
   PS_FLOAT("twist_delay_s", geometry.twist_delay_s, "s", PS_IN(0.0, 1.0), "a commanded twist moves the robot this long after its stamp (drive lag; applied by the runtime)"),
   PS_BOOL("gyro_turn", geometry.gyro_turn, "the heading change comes from gyro records (a yaw-rate sensor), the distance from the odometry; the twist_* noise applies (runtime)"),
   PS_FLOAT("gyro_timeout_s", geometry.gyro_timeout_s, "s", PS_IN(0.001, 10.0), "a gyro silent this long is dead: the odometry's own turn is used (counted, warned)"),
+  PS_FLOAT("gyro_bias_standstill_s", geometry.gyro_bias_standstill_s, "s", PS_IN(0.0, 3600.0), "standing still this long (no odometry motion) makes the gyro's mean rate its bias, subtracted from then on (0: never)"),
   PS_FLOAT("wheel_rw_sigma", motion.wheel_rw_sigma, "rad/sqrt(rad)", PS_GE(0.0), "wheel input: random-walk sd of each wheel's rotation per square root of a radian turned (slip)"),
   PS_FLOAT("wheel_rel_sigma", motion.wheel_rel_sigma, "1", PS_GE(0.0), "wheel input: sd of each wheel's rotation per radian turned (calibration error)"),
   PS_FLOAT("wheel_abs_sigma_rad", motion.wheel_abs_sigma_rad, "rad", PS_GE(0.0), "wheel input: additive sd of each wheel's rotation per input"),

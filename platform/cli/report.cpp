@@ -77,6 +77,8 @@ nlohmann::json counters_json(const pipeline::SlamRunner& runner, const estimator
       {"rejected_gyro", runner.runtime_stats().rejected_gyro},
       {"gyro_fallback_steps", runner.runtime_stats().gyro_fallback_steps},
       {"gyro_gaps", runner.runtime_stats().gyro_gaps},
+      {"gyro_bias_estimates", runner.runtime_stats().gyro_bias_estimates},
+      {"gyro_bias_radps", runner.gyro_bias_radps()},
       {"first_overfull_s", c.overfull_scans > 0
                                ? nlohmann::json(static_cast<double>(c.first_overfull_us) * 1e-6)
                                : nlohmann::json(nullptr)}};
@@ -375,9 +377,10 @@ void print_summary(const RunReport& r) {
   if (c["gyro_inputs"].get<long long>() > 0) {
     std::printf(
         "counters: gyro %lld inputs, %lld rejected, %lld motion steps on the odometry's turn, "
-        "%lld gaps\n",
+        "%lld gaps, bias %.6f rad/s from %lld standstills\n",
         c["gyro_inputs"].get<long long>(), c["rejected_gyro"].get<long long>(),
-        c["gyro_fallback_steps"].get<long long>(), c["gyro_gaps"].get<long long>());
+        c["gyro_fallback_steps"].get<long long>(), c["gyro_gaps"].get<long long>(),
+        c["gyro_bias_radps"].get<double>(), c["gyro_bias_estimates"].get<long long>());
   }
   if (k.contains("extraction")) {
     const nlohmann::json& x = k["extraction"];

@@ -40,10 +40,15 @@ struct RobotGeometry {
   /// The heading change comes from a yaw-rate sensor's `gyro` inputs, the distance from the
   /// odometry (wheels or twist). The runtime (platform/runtime) substitutes the gyro's turn over
   /// each motion interval and hands the filter a twist, so the twist_* noise settings apply
-  /// (twist_w_abs_radps: the gyro's noise). An interval the gyro does not cover (none yet, or
-  /// none for gyro_timeout_s) keeps the odometry's own turn and is counted.
+  /// (twist_w_abs_radps: the gyro's noise). An interval the gyro does not cover (before its
+  /// first reading, reaching back into a gap, or gyro_timeout_s after the last reading) keeps
+  /// the odometry's own turn and is counted (docs/log_format.md, "Gyro and the heading").
   bool gyro_turn = false;
   float gyro_timeout_s = 0.5f;  ///< a gyro silent this long is dead: the odometry's turn is used
+  /// Standing still (the odometry reports no motion over its intervals) this long makes the
+  /// gyro's mean rate over the standstill its bias, subtracted from then on (0: never). While the
+  /// odometry reports no motion the turn is 0 whatever the gyro says.
+  float gyro_bias_standstill_s = 1.0f;
 };
 
 struct MotionNoise {

@@ -35,6 +35,10 @@ void Runtime::set_gyro(const est::RobotGeometry& g) {
   // The config validation keeps the timeout in [0.001, 10] s; anything else is the default.
   const double t = g.gyro_timeout_s >= 0.001f && g.gyro_timeout_s <= 10.0f ? g.gyro_timeout_s : 0.5;
   gyro_timeout_us_ = static_cast<uint64_t>(t * 1e6 + 0.5);
+  const double b = g.gyro_bias_standstill_s >= 0.0f && g.gyro_bias_standstill_s <= 3600.0f
+                       ? g.gyro_bias_standstill_s
+                       : 1.0;
+  bias_after_us_ = static_cast<uint64_t>(b * 1e6 + 0.5);
 }
 
 void Runtime::on_gyro(uint64_t stamp_us, double omega_radps) {
@@ -49,7 +53,6 @@ void Runtime::on_gyro(uint64_t stamp_us, double omega_radps) {
     // not integrated (nothing is known about it); intervals reaching back into it fall back.
     if (have_gyro_) ++stats_.gyro_gaps;
     gyro_run_start_ = stamp_us;
-    gyro_mark_angle_ = gyro_angle_;
   } else {
     gyro_angle_ += gyro_rate_ * static_cast<double>(stamp_us - gyro_stamp_) * 1e-6;
   }
@@ -58,30 +61,82 @@ void Runtime::on_gyro(uint64_t stamp_us, double omega_radps) {
   gyro_rate_ = omega_radps;
 }
 
-bool Runtime::take_gyro_turn(uint64_t from_us, uint64_t until_us, double* turn_rad) {
+void Runtime::sync_gyro_mark(uint64_t t_us) {
+  // A twist run starts at t: the gyro is integrated from t on (what it read before is no turn of
+  // this run). Exact when t is not before the latest reading, as when inputs come in time order.
+  if (!gyro_turn_ || !have_gyro_) return;
+  have_mark_ = true;
+  gyro_mark_us_ = t_us;
+  gyro_mark_angle_ = gyro_angle_at(t_us);
+}
+
+double Runtime::gyro_angle_at(uint64_t t_us) const {
+  // The rate holds forward from its stamp; a time before the latest reading (inputs slightly out
+  // of order) is extrapolated back from it.
+  return gyro_angle_ +
+         gyro_rate_ * (static_cast<double>(t_us) - static_cast<double>(gyro_stamp_)) * 1e-6;
+}
+
+bool Runtime::take_gyro_turn(uint64_t from_us, uint64_t until_us, bool still, double* turn_rad) {
   if (!have_gyro_) return false;
-  // The rate holds forward from its stamp; a motion stamp before the latest reading (inputs
-  // slightly out of order) is extrapolated back from it.
-  const double at_until =
-      gyro_angle_ +
-      gyro_rate_ * (static_cast<double>(until_us) - static_cast<double>(gyro_stamp_)) * 1e-6;
-  const bool live = from_us >= gyro_run_start_ && until_us <= gyro_stamp_ + gyro_timeout_us_;
-  *turn_rad = at_until - gyro_mark_angle_;
+  // The mark is the integral at the end of the interval consumed last; an interval that does not
+  // start there (the first of a twist run, the first after a wheel input without an interval)
+  // starts from the integral at its own start.
+  const double at_from =
+      have_mark_ && gyro_mark_us_ == from_us ? gyro_mark_angle_ : gyro_angle_at(from_us);
+  const double at_until = gyro_angle_at(until_us);
+  have_mark_ = true;
+  gyro_mark_us_ = until_us;
   gyro_mark_angle_ = at_until;
-  return live;
+  const double raw = at_until - at_from;
+  const bool live = from_us >= gyro_run_start_ && until_us <= gyro_stamp_ + gyro_timeout_us_;
+  const uint64_t span_us = until_us > from_us ? until_us - from_us : 0;
+  if (!live || !still) {
+    // A standstill ends. One long enough joins the bias's evidence (every such standstill so
+    // far, weighted by its length: a constant bias, known better with every stop); a shorter one,
+    // or one the gyro did not cover throughout, is dropped.
+    if (bias_after_us_ > 0 && still_us_ >= bias_after_us_) {
+      bias_turn_ += still_turn_;
+      bias_us_ += still_us_;
+    }
+    still_turn_ = 0.0;
+    still_us_ = 0;
+  }
+  if (!live) return false;
+  if (still) {
+    // The wheels (or the command) say the robot stands: whatever the gyro reads is its bias.
+    still_turn_ += raw;
+    still_us_ += span_us;
+    if (bias_after_us_ > 0 && still_us_ >= bias_after_us_) {
+      if (still_us_ - span_us < bias_after_us_) ++stats_.gyro_bias_estimates;
+      gyro_bias_ = (bias_turn_ + still_turn_) / (static_cast<double>(bias_us_ + still_us_) * 1e-6);
+    }
+    *turn_rad = 0.0;
+    return true;
+  }
+  *turn_rad = raw - gyro_bias_ * static_cast<double>(span_us) * 1e-6;
+  return true;
 }
 
 void Runtime::predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad, double dt_s) {
-  est::TwistInput in;
-  in.stamp_us = stamp_us;
-  in.dt_s = static_cast<float>(dt_s);
-  in.v_mps = static_cast<float>(v_mps);
-  in.omega_radps = static_cast<float>(turn_rad / dt_s);
-  if (filter_->predict(in) == est::Status::kOk) {
-    ++stats_.motion_steps;
-    motion_since_publish_ = true;
-  } else {
-    ++stats_.rejected_motion;
+  // The filters refuse a twist held longer than 10 s (the backends' kMaxTwistDtS): a longer
+  // interval (a scan dropout with wheel inputs) goes as equal pieces of one constant arc.
+  constexpr double kPieceS = 5.0;
+  const int pieces = dt_s > kPieceS ? static_cast<int>(std::ceil(dt_s / kPieceS)) : 1;
+  const double piece_s = dt_s / pieces;
+  const uint64_t start_us = stamp_us - static_cast<uint64_t>(dt_s * 1e6 + 0.5);
+  for (int i = 1; i <= pieces; ++i) {
+    est::TwistInput in;
+    in.stamp_us = i == pieces ? stamp_us : start_us + static_cast<uint64_t>(i * piece_s * 1e6);
+    in.dt_s = static_cast<float>(piece_s);
+    in.v_mps = static_cast<float>(v_mps);
+    in.omega_radps = static_cast<float>(turn_rad / dt_s);
+    if (filter_->predict(in) == est::Status::kOk) {
+      ++stats_.motion_steps;
+      motion_since_publish_ = true;
+    } else {
+      ++stats_.rejected_motion;
+    }
   }
 }
 
@@ -94,19 +149,28 @@ void Runtime::set_twist_delay(float delay_s) {
 
 void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
   if (gyro_turn_) {
-    const bool have_from = have_wheel_stamp_ && stamp_us > wheel_stamp_;
-    const uint64_t from = have_from ? wheel_stamp_ : stamp_us;
-    have_wheel_stamp_ = true;
-    wheel_stamp_ = stamp_us;
-    double turn = 0.0;
-    if (take_gyro_turn(from, stamp_us, &turn) && have_from) {
-      const est::RobotGeometry& g = filter_->config().geometry;
-      const double dt = static_cast<double>(stamp_us - from) * 1e-6;
-      const double distance = g.wheel_radius_m * (left_rad + right_rad) * 0.5;
-      predict_as_twist(stamp_us, distance / dt, turn, dt);
-      return;
+    if (!have_wheel_stamp_) {
+      // The first wheel input has no interval to integrate the gyro over: its increments go as
+      // they are (not a fallback: nothing was missed), and the gyro counts from its stamp.
+      have_wheel_stamp_ = true;
+      wheel_stamp_ = stamp_us;
+    } else if (stamp_us > wheel_stamp_) {
+      const uint64_t from = wheel_stamp_;
+      wheel_stamp_ = stamp_us;
+      double turn = 0.0;
+      const bool still = left_rad == 0.0 && right_rad == 0.0;
+      if (take_gyro_turn(from, stamp_us, still, &turn)) {
+        const est::RobotGeometry& g = filter_->config().geometry;
+        const double dt = static_cast<double>(stamp_us - from) * 1e-6;
+        const double distance = g.wheel_radius_m * (left_rad + right_rad) * 0.5;
+        predict_as_twist(stamp_us, distance / dt, turn, dt);
+        return;
+      }
+      ++stats_.gyro_fallback_steps;  // the wheels' own turn, with the wheel noise model
+    } else {
+      // Time went back (a caller's error; logs refuse it): no gyro interval, nothing re-counted.
+      ++stats_.gyro_fallback_steps;
     }
-    ++stats_.gyro_fallback_steps;  // the wheels' own turn, with the wheel noise model
   }
   est::WheelInput in;
   in.stamp_us = stamp_us;
@@ -138,6 +202,7 @@ void Runtime::on_twist(uint64_t stamp_us, double v_mps, double omega_radps) {
   last_motion_us_ = stamp_us;
   if (twist_delay_us_ == 0) {
     flush_motion(stamp_us);
+    if (!have_twist_) sync_gyro_mark(stamp_us);
     have_twist_ = true;
     twist_stamp_ = stamp_us;
     twist_v_ = v_mps;
@@ -169,7 +234,8 @@ void Runtime::integrate_twist(uint64_t until_us) {
     in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
     double turn = 0.0;
     if (gyro_turn_) {
-      if (take_gyro_turn(twist_stamp_, until_us, &turn)) {
+      const bool still = twist_v_ == 0.0 && twist_w_ == 0.0;
+      if (take_gyro_turn(twist_stamp_, until_us, still, &turn)) {
         predict_as_twist(until_us, twist_v_, turn,
                          static_cast<double>(until_us - twist_stamp_) * 1e-6);
         twist_stamp_ = until_us;
@@ -202,6 +268,7 @@ void Runtime::apply_due_twists(uint64_t until_us) {
   while (queue_count_ > 0 && twist_queue_[queue_head_].effective_us <= until_us) {
     const QueuedTwist& q = twist_queue_[queue_head_];
     integrate_twist(q.effective_us);
+    if (!have_twist_) sync_gyro_mark(q.effective_us);
     twist_stamp_ = q.effective_us;
     have_twist_ = true;
     twist_v_ = q.v_mps;

@@ -66,7 +66,7 @@ Twist noise: derivation (no tuning on results)
 
 Usage:
   bailey_sim.py --world X.mat.txt --ini X.ini --seed S --out FILE.log [--no-params]
-                [--truth-every N] [--ids] [--heading-known | --gyro SD [--gyro-bias B]]
+                [--truth-every N] [--ids] [--heading-known | --gyro SD [--gyro-bias B]] [--wait-s S]
 Pure Python 3 standard library; the same arguments give the same file (random.Random(S)).
 """
 import argparse
@@ -143,7 +143,7 @@ def g12(x):
 
 
 def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_known=False,
-             gyro_sd=None, gyro_bias=0.0, max_steps=2_000_000):
+             gyro_sd=None, gyro_bias=0.0, wait_s=0.0, max_steps=2_000_000):
     """Runs the simulation; returns (records, stats). Records are strings in time order."""
     rng = random.Random(seed)
     # The gyro draws from its own stream, so a run with a gyro sees the same controls and
@@ -174,6 +174,47 @@ def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_kn
 
     truth(0)
     k = 0
+    wait_steps = int(round(wait_s / dt))
+
+    def observe(us):
+        c, s = math.cos(phi), math.sin(phi)
+        seen = []
+        for i, (lx, ly) in enumerate(landmarks):
+            dx, dy = lx - x, ly - y
+            if dx * dx + dy * dy < rmax * rmax and dx * c + dy * s > 0.0:
+                seen_ids.add(i)
+                r = math.hypot(dx, dy) + rng.gauss(0.0, sR)
+                b = wrap(math.atan2(dy, dx) - phi + rng.gauss(0.0, sB))
+                if r <= 0.0:
+                    st["dropped_nonpositive_range"] += 1
+                    continue
+                seen.append((r, b, i))
+        st["scans"] += 1
+        n = len(seen)
+        st["observations"] += n
+        st["max_per_scan"] = max(st["max_per_scan"], n)
+        if n > 32:
+            st["scans_over_32"] += 1
+            st["obs_over_32"] += n - 32
+        if n == 0:
+            st["empty_scans"] += 1
+            recs.append(f"scan,{fmt_t(us)},0")
+        for r, b, i in seen:
+            tail = f",{i}" if ids else ""
+            recs.append(f"obs,{fmt_t(us)},{g9(r)},{g9(b)}{tail}")
+
+    # --wait-s: the vehicle stands at the start (zero controls, no control noise); the gyro reads
+    # its bias and noise, the sensor sees what is in view.
+    for _ in range(wait_steps):
+        recs.append(f"twist,{fmt_t(k * dt_us)},0,0")
+        if gyro_sd is not None:
+            recs.append(f"gyro,{fmt_t(k * dt_us)},{g9(gyro_bias + gyro_rng.gauss(0.0, gyro_sd))}")
+        k += 1
+        if k % truth_every == 0:
+            truth(k * dt_us)
+        if k % obs_every == 0:
+            observe(k * dt_us)
+    k0 = k
     while True:
         # Controller at step k.
         wx, wy = waypoints[iwp]
@@ -212,32 +253,8 @@ def simulate(landmarks, waypoints, p, seed, truth_every=1, ids=False, heading_kn
         if k % truth_every == 0:
             truth(us)
         if k % obs_every == 0:
-            c, s = math.cos(phi), math.sin(phi)
-            seen = []
-            for i, (lx, ly) in enumerate(landmarks):
-                dx, dy = lx - x, ly - y
-                if dx * dx + dy * dy < rmax * rmax and dx * c + dy * s > 0.0:
-                    seen_ids.add(i)
-                    r = math.hypot(dx, dy) + rng.gauss(0.0, sR)
-                    b = wrap(math.atan2(dy, dx) - phi + rng.gauss(0.0, sB))
-                    if r <= 0.0:
-                        st["dropped_nonpositive_range"] += 1
-                        continue
-                    seen.append((r, b, i))
-            st["scans"] += 1
-            n = len(seen)
-            st["observations"] += n
-            st["max_per_scan"] = max(st["max_per_scan"], n)
-            if n > 32:
-                st["scans_over_32"] += 1
-                st["obs_over_32"] += n - 32
-            if n == 0:
-                st["empty_scans"] += 1
-                recs.append(f"scan,{fmt_t(us)},0")
-            for r, b, i in seen:
-                tail = f",{i}" if ids else ""
-                recs.append(f"obs,{fmt_t(us)},{g9(r)},{g9(b)}{tail}")
-        if k >= max_steps:
+            observe(us)
+        if k - k0 >= max_steps:
             raise SystemExit(f"no end after {max_steps} control steps (waypoint {iwp}, "
                              f"loop {loops_done}): the vehicle does not reach its waypoints")
     # The vehicle stops: a zero twist closes the last input's interval.
@@ -271,6 +288,9 @@ def main(argv=None):
                          "twist_w_abs_radps = SD)")
     ap.add_argument("--gyro-bias", type=float, default=0.0, metavar="RADPS",
                     help="constant gyro bias (not told to the filter)")
+    ap.add_argument("--wait-s", type=float, default=0.0, metavar="S",
+                    help="the vehicle stands this long before it drives (the filter may learn "
+                         "the gyro's bias: gyro_bias_standstill_s)")
     a = ap.parse_args(argv)
     if a.gyro is not None and a.heading_known:
         ap.error("--gyro and --heading-known are two ways to give the heading: one at a time")
@@ -281,7 +301,7 @@ def main(argv=None):
         raise SystemExit(f"{a.ini}: missing or non-numeric: {', '.join(missing)}")
     landmarks, waypoints = read_world(a.world)
     recs, st = simulate(landmarks, waypoints, p, a.seed, a.truth_every, a.ids, a.heading_known,
-                        a.gyro, a.gyro_bias)
+                        a.gyro, a.gyro_bias, a.wait_s)
 
     world = os.path.basename(a.world)
     for suffix in (".mat.txt", ".txt", ".mat"):
@@ -302,6 +322,7 @@ def main(argv=None):
         f"meta,heading_known,{'true' if a.heading_known else 'false'}",
         f"meta,gyro_sd_radps,{'none' if a.gyro is None else g12(a.gyro)}",
         f"meta,gyro_bias_radps,{g12(a.gyro_bias)}",
+        f"meta,wait_s,{g12(a.wait_s)}",
     ]
     for k in REQUIRED:
         head.append(f"meta,ini_{k},{g12(p[k])}")

@@ -250,6 +250,12 @@ TEST_CASE("twist_delay_s: a long gap between scans is no queue overflow") {
 }
 
 namespace {
+RuntimeConfig per_input() {
+  RuntimeConfig rc;
+  rc.motion = MotionPolicy::kPerInput;
+  return rc;
+}
+
 estimator::FilterConfig gyro_config() {
   estimator::FilterConfig cfg;
   cfg.geometry.gyro_turn = true;
@@ -293,11 +299,115 @@ TEST_CASE("gyro_turn: wheel increments give the distance, the gyro the turn") {
   rt.on_scan(scan_at(1040000, 0));
   REQUIRE(f.calls.size() == 4);
   CHECK(f.calls[0].kind == 'w');
-  CHECK(rt.stats().gyro_fallback_steps == 1);
+  CHECK(rt.stats().gyro_fallback_steps == 0);  // no interval to cover: nothing missed
   CHECK(f.calls[2].kind == 't');
   CHECK(f.calls[2].stamp_us == 1040000);
   CHECK(f.calls[2].a * f.calls[2].c == doctest::Approx(0.4));    // 0.1 m x (2 + 6) rad / 2
   CHECK(f.calls[2].b * f.calls[2].c == doctest::Approx(-0.02));  // -0.5 rad/s x 40 ms
+}
+
+TEST_CASE("gyro_turn: the turn before the first twist is not charged to it, delayed or not") {
+  for (const float delay_s : {0.0f, 0.2f}) {
+    CAPTURE(delay_s);
+    estimator::FilterConfig cfg = gyro_config();
+    cfg.geometry.twist_delay_s = delay_s;
+    cfg.geometry.gyro_timeout_s = 1.0f;
+    RecordingFilter f;
+    REQUIRE(f.init(cfg) == estimator::Status::kOk);
+    Runtime rt(&f, RuntimeConfig{});
+    rt.on_gyro(900000, 0.2);  // turning in place before any motion input
+    rt.on_twist(1000000, 0.5, 0.0);
+    rt.on_gyro(1100000, 0.2);
+    rt.on_scan(scan_at(1300000, 0));
+    REQUIRE(!f.calls.empty());
+    CHECK(f.calls[0].kind == 't');
+    CHECK(f.calls[0].b == doctest::Approx(0.2));  // 0.2 rad/s over the twist's own interval
+    CHECK(rt.stats().gyro_fallback_steps == 0);
+  }
+}
+
+TEST_CASE("gyro_turn: a wheel interval longer than a twist may hold goes as pieces of one arc") {
+  RecordingFilter f;
+  estimator::FilterConfig cfg = gyro_config();
+  cfg.geometry.gyro_timeout_s = 10.0f;
+  cfg.geometry.wheel_radius_m = 0.1f;
+  REQUIRE(f.init(cfg) == estimator::Status::kOk);
+  Runtime rt(&f, per_input());
+  rt.on_wheels(1000000, 0.0, 0.0);
+  for (uint64_t k = 0; k <= 24; ++k) rt.on_gyro(1000000 + k * 500000, 0.01);
+  rt.on_wheels(13000000, 12.0, 12.0);  // 1.2 m in 12 s: a scan dropout at 0.1 m/s
+  rt.on_scan(scan_at(13000000, 0));
+  double distance = 0.0, turn = 0.0, dt = 0.0;
+  int twists = 0;
+  for (const auto& c : f.calls) {
+    if (c.kind != 't') continue;
+    ++twists;
+    distance += c.a * c.c;
+    turn += c.b * c.c;
+    dt += c.c;
+    CHECK(c.c <= 10.0);
+  }
+  CHECK(twists == 3);
+  CHECK(distance == doctest::Approx(1.2));
+  CHECK(turn == doctest::Approx(0.12));
+  CHECK(dt == doctest::Approx(12.0));
+  CHECK(f.calls.back().stamp_us == 13000000);
+}
+
+TEST_CASE("gyro_turn: a wheel stamp that goes back re-counts no gyro turn") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);
+  Runtime rt(&f, per_input());
+  rt.on_gyro(990000, 1.0);
+  for (const uint64_t t : {1000000, 1010000, 1020000, 1015000, 1030000}) {
+    rt.on_gyro(t + 1, 1.0);
+    rt.on_wheels(t, 0.1, 0.1);
+  }
+  double turn = 0.0;
+  for (const auto& c : f.calls)
+    if (c.kind == 't') turn += c.b * c.c;
+  CHECK(turn == doctest::Approx(0.03));  // 1 rad/s from 1.00 to 1.03 s, once
+  CHECK(rt.stats().gyro_fallback_steps == 1);
+}
+
+TEST_CASE("gyro_turn: standing still gives no turn and teaches the gyro's bias") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);  // gyro_bias_standstill_s 1 s
+  Runtime rt(&f, per_input());
+  const double bias = 0.003;
+  uint64_t t = 1000000;
+  for (int k = 0; k < 100; ++k, t += 20000) {  // 2 s still: the wheels do not move
+    rt.on_gyro(t, bias);
+    rt.on_wheels(t, 0.0, 0.0);
+  }
+  CHECK(rt.stats().gyro_bias_estimates == 1);
+  CHECK(rt.gyro_bias_radps() == doctest::Approx(bias));
+  for (const auto& c : f.calls)
+    if (c.kind == 't') CHECK(c.b == 0.0);  // no turn while standing
+  const size_t still_calls = f.calls.size();
+  for (int k = 0; k < 50; ++k, t += 20000) {  // then a 0.1 rad/s turn, read with the bias
+    rt.on_gyro(t, 0.1 + bias);
+    rt.on_wheels(t, 0.02, 0.04);
+  }
+  REQUIRE(f.calls.size() > still_calls + 2);
+  CHECK(f.calls.back().b == doctest::Approx(0.1));
+  CHECK(rt.stats().gyro_bias_estimates == 1);
+  // A second stop of 3 s reads 0.005 rad/s: the bias weighs both stops by their length; a stop
+  // shorter than gyro_bias_standstill_s (0.5 s at 0.1 rad/s) changes nothing.
+  for (int k = 0; k < 25; ++k, t += 20000) {
+    rt.on_gyro(t, 0.1);
+    rt.on_wheels(t, 0.0, 0.0);
+  }
+  rt.on_gyro(t, 0.0);
+  rt.on_wheels(t, 0.02, 0.04);
+  t += 20000;
+  CHECK(rt.gyro_bias_radps() == doctest::Approx(bias));
+  for (int k = 0; k < 151; ++k, t += 20000) {
+    rt.on_gyro(t, 0.005);
+    rt.on_wheels(t, 0.0, 0.0);
+  }
+  CHECK(rt.stats().gyro_bias_estimates == 2);
+  CHECK(rt.gyro_bias_radps() == doctest::Approx((bias * 2.0 + 0.005 * 3.0) / 5.0).epsilon(0.02));
 }
 
 TEST_CASE("gyro_turn: a dead gyro falls back to the odometry's turn, counted, and resumes") {

@@ -75,6 +75,7 @@ class SlamRunner : private runtime::Sink {
   const RunnerCounters& counters() const;
   const ExtractionCounters& extraction() const { return extraction_; }
   const runtime::RuntimeStats& runtime_stats() const { return runtime_.stats(); }
+  double gyro_bias_radps() const { return runtime_.gyro_bias_radps(); }
   /// The runtime's track monitor (estimator/track_monitor.hpp).
   const estimator::TrackQuality& track() const { return runtime_.track(); }
 

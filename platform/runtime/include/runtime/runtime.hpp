@@ -20,7 +20,9 @@
 // over it, the distance the odometry's. The filter gets that interval as a twist (v = distance /
 // dt, omega = turn / dt), so both backends run it unchanged. An interval the gyro does not cover
 // (before its first input, after a gap longer than gyro_timeout_s, or not yet resumed) keeps the
-// odometry's own turn: counted (gyro_fallback_steps), never silent. Off: nothing changes.
+// odometry's own turn: counted (gyro_fallback_steps), never silent. An interval the odometry
+// reports as standing still turns by 0, and its gyro reading is the bias (gyro_bias_standstill_s).
+// Off: nothing changes.
 //
 // Memory: fixed after construction (no allocation in any call). Threading: one thread drives a
 // Runtime; the filter is borrowed and must outlive it. Bad inputs are refused by the filter and
@@ -63,10 +65,12 @@ struct RuntimeStats {
   /// gyro_turn on: motion steps whose turn came from the odometry because no live gyro covered
   /// the interval (none yet, or silent for longer than gyro_timeout_s).
   uint64_t gyro_fallback_steps = 0;
-  uint64_t gyro_gaps = 0;     ///< the gyro resumed after being silent longer than gyro_timeout_s
-  uint64_t motion_steps = 0;  ///< predict() calls the filter took
-  uint64_t scans = 0;         ///< scan steps (update() calls)
-  uint64_t empty_scans = 0;   ///< scans that saw no pole
+  uint64_t gyro_gaps = 0;  ///< the gyro resumed after being silent longer than gyro_timeout_s
+  /// Standstills long enough (gyro_bias_standstill_s) to set the gyro's bias.
+  uint64_t gyro_bias_estimates = 0;
+  uint64_t motion_steps = 0;          ///< predict() calls the filter took
+  uint64_t scans = 0;                 ///< scan steps (update() calls)
+  uint64_t empty_scans = 0;           ///< scans that saw no pole
   uint64_t odometry_only_steps = 0;   ///< motion published without a scan
   uint64_t rejected_motion = 0;       ///< predict() refused (NaN, dt <= 0, ...)
   uint64_t rejected_scans = 0;        ///< update() refused
@@ -121,6 +125,9 @@ class Runtime {
   void finish();
 
   const RuntimeStats& stats() const { return stats_; }
+  /// The gyro bias learnt at standstill and subtracted (rad/s; 0 until a standstill was long
+  /// enough).
+  double gyro_bias_radps() const { return gyro_bias_; }
   /// Whether the estimate explains the scans (every successful scan step is judged).
   const estimator::TrackQuality& track() const { return monitor_.quality(); }
   const RuntimeConfig& config() const { return config_; }
@@ -146,8 +153,12 @@ class Runtime {
   void predict_wheels(uint64_t stamp_us, double left_rad, double right_rad);
   void set_gyro(const estimator::RobotGeometry& g);
   /// The gyro's turn from `from_us` to `until_us` (the end of the last interval consumed and
-  /// this one's): false when no live gyro covers it. Moves the consumption mark either way.
-  bool take_gyro_turn(uint64_t from_us, uint64_t until_us, double* turn_rad);
+  /// this one's), less the learnt bias; 0 when the odometry says the robot stood `still` (whose
+  /// gyro rate then feeds the bias). false when no live gyro covers the interval. Moves the
+  /// consumption mark either way.
+  bool take_gyro_turn(uint64_t from_us, uint64_t until_us, bool still, double* turn_rad);
+  double gyro_angle_at(uint64_t t_us) const;
+  void sync_gyro_mark(uint64_t t_us);
   /// One motion interval of `dt_s` as a twist to the filter: speed, and the turn over dt.
   void predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad, double dt_s);
   void publish(StepKind kind, uint64_t stamp_us, bool ok);
@@ -177,9 +188,14 @@ class Runtime {
   // gyro_turn: the gyro's integral (rad) up to gyro_stamp_, its current rate, the integral at the
   // end of the last motion interval consumed (mark), and the first stamp of its current run;
   // wheel_stamp_ ends the last wheel interval predicted.
-  bool gyro_turn_ = false, have_gyro_ = false, have_wheel_stamp_ = false;
+  bool gyro_turn_ = false, have_gyro_ = false, have_wheel_stamp_ = false, have_mark_ = false;
   uint64_t gyro_timeout_us_ = 0, gyro_stamp_ = 0, gyro_run_start_ = 0, wheel_stamp_ = 0;
+  uint64_t gyro_mark_us_ = 0;
   double gyro_rate_ = 0.0, gyro_angle_ = 0.0, gyro_mark_angle_ = 0.0;
+  // The current standstill's raw gyro integral and duration, those of the standstills that set
+  // the bias before it, the bias and the standstill it takes.
+  double still_turn_ = 0.0, bias_turn_ = 0.0, gyro_bias_ = 0.0;
+  uint64_t still_us_ = 0, bias_us_ = 0, bias_after_us_ = 0;
   bool motion_since_publish_ = false;  ///< predicted motion no sink has seen yet
   uint64_t last_motion_us_ = 0;
   uint64_t last_publish_us_ = 0;
