@@ -46,8 +46,9 @@ struct RobotGeometry {
   bool gyro_turn = false;
   float gyro_timeout_s = 0.5f;  ///< a gyro silent this long is dead: the odometry's turn is used
   /// Standing still (the odometry reports no motion over its intervals) this long makes the
-  /// gyro's mean rate over the standstill its bias, subtracted from then on (0: never). While the
-  /// odometry reports no motion the turn is 0 whatever the gyro says.
+  /// gyro's mean rate over every such standstill so far (weighted by length) its bias, subtracted
+  /// from then on (0: never). While the odometry reports no motion the turn is 0 whatever the
+  /// gyro says.
   float gyro_bias_standstill_s = 1.0f;
 };
 

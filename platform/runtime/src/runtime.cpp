@@ -50,20 +50,28 @@ void Runtime::on_gyro(uint64_t stamp_us, double omega_radps) {
   }
   if (!have_gyro_ || stamp_us - gyro_stamp_ > gyro_timeout_us_) {
     // A first reading, or one after the gyro was dead: its run starts here. The gap itself is
-    // not integrated (nothing is known about it); intervals reaching back into it fall back.
+    // not integrated (nothing is known about it); intervals reaching back into it fall back, and
+    // a mark taken while it was dead (the old rate projected into the gap) is forgotten.
     if (have_gyro_) ++stats_.gyro_gaps;
     gyro_run_start_ = stamp_us;
+    have_mark_ = false;
   } else {
     gyro_angle_ += gyro_rate_ * static_cast<double>(stamp_us - gyro_stamp_) * 1e-6;
   }
   have_gyro_ = true;
   gyro_stamp_ = stamp_us;
   gyro_rate_ = omega_radps;
+  GyroSample& h = gyro_history_[gyro_history_next_];
+  h.stamp_us = stamp_us;
+  h.angle_rad = gyro_angle_;
+  h.rate_radps = omega_radps;
+  gyro_history_next_ = (gyro_history_next_ + 1) % kGyroHistory;
+  if (gyro_history_count_ < kGyroHistory) ++gyro_history_count_;
 }
 
 void Runtime::sync_gyro_mark(uint64_t t_us) {
-  // A twist run starts at t: the gyro is integrated from t on (what it read before is no turn of
-  // this run). Exact when t is not before the latest reading, as when inputs come in time order.
+  // A motion run starts at t: the gyro is integrated from t on (what it read before is no turn
+  // of this run).
   if (!gyro_turn_ || !have_gyro_) return;
   have_mark_ = true;
   gyro_mark_us_ = t_us;
@@ -71,10 +79,18 @@ void Runtime::sync_gyro_mark(uint64_t t_us) {
 }
 
 double Runtime::gyro_angle_at(uint64_t t_us) const {
-  // The rate holds forward from its stamp; a time before the latest reading (inputs slightly out
-  // of order) is extrapolated back from it.
-  return gyro_angle_ +
-         gyro_rate_ * (static_cast<double>(t_us) - static_cast<double>(gyro_stamp_)) * 1e-6;
+  // The integral at t from the latest reading at or before t (each rate holds forward from its
+  // stamp): exact for any t the recent history covers, so a motion stamp that falls before gyro
+  // readings already in (a gyro faster than the odometry, a delayed twist) costs nothing. Older
+  // than the history: projected back from its oldest entry.
+  const GyroSample* s = nullptr;
+  for (int32_t i = 1; i <= gyro_history_count_; ++i) {
+    s = &gyro_history_[(gyro_history_next_ - i + kGyroHistory) % kGyroHistory];
+    if (s->stamp_us <= t_us) break;
+  }
+  if (s == nullptr) return 0.0;
+  return s->angle_rad +
+         s->rate_radps * (static_cast<double>(t_us) - static_cast<double>(s->stamp_us)) * 1e-6;
 }
 
 bool Runtime::take_gyro_turn(uint64_t from_us, uint64_t until_us, bool still, double* turn_rad) {
@@ -85,11 +101,11 @@ bool Runtime::take_gyro_turn(uint64_t from_us, uint64_t until_us, bool still, do
   const double at_from =
       have_mark_ && gyro_mark_us_ == from_us ? gyro_mark_angle_ : gyro_angle_at(from_us);
   const double at_until = gyro_angle_at(until_us);
-  have_mark_ = true;
-  gyro_mark_us_ = until_us;
-  gyro_mark_angle_ = at_until;
   const double raw = at_until - at_from;
   const bool live = from_us >= gyro_run_start_ && until_us <= gyro_stamp_ + gyro_timeout_us_;
+  have_mark_ = live;  // a dead gyro's projection is no start for the next interval
+  gyro_mark_us_ = until_us;
+  gyro_mark_angle_ = at_until;
   const uint64_t span_us = until_us > from_us ? until_us - from_us : 0;
   if (!live || !still) {
     // A standstill ends. One long enough joins the bias's evidence (every such standstill so
@@ -154,6 +170,7 @@ void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_ra
       // they are (not a fallback: nothing was missed), and the gyro counts from its stamp.
       have_wheel_stamp_ = true;
       wheel_stamp_ = stamp_us;
+      sync_gyro_mark(stamp_us);
     } else if (stamp_us > wheel_stamp_) {
       const uint64_t from = wheel_stamp_;
       wheel_stamp_ = stamp_us;
@@ -241,7 +258,12 @@ void Runtime::integrate_twist(uint64_t until_us) {
         twist_stamp_ = until_us;
         return;
       }
-      ++stats_.gyro_fallback_steps;  // the twist's own omega
+      ++stats_.gyro_fallback_steps;  // the twist's own omega (in pieces, as on the gyro path)
+      predict_as_twist(until_us, twist_v_,
+                       twist_w_ * static_cast<double>(until_us - twist_stamp_) * 1e-6,
+                       static_cast<double>(until_us - twist_stamp_) * 1e-6);
+      twist_stamp_ = until_us;
+      return;
     }
     if (filter_->predict(in) == est::Status::kOk) {
       ++stats_.motion_steps;

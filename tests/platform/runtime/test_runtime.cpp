@@ -410,6 +410,52 @@ TEST_CASE("gyro_turn: standing still gives no turn and teaches the gyro's bias")
   CHECK(rt.gyro_bias_radps() == doctest::Approx((bias * 2.0 + 0.005 * 3.0) / 5.0).epsilon(0.02));
 }
 
+TEST_CASE("gyro_turn: readings that change between motion stamps are integrated exactly") {
+  SUBCASE("the first wheel interval starts at the first wheel input") {
+    RecordingFilter f;
+    REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);
+    Runtime rt(&f, per_input());
+    rt.on_gyro(990000, 0.0);
+    rt.on_wheels(1000000, 0.0, 0.0);
+    rt.on_gyro(1010000, 1.0);
+    rt.on_wheels(1020000, 0.1, 0.1);
+    REQUIRE(f.calls.back().kind == 't');
+    CHECK(f.calls.back().b * f.calls.back().c == doctest::Approx(0.01));  // 0 to 1.01, then 1 rad/s
+  }
+  SUBCASE("a delayed twist run starts where its first twist takes effect") {
+    estimator::FilterConfig cfg = gyro_config();
+    cfg.geometry.twist_delay_s = 0.2f;
+    cfg.geometry.gyro_timeout_s = 1.0f;
+    RecordingFilter f;
+    REQUIRE(f.init(cfg) == estimator::Status::kOk);
+    Runtime rt(&f, RuntimeConfig{});
+    rt.on_gyro(900000, 0.0);
+    rt.on_twist(1000000, 0.5, 0.0);  // takes effect at 1.2 s
+    rt.on_gyro(1300000, 1.0);
+    rt.on_scan(scan_at(1400000, 0));
+    REQUIRE(f.calls.front().kind == 't');
+    CHECK(f.calls.front().b * f.calls.front().c == doctest::Approx(0.1));  // 1 rad/s, 1.3-1.4 s
+  }
+}
+
+TEST_CASE("gyro_turn: after a gap, what was projected while the gyro was dead is no turn") {
+  RecordingFilter f;
+  REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);  // timeout 0.1 s
+  Runtime rt(&f, RuntimeConfig{});
+  rt.on_gyro(1000000, 0.5);
+  rt.on_twist(1000000, 0.5, 0.0);
+  rt.on_twist(1050000, 0.5, 0.0);  // 0.025 rad
+  rt.on_twist(2000000, 0.5, 0.0);  // the gyro dead since 1.1 s: the twist's own omega (0)
+  rt.on_gyro(2000000, 0.0);        // back, after a gap
+  rt.on_twist(2050000, 0.5, 0.0);  // 0 rad/s from 2.00 s: no turn
+  REQUIRE(f.calls.size() == 3);
+  CHECK(f.calls[0].b * f.calls[0].c == doctest::Approx(0.025));
+  CHECK(f.calls[1].b == doctest::Approx(0.0));
+  CHECK(f.calls[2].b == doctest::Approx(0.0));
+  CHECK(rt.stats().gyro_fallback_steps == 1);
+  CHECK(rt.stats().gyro_gaps == 1);
+}
+
 TEST_CASE("gyro_turn: a dead gyro falls back to the odometry's turn, counted, and resumes") {
   RecordingFilter f;
   REQUIRE(f.init(gyro_config()) == estimator::Status::kOk);  // timeout 0.1 s

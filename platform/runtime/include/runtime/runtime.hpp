@@ -191,6 +191,16 @@ class Runtime {
   bool gyro_turn_ = false, have_gyro_ = false, have_wheel_stamp_ = false, have_mark_ = false;
   uint64_t gyro_timeout_us_ = 0, gyro_stamp_ = 0, gyro_run_start_ = 0, wheel_stamp_ = 0;
   uint64_t gyro_mark_us_ = 0;
+  // The latest gyro readings with the integral at each: the integral at any recent time, exactly.
+  struct GyroSample {
+    uint64_t stamp_us;
+    double angle_rad;
+    double rate_radps;
+  };
+  static constexpr int32_t kGyroHistory = 64;
+  GyroSample gyro_history_[kGyroHistory] = {};
+  int32_t gyro_history_next_ = 0;
+  int32_t gyro_history_count_ = 0;
   double gyro_rate_ = 0.0, gyro_angle_ = 0.0, gyro_mark_angle_ = 0.0;
   // The current standstill's raw gyro integral and duration, those of the standstills that set
   // the bias before it, the bias and the standstill it takes.
