@@ -147,12 +147,16 @@ void Runtime::predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad,
     in.dt_s = static_cast<float>(piece_s);
     in.v_mps = static_cast<float>(v_mps);
     in.omega_radps = static_cast<float>(turn_rad / dt_s);
-    if (filter_->predict(in) == est::Status::kOk) {
-      ++stats_.motion_steps;
-      motion_since_publish_ = true;
-    } else {
-      ++stats_.rejected_motion;
-    }
+    count_prediction(filter_->predict(in));
+  }
+}
+
+void Runtime::count_prediction(est::Status s) {
+  if (s == est::Status::kOk) {
+    ++stats_.motion_steps;
+    motion_since_publish_ = true;
+  } else {
+    ++stats_.rejected_motion;
   }
 }
 
@@ -193,12 +197,7 @@ void Runtime::predict_wheels(uint64_t stamp_us, double left_rad, double right_ra
   in.stamp_us = stamp_us;
   in.left_rad = static_cast<float>(left_rad);
   in.right_rad = static_cast<float>(right_rad);
-  if (filter_->predict(in) == est::Status::kOk) {
-    ++stats_.motion_steps;
-    motion_since_publish_ = true;
-  } else {
-    ++stats_.rejected_motion;
-  }
+  count_prediction(filter_->predict(in));
 }
 
 void Runtime::on_wheels(uint64_t stamp_us, double left_rad, double right_rad) {
@@ -249,27 +248,17 @@ void Runtime::integrate_twist(uint64_t until_us) {
     in.v_mps = static_cast<float>(twist_v_);
     in.omega_radps = static_cast<float>(twist_w_);
     in.dt_s = static_cast<float>(static_cast<double>(until_us - twist_stamp_) * 1e-6);
-    double turn = 0.0;
     if (gyro_turn_) {
+      const double dt = static_cast<double>(until_us - twist_stamp_) * 1e-6;
       const bool still = twist_v_ == 0.0 && twist_w_ == 0.0;
-      if (take_gyro_turn(twist_stamp_, until_us, still, &turn)) {
-        predict_as_twist(until_us, twist_v_, turn,
-                         static_cast<double>(until_us - twist_stamp_) * 1e-6);
-        twist_stamp_ = until_us;
-        return;
+      double turn = 0.0;
+      if (!take_gyro_turn(twist_stamp_, until_us, still, &turn)) {
+        ++stats_.gyro_fallback_steps;  // the twist's own omega (in pieces, as on the gyro path)
+        turn = twist_w_ * dt;
       }
-      ++stats_.gyro_fallback_steps;  // the twist's own omega (in pieces, as on the gyro path)
-      predict_as_twist(until_us, twist_v_,
-                       twist_w_ * static_cast<double>(until_us - twist_stamp_) * 1e-6,
-                       static_cast<double>(until_us - twist_stamp_) * 1e-6);
-      twist_stamp_ = until_us;
-      return;
-    }
-    if (filter_->predict(in) == est::Status::kOk) {
-      ++stats_.motion_steps;
-      motion_since_publish_ = true;
+      predict_as_twist(until_us, twist_v_, turn, dt);
     } else {
-      ++stats_.rejected_motion;
+      count_prediction(filter_->predict(in));
     }
     twist_stamp_ = until_us;
   }

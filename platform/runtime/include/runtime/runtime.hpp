@@ -161,6 +161,8 @@ class Runtime {
   void sync_gyro_mark(uint64_t t_us);
   /// One motion interval of `dt_s` as a twist to the filter: speed, and the turn over dt.
   void predict_as_twist(uint64_t stamp_us, double v_mps, double turn_rad, double dt_s);
+  /// A predict() call's outcome into the counters (taken: a motion step; refused: counted).
+  void count_prediction(estimator::Status s);
   void publish(StepKind kind, uint64_t stamp_us, bool ok);
 
   estimator::Filter* filter_;
