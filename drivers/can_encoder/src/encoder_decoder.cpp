@@ -321,7 +321,9 @@ Status EncoderDecoder::handle_sync(const CanFrame& f) {
     note(Fault::kMalformed);
     return Status::kMalformed;
   }
-  if (have_sync_ && f.stamp_us < epoch_stamp_us_) {
+  // Not later than the SYNC before it: a CAN frame takes tens of microseconds on the wire, so
+  // two SYNCs can never share a receive stamp; equal stamps would make an interval of 0 s.
+  if (have_sync_ && f.stamp_us <= epoch_stamp_us_) {
     ++stats_.sync_out_of_order;
     note(Fault::kOutOfOrder);
     return Status::kWouldBlock;
@@ -579,6 +581,13 @@ Status EncoderDecoder::try_pair(hal::WheelIncrement* out) {
   }
   const uint32_t lraw = l.epoch.raw;
   const uint32_t rraw = r.epoch.raw;
+  if (anchored_ && !need_anchor_ && t <= anchor_stamp_us_) {
+    // A pair no later than the last one (samples sharing a stamp): no time has passed, so it
+    // cannot be an increment. The anchor stays, so its rotation goes into the next one.
+    ++stats_.stamp_not_advanced;
+    note(Fault::kOutOfOrder);
+    return Status::kWouldBlock;
+  }
   if (!anchored_ || need_anchor_) {
     if (anchored_) {
       ++stats_.resyncs;

@@ -67,8 +67,8 @@ void log_line(const char* level, const std::string& text) {
 
 uint64_t encoder_faults(const ce::EncoderStats& s, const hal::CanBusStats& b) {
   uint64_t n = s.sync_missed + s.sync_duplicates + s.sync_out_of_order + s.sync_malformed +
-               s.incomplete_epochs + s.resyncs + s.bus_errors + b.rx_errors + b.rx_overruns +
-               b.bus_off_events;
+               s.incomplete_epochs + s.stamp_not_advanced + s.resyncs + s.bus_errors + b.rx_errors +
+               b.rx_overruns + b.bus_off_events;
   for (const ce::WheelStats& w : s.wheel) {
     n += w.duplicates + w.missing + w.out_of_order + w.jumps + w.malformed + w.stale_events +
          w.dead_events + w.boot_ups + w.untrusted;
@@ -584,6 +584,8 @@ struct Daemon::Impl : runtime::Sink {
                      {"sync_out_of_order", e.sync_out_of_order},
                      {"sync_malformed", e.sync_malformed},
                      {"incomplete_epochs", e.incomplete_epochs},
+                     {"unpaired", e.unpaired},
+                     {"stamp_not_advanced", e.stamp_not_advanced},
                      {"no_sync", e.no_sync},
                      {"ignored", e.ignored},
                      {"bus_errors", e.bus_errors},

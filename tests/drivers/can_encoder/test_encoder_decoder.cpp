@@ -611,6 +611,50 @@ TEST_CASE("free-running pairing: window, duplicates and gaps by time") {
   CHECK(h.incs.size() == 3);
 }
 
+TEST_CASE("no increment ever covers 0 s: SYNCs or pairs sharing a stamp are refused and counted") {
+  // Found by fuzz_can_encoder: SYNCs without a counter at one stamp gave dt_s == 0.
+  ce::Config c = sync_config();
+  c.sync_has_counter = false;
+  Harness h(c);
+  auto bare = [](uint64_t t) {
+    CanFrame f;
+    f.id = 0x080;
+    f.stamp_us = t;
+    return f;
+  };
+  h.feed(bare(kT0));
+  h.feed(tpdo(1, 10, kT0 + 100));
+  h.feed(tpdo(2, 10, kT0 + 200));
+  CHECK(h.feed(bare(kT0)) == Status::kWouldBlock);  // same stamp as the open epoch
+  CHECK(h.dec.last_fault() == ce::Fault::kOutOfOrder);
+  CHECK(h.dec.stats().sync_out_of_order == 1);
+  h.feed(tpdo(1, 20, kT0 + 300));
+  h.feed(tpdo(2, 0, kT0 + 400));
+  CHECK(h.incs.empty());
+  h.feed(bare(kT0 + kP));
+  h.feed(tpdo(1, 30, kT0 + kP + 100));
+  h.feed(tpdo(2, 0, kT0 + kP + 200));
+  REQUIRE(h.incs.size() == 1);
+  CHECK(h.incs[0].dt_s == doctest::Approx(kP * 1e-6));
+
+  // Free-running: a second pair at the anchor's stamp is no increment; its rotation is not
+  // lost, the next pair measures from the anchor.
+  ce::Config f = sync_config();
+  f.pairing = ce::Pairing::kFreeRunning;
+  Harness g(f);
+  g.feed(tpdo(1, 1000, kT0));
+  g.feed(tpdo(2, 1000, kT0));
+  g.feed(tpdo(1, 1001, kT0));  // other counts, or it would be a duplicate
+  CHECK(g.feed(tpdo(2, 999, kT0)) == Status::kWouldBlock);
+  CHECK(g.dec.stats().stamp_not_advanced == 1);
+  CHECK(g.incs.empty());
+  g.feed(tpdo(1, 1100, kT0 + kP));
+  CHECK(g.feed(tpdo(2, 900, kT0 + kP + 100)) == Status::kOk);
+  REQUIRE(g.incs.size() == 1);
+  CHECK(g.incs[0].dt_s == doctest::Approx((kP + 100) * 1e-6));
+  g.check_counts(0, 100, 100);
+}
+
 TEST_CASE("free-running with sequence bytes: duplicates, reordering and losses by counter") {
   ce::Config c = sync_config(true);
   c.pairing = ce::Pairing::kFreeRunning;

@@ -140,11 +140,12 @@ struct EncoderStats {
   uint64_t sync_duplicates = 0;
   uint64_t sync_out_of_order = 0;
   uint64_t sync_malformed = 0;
-  uint64_t incomplete_epochs = 0;  ///< SYNC epochs that ended without a pair
-  uint64_t unpaired = 0;           ///< free-running samples that found no partner in time
-  uint64_t no_sync = 0;            ///< TPDOs before the first SYNC (SYNC pairing)
-  uint64_t ignored = 0;            ///< frames not addressed to this decoder
-  uint64_t bus_errors = 0;         ///< error frames
+  uint64_t incomplete_epochs = 0;   ///< SYNC epochs that ended without a pair
+  uint64_t unpaired = 0;            ///< free-running samples that found no partner in time
+  uint64_t stamp_not_advanced = 0;  ///< pairs stamped no later than the last increment (dropped)
+  uint64_t no_sync = 0;             ///< TPDOs before the first SYNC (SYNC pairing)
+  uint64_t ignored = 0;             ///< frames not addressed to this decoder
+  uint64_t bus_errors = 0;          ///< error frames
 };
 
 struct WheelHealth {
