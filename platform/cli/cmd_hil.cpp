@@ -54,6 +54,7 @@
 #include "command.hpp"
 #include "emulators/byte_corruptor.hpp"
 #include "emulators/can_encoder_emulator.hpp"
+#include "emulators/can_gyro_emulator.hpp"
 #include "emulators/sick_emulators.hpp"
 #include "eval/score.hpp"
 #include "logio/tum.hpp"
@@ -598,6 +599,9 @@ struct DaemonStart {
   bool global = false;
 };
 
+/// The gyro a world with a `gyro:` section gets in hardware-in-the-loop runs.
+constexpr em::CanGyroEmulatorConfig kHilGyro{0x185, 0, 16, 1.7453292519943295e-4, 1, 2};
+
 std::string daemon_config(const sim::WorldConfig& world, const estimator::FilterConfig& fc,
                           const DaemonPorts& p, const std::string& map_file, double speed,
                           double odometry_publish_s, const DaemonStart& start) {
@@ -623,8 +627,15 @@ std::string daemon_config(const sim::WorldConfig& world, const estimator::Filter
     << "  jump_slack_rad: "
     << 5.0 * world.robot.max_speed_mps / world.robot.wheel_radius_m * period_s << "\n"
     << "  left: {node_id: 1, counts_per_rev: " << cpr << ", direction: 1}\n"
-    << "  right: {node_id: 2, counts_per_rev: " << cpr << ", direction: -1}\n"
-    << "extraction:\n  pole_radius_m: " << rc.pole_radius_m << "\n  max_range_m: " << rc.max_range_m
+    << "  right: {node_id: 2, counts_per_rev: " << cpr << ", direction: -1}\n";
+  if (world.gyro.enabled) {
+    // The emulated gyro (kHilGyro): a rate TPDO per tick on the same bus, with a sequence byte.
+    y << "gyro:\n  cob_id: " << kHilGyro.cob_id
+      << "\n  rate_bits: 16\n  rate_lsb_radps: " << kHilGyro.rate_lsb_radps
+      << "\n  sequence_byte: " << int{kHilGyro.sequence_byte}
+      << "\n  node_id: 0\n  stale_timeout_s: 2.0\n";
+  }
+  y << "extraction:\n  pole_radius_m: " << rc.pole_radius_m << "\n  max_range_m: " << rc.max_range_m
     << "\n"
     << "backend: cpu\n"
     << "runtime:\n  motion: per_scan\n  odometry_only_after_s: "
@@ -733,6 +744,8 @@ int run_hil(int argc, char** argv) {
   }
   fc.seed = seed;
   if (particles > 0) fc.particles = particles;
+  // A robot with a gyro turns by it (the daemon reads it from the encoders' bus).
+  if (world.gyro.enabled) fc.geometry.gyro_turn = true;
 
   // Devices.
   MailboxScanSource mailbox;
@@ -761,6 +774,7 @@ int run_hil(int argc, char** argv) {
   ec.right.direction = -1;
   ec.heartbeat_period_us = 100000;
   em::CanEncoderEmulator encoders(ec);
+  em::CanGyroEmulator gyro(kHilGyro);
 
   const std::string config_path = workdir + "/poleslamd.yaml";
   const std::string map_path = workdir + "/site.map";
@@ -859,7 +873,11 @@ int run_hil(int argc, char** argv) {
     ++ticks;
     em::EncoderSample sample = em::sample_from_tick(tick);
     sample.stamp_us = now;
-    const size_t n = encoders.step(sample, frames, em::CanEncoderEmulator::kMaxFramesPerStep);
+    size_t n = encoders.step(sample, frames, em::CanEncoderEmulator::kMaxFramesPerStep);
+    if (world.gyro.enabled && n < em::CanEncoderEmulator::kMaxFramesPerStep) {
+      // The tick's reading (0 while the robot is held still), on the bus with the drives'.
+      frames[n++] = gyro.frame(frozen ? 0.0 : tick.gyro_radps, now);
+    }
     for (size_t i = 0; i < n; ++i) {
       if (faults.can_drop > 0.0 && uni(drop_rng) < faults.can_drop) {
         ++can_dropped;
@@ -1130,6 +1148,7 @@ int run_hil(int argc, char** argv) {
                      {"can_frames_sent", can_sent},
                      {"can_frames_dropped", can_dropped},
                      {"can_send_failures", can_send_failures},
+                     {"gyro_frames_sent", gyro.frames()},
                      {"lidar_scans_sent", lidar.stats.scans_sent.load()},
                      {"lidar_connections", proxy.stats.connections.load()},
                      {"lidar_refused", proxy.stats.refused.load()},

@@ -131,9 +131,12 @@ int run(int argc, char** argv) {
     ++ticks;
     driven_m += std::fabs(tick.v_mps) * world.robot.control_period_s;
     const double t_s = logio::us_to_seconds(tick.stamp_us);
+    // The gyro's reading holds over the tick, from its start: it goes in before the odometry.
+    if (tick.has_gyro) runner.on_gyro(tick.gyro_stamp_us, tick.gyro_radps);
     runner.on_odom(tick.stamp_us, tick.left_increment_rad, tick.right_increment_rad);
     runner.on_truth(tick.stamp_us, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
     if (log) {
+      if (tick.has_gyro) log->gyro(logio::us_to_seconds(tick.gyro_stamp_us), tick.gyro_radps);
       log->odom(t_s, tick.left_increment_rad, tick.right_increment_rad);
       log->truth(t_s, tick.truth_x_m, tick.truth_y_m, tick.truth_theta_rad);
     }

@@ -3,7 +3,8 @@
 add_library(poleslam_daemon STATIC src/config.cpp src/daemon.cpp)
 target_include_directories(poleslam_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(poleslam_daemon
-  PUBLIC poleslam_runtime poleslam_sick poleslam_wheel_encoder poleslam_modbus poleslam_estimator
+  PUBLIC poleslam_runtime poleslam_sick poleslam_wheel_encoder poleslam_can_gyro poleslam_modbus
+         poleslam_estimator
          poleslam_mapio
   PRIVATE poleslam_settings poleslam_logio poleslam_platform_linux poleslam_bench
           poleslam_units nlohmann_json::nlohmann_json yaml-cpp poleslam_warnings)

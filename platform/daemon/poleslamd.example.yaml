@@ -23,6 +23,15 @@ encoders:                   # the two CANopen drives
   left:  {node_id: 1, counts_per_rev: 4096, gear_ratio: 1, direction: 1}
   right: {node_id: 2, counts_per_rev: 4096, gear_ratio: 1, direction: -1}
 
+# gyro:                     # optional: a yaw-rate sensor on the same CAN bus (drivers/can_gyro)
+#   cob_id: 0x185           # its rate TPDO; not a drive's id
+#   rate_bits: 16           # signed little-endian counts at rate_offset (0)
+#   rate_lsb_radps: 1.745e-4  # 0.01 deg/s per count
+#   direction: 1            # -1 when mounted upside down
+#   node_id: 5              # heartbeat 0x705 listened to (0: none)
+#   stale_timeout_s: 0.1
+# and in filter: gyro_turn: true to turn by it
+
 robot:                      # geometry and scanner mount (filter settings of these names)
   wheel_radius_m: 0.1
   track_width_m: 0.53

@@ -64,6 +64,32 @@ class ScriptedCanBus final : public hal::CanBus {
   hal::CanBusStats stats_;
 };
 
+/// What a device adapter answered to the two error frames of play_error_frames().
+struct ErrorFrameReplies {
+  hal::Status after_warning = hal::Status::kOk;
+  hal::Status after_bus_off = hal::Status::kOk;
+};
+
+/// Plays a controller-warning error frame, then a bus-off one (the bus then reports
+/// kBusOff, as a transport does after it), calling poll() after each. A warning must be counted
+/// and survived, bus-off reported (adapters' bus-error contract).
+template <typename Poll>
+ErrorFrameReplies play_error_frames(ScriptedCanBus& bus, Poll poll) {
+  ErrorFrameReplies r;
+  hal::CanFrame err;
+  err.id = hal::CanFrame::kErrorFlag | 0x004;
+  err.dlc = 8;
+  err.stamp_us = bus.clock().now_us() + 10;
+  bus.push(err);
+  r.after_warning = poll();
+  err.id = hal::CanFrame::kErrorFlag | 0x040;
+  err.stamp_us = bus.clock().now_us() + 10;
+  bus.push(err);
+  bus.bus_state = hal::CanBusState::kBusOff;
+  r.after_bus_off = poll();
+  return r;
+}
+
 /// A CANopen TPDO1 of `node` carrying 32-bit little-endian position counts at byte 0.
 inline hal::CanFrame tpdo_frame(uint8_t node, uint32_t counts, uint64_t stamp_us) {
   hal::CanFrame f;

@@ -12,15 +12,6 @@ using hal::Status;
 
 namespace {
 
-bool is_known_nmt(uint8_t s) {
-  return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
-}
-
-// Byte span [a, a+n) overlaps [b, b+m)?
-bool overlaps(int a, int n, int b, int m) {
-  return a < b + m && b < a + n;
-}
-
 const char* validate_wheel(const WheelConfig& w) {
   if (w.node_id < 1 || w.node_id > 127) return "node_id must be 1..127";
   if (w.tpdo_cob_id > 0x7FF) return "tpdo_cob_id must be an 11-bit identifier";
@@ -33,7 +24,7 @@ const char* validate_wheel(const WheelConfig& w) {
     return "counts_per_rev must be > 0";
   if (!(w.gear_ratio > 0.0) || !std::isfinite(w.gear_ratio)) return "gear_ratio must be > 0";
   if (w.sequence_byte < -1 || w.sequence_byte > 7) return "sequence_byte must be -1 or 0..7";
-  if (w.sequence_byte >= 0 && overlaps(w.sequence_byte, 1, w.position_offset, bytes))
+  if (w.sequence_byte >= 0 && canopen::overlaps(w.sequence_byte, 1, w.position_offset, bytes))
     return "sequence_byte overlaps the position bytes";
   return nullptr;
 }
@@ -138,8 +129,7 @@ void EncoderDecoder::reset() {
   epoch_emitted_ = false;
   anchored_ = false;
   need_anchor_ = true;
-  started_ = false;
-  now_us_ = 0;
+  clock_ = canopen::FrameClock{};
   last_fault_ = Fault::kNone;
 }
 
@@ -196,12 +186,7 @@ int64_t EncoderDecoder::delta_counts(int side, uint32_t from, uint32_t to) const
 
 uint32_t EncoderDecoder::read_position(int side, const CanFrame& f) const {
   const WheelConfig& wc = side == 0 ? config_.left : config_.right;
-  uint32_t v = 0;
-  const int bytes = wc.position_bits / 8;
-  for (int i = 0; i < bytes; ++i) {
-    v |= static_cast<uint32_t>(f.data[wc.position_offset + i]) << (8 * i);  // little endian
-  }
-  return v;
+  return canopen::read_le(f.data, wc.position_offset, wc.position_bits / 8);
 }
 
 void EncoderDecoder::invalidate_wheel(int side) {
@@ -216,16 +201,11 @@ void EncoderDecoder::invalidate_wheel(int side) {
 }
 
 void EncoderDecoder::update_liveness(uint64_t now_us) {
-  if (!started_) {
-    started_ = true;
-    start_us_ = now_us;
-  }
-  if (now_us > now_us_) now_us_ = now_us;
-  const uint64_t now = now_us_;
+  const uint64_t now = clock_.advance(now_us);
   for (int s = 0; s < 2; ++s) {
     Wheel& w = wheel_[s];
     WheelStats& ws = stats_.wheel[s];
-    const uint64_t last = w.seen ? w.last_rx_us : start_us_;
+    const uint64_t last = w.seen ? w.last_rx_us : clock_.start_us;
     if (!w.stale && now > last && now - last > config_.stale_timeout_us) {
       w.stale = true;
       ++ws.stale_events;
@@ -234,7 +214,7 @@ void EncoderDecoder::update_liveness(uint64_t now_us) {
     }
     bool dead = w.heartbeat_seen && w.nmt != NmtState::kOperational;
     if (config_.heartbeat_timeout_us > 0) {
-      const uint64_t hb = w.heartbeat_seen ? w.last_heartbeat_us : start_us_;
+      const uint64_t hb = w.heartbeat_seen ? w.last_heartbeat_us : clock_.start_us;
       if (now > hb && now - hb > config_.heartbeat_timeout_us) dead = true;
     }
     if (dead && !w.dead) {
@@ -358,13 +338,13 @@ Status EncoderDecoder::handle_heartbeat(int side, const CanFrame& f) {
   Wheel& w = wheel_[side];
   WheelStats& ws = stats_.wheel[side];
   ++ws.heartbeats;
-  const uint8_t state = static_cast<uint8_t>(f.data[0] & 0x7Fu);  // bit 7: guarding toggle
-  if (f.dlc != 1 || !is_known_nmt(state)) {
+  NmtState state = NmtState::kUnknown;
+  if (canopen::parse_heartbeat(f, &state) != Status::kOk) {
     ++ws.malformed;
     note(Fault::kMalformed);
     return Status::kMalformed;
   }
-  if (state == 0x00) {
+  if (state == NmtState::kBootUp) {
     // A rebooted drive may have restarted its position counter and sequence byte.
     ++ws.boot_ups;
     note(Fault::kBootUp);
@@ -374,7 +354,7 @@ Status EncoderDecoder::handle_heartbeat(int side, const CanFrame& f) {
     w.seq_run = 0;
     invalidate_wheel(side);
   }
-  w.nmt = static_cast<NmtState>(state);
+  w.nmt = state;
   w.heartbeat_seen = true;
   w.last_heartbeat_us = f.stamp_us;
   update_liveness(f.stamp_us);

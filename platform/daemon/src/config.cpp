@@ -18,6 +18,7 @@ namespace poleslam::daemon {
 namespace {
 
 namespace ce = poleslam::drivers::can_encoder;
+namespace cg = poleslam::drivers::can_gyro;
 namespace pm = poleslam::platform::modbus;
 
 // Thrown inside this file only; load_config turns it into *error.
@@ -172,6 +173,49 @@ void read_wheel(Reader& r, const YAML::Node& enc, const char* side, ce::WheelCon
   r.integer(s, "position_offset", dotted, 0, 7, &w->position_offset);
   r.integer(s, "sequence_byte", dotted, -1, 7, &w->sequence_byte);
   r.integer(s, "tpdo_cob_id", dotted, 0, 0x7FF, &w->tpdo_cob_id);
+}
+
+void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, GyroSettings* g) {
+  if (!root["gyro"]) return;
+  const YAML::Node s = r.section(
+      root, "gyro", "gyro",
+      {"cob_id", "rate_offset", "rate_bits", "rate_lsb_radps", "direction", "sequence_byte",
+       "expected_period_s", "stale_timeout_s", "max_rate_radps", "node_id", "heartbeat_timeout_s"});
+  if (!s.IsMap()) return;
+  g->enabled = true;
+  cg::Config& d = g->decoder;
+  r.integer(s, "cob_id", "gyro", 1, 0x7FF, &d.cob_id);
+  r.integer(s, "rate_offset", "gyro", 0, 7, &d.rate_offset);
+  r.integer(s, "rate_bits", "gyro", 16, 32, &d.rate_bits);
+  if (d.rate_bits != 16 && d.rate_bits != 32)
+    r.fail(r.last(), "gyro.rate_bits", "expected 16 or 32");
+  r.number(s, "rate_lsb_radps", "gyro", 1e-12, 1.0, &d.rate_lsb_radps);
+  int dir = d.direction;
+  r.integer(s, "direction", "gyro", -1, 1, &dir);
+  if (dir == 0) r.fail(r.last(), "gyro.direction", "expected 1 or -1, got '0'");
+  d.direction = static_cast<int8_t>(dir);
+  r.integer(s, "sequence_byte", "gyro", -1, 7, &d.sequence_byte);
+  r.micros(s, "expected_period_s", "gyro", 0.0, 10.0, &d.expected_period_us);
+  r.micros(s, "stale_timeout_s", "gyro", 0.0, 60.0, &d.stale_timeout_us);
+  r.number(s, "max_rate_radps", "gyro", 0.01, 1000.0, &d.max_rate_radps);
+  r.integer(s, "node_id", "gyro", 0, 127, &d.node_id);
+  r.micros(s, "heartbeat_timeout_s", "gyro", 0.0, 60.0, &d.heartbeat_timeout_us);
+  const char* why = nullptr;
+  if (cg::GyroDecoder::validate(d, &why) != hal::Status::kOk) {
+    r.fail(s, "gyro", std::string("invalid: ") + (why != nullptr ? why : "?"));
+  }
+  // One bus: the gyro's frames must not be taken for the drives' (or the other way round).
+  const ce::Config& e = enc.adapter.decoder;
+  for (const ce::WheelConfig* w : {&e.left, &e.right}) {
+    const uint32_t tpdo = w->tpdo_cob_id != 0 ? w->tpdo_cob_id : 0x180u + w->node_id;
+    if (d.cob_id == tpdo || d.cob_id == 0x700u + w->node_id) {
+      r.fail(s, "gyro.cob_id", "the id of a wheel drive's frames (" + std::to_string(tpdo) + ")");
+    }
+    if (d.node_id != 0 && d.node_id == w->node_id) {
+      r.fail(s, "gyro.node_id", "the node id of a wheel drive");
+    }
+  }
+  if (d.cob_id == 0x080) r.fail(s, "gyro.cob_id", "the SYNC id (0x80)");
 }
 
 void read_lidar(Reader& r, const YAML::Node& root, LidarSettings* l) {
@@ -394,10 +438,11 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     const YAML::Node root = YAML::Load(text);
     if (!root.IsMap()) throw ConfigError(r.where(root) + ": expected a mapping of sections");
     r.check_keys(root, "",
-                 {"lidar", "encoders", "robot", "extraction", "filter", "backend", "runtime",
-                  "modbus", "map", "logging", "start"});
+                 {"lidar", "encoders", "gyro", "robot", "extraction", "filter", "backend",
+                  "runtime", "modbus", "map", "logging", "start"});
     read_lidar(r, root, &c.lidar);
     read_encoders(r, root, &c.encoders);
+    read_gyro(r, root, c.encoders, &c.gyro);
     read_robot(r, root, &c.filter);
     std::string err;
     if (!settings::apply_yaml_filter(root["filter"], name, &c.filter, &err)) {
@@ -407,11 +452,11 @@ bool parse_config(const std::string& text, const std::string& name, DaemonConfig
     if (estimator::validate(c.filter, &why) != estimator::Status::kOk) {
       throw ConfigError(name + ": filter: " + (why != nullptr ? why : "invalid"));
     }
-    if (c.filter.geometry.gyro_turn) {
-      // The daemon has no gyro driver yet: every step would fall back to the encoders' turn.
+    if (c.filter.geometry.gyro_turn && !c.gyro.enabled) {
+      // Without a gyro every step would fall back to the encoders' turn.
       throw ConfigError(name +
-                        ": filter.gyro_turn: the daemon has no gyro device to read (gyro "
-                        "input exists in logs and replay only); set it false");
+                        ": filter.gyro_turn: needs a gyro: section (the yaw-rate sensor on the "
+                        "encoders' CAN bus); set it false or configure the gyro");
     }
     c.extraction.max_range_m = c.filter.sensor.max_range_m;
     read_extraction(r, root, &c.extraction);

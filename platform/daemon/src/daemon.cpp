@@ -14,6 +14,7 @@
 
 #include "backend_factory.hpp"
 #include "can_encoder/can_wheel_encoder.hpp"
+#include "can_gyro/can_gyro.hpp"
 #include "estimator/localizer.hpp"
 #include "logio/tum.hpp"
 #include "mapio/map_file.hpp"
@@ -32,6 +33,7 @@ namespace poleslam::daemon {
 namespace est = poleslam::estimator;
 namespace pm = poleslam::platform::modbus;
 namespace ce = poleslam::drivers::can_encoder;
+namespace cg = poleslam::drivers::can_gyro;
 namespace sick = poleslam::drivers::sick;
 using nlohmann::json;
 
@@ -74,6 +76,11 @@ uint64_t encoder_faults(const ce::EncoderStats& s, const hal::CanBusStats& b) {
          w.dead_events + w.boot_ups + w.untrusted;
   }
   return n;
+}
+
+uint64_t gyro_faults(const cg::GyroStats& s) {
+  return s.malformed + s.duplicates + s.out_of_order + s.same_stamp + s.missing + s.implausible +
+         s.saturated + s.stale_events + s.dead_events + s.boot_ups + s.untrusted;
 }
 
 uint64_t scanner_faults(const sick::SickDriverStats& s) {
@@ -139,6 +146,13 @@ struct Daemon::Impl : runtime::Sink {
   hal::WheelIncrement ring[kWheelRing];
   size_t ring_head = 0, ring_len = 0;
   uint64_t wheel_ring_overflows = 0;
+  // Gyro (optional): its decoder sees every frame the encoder adapter receives, through the tap;
+  // its readings wait here, like the increments, until the scan they precede is stepped.
+  std::unique_ptr<cg::GyroDecoder> gyro;
+  std::unique_ptr<cg::GyroTapBus> gyro_tap;
+  hal::YawRateSample gyro_ring[kWheelRing];
+  size_t gyro_head = 0, gyro_len = 0;
+  uint64_t gyro_ring_overflows = 0;
   uint64_t last_increment_us = 0;  // stamp of the newest increment received
   uint64_t scans_held = 0, odometry_gaps = 0;
   bool in_gap = false;
@@ -243,7 +257,13 @@ struct Daemon::Impl : runtime::Sink {
     }
     bus = cfg.encoders.transport == CanTransport::kUdp ? static_cast<hal::CanBus*>(&udpcan)
                                                        : static_cast<hal::CanBus*>(&socketcan);
-    encoder = std::make_unique<ce::CanWheelEncoder>(*bus, clock, cfg.encoders.adapter);
+    hal::CanBus* encoder_bus = bus;
+    if (cfg.gyro.enabled) {
+      gyro = std::make_unique<cg::GyroDecoder>(cfg.gyro.decoder);
+      gyro_tap = std::make_unique<cg::GyroTapBus>(*bus, *gyro);
+      encoder_bus = gyro_tap.get();
+    }
+    encoder = std::make_unique<ce::CanWheelEncoder>(*encoder_bus, clock, cfg.encoders.adapter);
     const char* ewhy = nullptr;
     if (encoder->init(&ewhy) != hal::Status::kOk) {
       *error = std::string("encoders: ") + (ewhy != nullptr ? ewhy : "invalid");
@@ -295,12 +315,35 @@ struct Daemon::Impl : runtime::Sink {
     bus_retry_at_us = now + kCanReopenUs;
   }
 
-  /// Reads wheel increments into the ring, waiting at most wait_us for the first.
+  /// Moves the gyro readings the tap has decoded into the gyro ring.
+  void drain_gyro() {
+    if (!gyro_tap) return;
+    hal::YawRateSample g;
+    while (gyro_tap->pop(&g) == hal::Status::kOk) {
+      if (gyro_len == kWheelRing) {
+        apply_wheels(UINT64_MAX);  // as for the increments: counted, never silent
+        ++gyro_ring_overflows;
+      }
+      gyro_ring[(gyro_head + gyro_len) % kWheelRing] = g;
+      ++gyro_len;
+    }
+  }
+
+  /// Reads wheel increments (and gyro readings) into the rings, waiting at most wait_us for the
+  /// first increment.
   void read_encoders(uint64_t now, uint32_t wait_us) {
     if (!bus_open) return;
+    struct Drain {
+      Impl* m;
+      ~Drain() {
+        m->drain_gyro();
+        if (m->gyro) (void)m->gyro->check(m->clock.now_us());  // a silent gyro goes stale
+      }
+    } drain{this};
     for (int i = 0; i < 64; ++i) {
       hal::WheelIncrement inc;
       const hal::Status st = encoder->poll(&inc, i == 0 ? wait_us : 0);
+      drain_gyro();
       if (st == hal::Status::kOk) {
         if (ring_len == kWheelRing) {
           // Cannot happen with a loop that keeps up; counted rather than silently lost.
@@ -321,9 +364,20 @@ struct Daemon::Impl : runtime::Sink {
     }
   }
 
-  /// Hands the runtime every buffered increment stamped at or before `until_us`.
+  /// Hands the runtime every buffered increment and gyro reading stamped at or before
+  /// `until_us`, in stamp order (a gyro reading first on a tie: it holds from its stamp on).
   void apply_wheels(uint64_t until_us) {
-    while (ring_len > 0 && ring[ring_head].stamp_us <= until_us) {
+    for (;;) {
+      const bool w_ok = ring_len > 0 && ring[ring_head].stamp_us <= until_us;
+      const bool g_ok = gyro_len > 0 && gyro_ring[gyro_head].stamp_us <= until_us;
+      if (!w_ok && !g_ok) return;
+      if (g_ok && (!w_ok || gyro_ring[gyro_head].stamp_us <= ring[ring_head].stamp_us)) {
+        const hal::YawRateSample& g = gyro_ring[gyro_head];
+        rt->on_gyro(g.stamp_us, g.rate_radps);
+        gyro_head = (gyro_head + 1) % kWheelRing;
+        --gyro_len;
+        continue;
+      }
       const hal::WheelIncrement& w = ring[ring_head];
       rt->on_wheels(w.stamp_us, w.left_rad, w.right_rad);
       ring_head = (ring_head + 1) % kWheelRing;
@@ -364,7 +418,8 @@ struct Daemon::Impl : runtime::Sink {
   void update_faults(uint64_t now) {
     const uint64_t e =
         encoder_faults(encoder->stats(), bus_open ? bus->stats() : hal::CanBusStats{}) +
-        bus_open_failures + bus_failures + wheel_ring_overflows + odometry_gaps;
+        bus_open_failures + bus_failures + wheel_ring_overflows + odometry_gaps +
+        (gyro ? gyro_faults(gyro->stats()) + gyro_tap->overflows() + gyro_ring_overflows : 0);
     if (e != enc_fault_sum) {
       enc_fault_sum = e;
       enc_fault_at_us = now;
@@ -601,6 +656,29 @@ struct Daemon::Impl : runtime::Sink {
                        {"rx_overruns", b.rx_overruns},
                        {"bus_off_events", b.bus_off_events}}},
                      {"faults", enc_fault_sum}};
+    if (gyro) {
+      const cg::GyroStats& g = gyro->stats();
+      j["gyro"] = {{"healthy", gyro->healthy()},
+                   {"stale", gyro->stale()},
+                   {"dead", gyro->dead()},
+                   {"rate_frames", g.rate_frames},
+                   {"samples", g.samples},
+                   {"malformed", g.malformed},
+                   {"duplicates", g.duplicates},
+                   {"out_of_order", g.out_of_order},
+                   {"same_stamp", g.same_stamp},
+                   {"missing", g.missing},
+                   {"implausible", g.implausible},
+                   {"saturated", g.saturated},
+                   {"stale_events", g.stale_events},
+                   {"dead_events", g.dead_events},
+                   {"boot_ups", g.boot_ups},
+                   {"heartbeats", g.heartbeats},
+                   {"untrusted", g.untrusted},
+                   {"queue_overflows", gyro_tap->overflows()},
+                   {"ring_overflows", gyro_ring_overflows},
+                   {"bias_radps", rt->gyro_bias_radps()}};
+    }
     const runtime::RuntimeStats& r = rt->stats();
     const est::FilterStats& f = filter->stats();
     const est::TrackQuality& tq = rt->track();
@@ -617,6 +695,8 @@ struct Daemon::Impl : runtime::Sink {
                    {"gyro_inputs", r.gyro_inputs},
                    {"rejected_gyro", r.rejected_gyro},
                    {"gyro_fallback_steps", r.gyro_fallback_steps},
+                   {"gyro_gaps", r.gyro_gaps},
+                   {"gyro_bias_estimates", r.gyro_bias_estimates},
                    {"motion_steps", r.motion_steps},
                    {"scans", r.scans},
                    {"empty_scans", r.empty_scans},

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gyro_model.hpp"
 #include "random.hpp"
 
 namespace poleslam::sim {
@@ -53,8 +54,11 @@ struct FeatureSimulator::Impl {
   double path_len = 0.0;
   std::vector<FeatureObservation> obs;
   FeatureStats stats;
+  double turn = 0.0;  ///< true heading change of the latest tick (slip included)
+  detail::GyroModel gyro;
 
-  Impl(const WorldConfig& wc, uint64_t seed) : world(wc), rng(seed) {
+  Impl(const WorldConfig& wc, uint64_t seed)
+      : world(wc), rng(seed), gyro(wc.gyro, detail::kStreamFeatureGyro) {
     std::string why;
     valid = validate_world(world, &why);
     if (!valid) return;
@@ -147,6 +151,7 @@ struct FeatureSimulator::Impl {
     x += chord * std::cos(th + half_turn);
     y += chord * std::sin(th + half_turn);
     th = wrap(th + dth);
+    turn = dth;
   }
 
   /// True when the straight line from the scanner to pole j's centre passes through a nearer
@@ -248,7 +253,12 @@ struct FeatureSimulator::Impl {
     drive(dt);
     const bool has_scan = tick % ticks_per_scan == 0;
     if (has_scan) scan();
+    const double gyro_radps = world.gyro.enabled ? gyro.read(rng, tick, turn, dt) : 0.0;
     if (out) {
+      out->has_gyro = world.gyro.enabled;
+      out->gyro_stamp_us =
+          static_cast<uint64_t>(std::llround(static_cast<double>(tick - 1) * dt * 1e6));
+      out->gyro_radps = gyro_radps;
       const double q = 2.0 * kPi / world.robot.encoder_counts_per_rev;
       out->stamp_us = static_cast<uint64_t>(std::llround(static_cast<double>(tick) * dt * 1e6));
       out->tick = tick;

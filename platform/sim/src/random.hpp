@@ -17,6 +17,7 @@ enum Stream : uint32_t {
   kStreamRange = 2,
   kStreamFalseReflective = 3,
   kStreamDropout = 4,
+  kStreamGyro = 5,  ///< gyro white noise (index 0) and bias walk (index 1)
   // The feature simulator (feature_simulator.cpp): its own streams, so that one seed does not
   // give it the beam simulator's slip draws.
   kStreamFeatureSlip = 16,
@@ -24,6 +25,7 @@ enum Stream : uint32_t {
   kStreamFeatureRange = 18,
   kStreamFeatureBearing = 19,
   kStreamFeatureClutter = 20,
+  kStreamFeatureGyro = 21,
 };
 
 class CounterRng {

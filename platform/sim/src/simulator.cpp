@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "gyro_model.hpp"
 #include "random.hpp"
 #include "units/angle.hpp"
 
@@ -134,6 +135,13 @@ bool validate_world(const WorldConfig& w, std::string* error) {
   if (!(l.false_reflective_prob >= 0.0 && l.false_reflective_prob <= 1.0))
     return fail("lidar.false_reflective_prob: [0, 1]");
   if (!(l.dropout_prob >= 0.0 && l.dropout_prob <= 1.0)) return fail("lidar.dropout_prob: [0, 1]");
+  const GyroConfig& g = w.gyro;
+  if (!(g.rate_sigma_radps >= 0.0) || !(g.rate_sigma_radps <= 1.0))
+    return fail("gyro.rate_sigma_radps: [0, 1] rad/s");
+  if (!(std::fabs(g.bias_radps) <= 1.0)) return fail("gyro.bias_radps: [-1, 1] rad/s");
+  if (!(g.bias_walk_radps_per_sqrt_s >= 0.0) || !(g.bias_walk_radps_per_sqrt_s <= 1.0))
+    return fail("gyro.bias_walk_radps_per_sqrt_s: [0, 1]");
+  if (!(std::fabs(g.scale_error_rel) < 0.5)) return fail("gyro.scale_error_rel: (-0.5, 0.5)");
   const FeatureSensorConfig& f = w.features;
   if (!(f.sigma_range_m >= 0.0) || !fin(f.sigma_range_m)) return fail("features.sigma_range_m");
   if (!(f.sigma_bearing_rad >= 0.0) || !(f.sigma_bearing_rad < 1.0))
@@ -213,8 +221,11 @@ struct Simulator::Impl {
   uint64_t max_ticks = 0;
   uint32_t scan_counter = 0;
   bool done = false;
+  double turn = 0.0;  ///< true heading change of the latest tick (slip included)
+  detail::GyroModel gyro;
 
-  Impl(const WorldConfig& wc, uint64_t seed) : world(wc), rng(seed) {
+  Impl(const WorldConfig& wc, uint64_t seed)
+      : world(wc), rng(seed), gyro(wc.gyro, detail::kStreamGyro) {
     std::string err;
     valid = validate_world(world, &err);
     if (!valid) return;
@@ -332,6 +343,7 @@ struct Simulator::Impl {
       y -= rad * (std::cos(th + dth) - std::cos(th));
     }
     th = wrap_angle(th + dth);
+    turn = dth;
     const double q = kTwoPi / r.encoder_counts_per_rev;
     meas_l = std::floor(phi_l / q) * q;
     meas_r = std::floor(phi_r / q) * q;
@@ -435,7 +447,12 @@ struct Simulator::Impl {
         static_cast<uint64_t>(std::llround(static_cast<double>(tick) * dt * 1e6));
     const bool has_scan = (tick % ticks_per_scan) == 0;
     if (has_scan) take_scan(stamp_us);
+    const double gyro_radps = world.gyro.enabled ? gyro.read(rng, tick, turn, dt) : 0.0;
     if (out) {
+      out->has_gyro = world.gyro.enabled;
+      out->gyro_stamp_us =
+          static_cast<uint64_t>(std::llround(static_cast<double>(tick - 1) * dt * 1e6));
+      out->gyro_radps = gyro_radps;
       out->stamp_us = stamp_us;
       out->tick = tick;
       out->truth_x_m = x;

@@ -96,11 +96,31 @@ void parse_features(const YAML::Node& n, FeatureSensorConfig* f) {
   check_keys(n, "features", allowed);
 }
 
+void parse_gyro(const YAML::Node& n, GyroConfig* g) {
+  if (!n) return;
+  if (!n.IsMap()) throw FieldError(n, "gyro: expected a mapping");
+  g->enabled = true;  // the section says the robot has one
+  struct F {
+    const char* key;
+    double* dst;
+  } fields[] = {{"rate_sigma_radps", &g->rate_sigma_radps},
+                {"bias_radps", &g->bias_radps},
+                {"bias_walk_radps_per_sqrt_s", &g->bias_walk_radps_per_sqrt_s},
+                {"scale_error_rel", &g->scale_error_rel}};
+  std::set<std::string> allowed{"enabled"};
+  for (const F& x : fields) {
+    allowed.insert(x.key);
+    if (n[x.key]) *x.dst = yaml::number(n[x.key], std::string("gyro.") + x.key);
+  }
+  if (n["enabled"]) g->enabled = yaml::boolean(n["enabled"], "gyro.enabled");
+  check_keys(n, "gyro", allowed);
+}
+
 void parse_root(const YAML::Node& root, WorldConfig* w) {
   if (!root.IsMap()) throw FieldError(root, "world: expected a mapping at the top level");
   check_keys(root, "world",
-             {"name", "closed", "laps", "start_theta_rad", "robot", "lidar", "features", "walls",
-              "poles", "walkers", "path"});
+             {"name", "closed", "laps", "start_theta_rad", "robot", "lidar", "features", "gyro",
+              "walls", "poles", "walkers", "path"});
   if (root["name"]) w->name = root["name"].Scalar();
   if (root["closed"]) w->closed = yaml::boolean(root["closed"], "closed");
   if (root["laps"]) w->laps = yaml::integer(root["laps"], "laps");
@@ -109,6 +129,7 @@ void parse_root(const YAML::Node& root, WorldConfig* w) {
   parse_robot(root["robot"], &w->robot);
   parse_lidar(root["lidar"], &w->lidar);
   parse_features(root["features"], &w->features);
+  parse_gyro(root["gyro"], &w->gyro);
   each(root, "walls", [&](const YAML::Node& n, const std::string& f) {
     Wall wall;
     if (n.IsSequence()) {

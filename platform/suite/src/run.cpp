@@ -66,6 +66,10 @@ const ScoreInfo kFilterScores[] = {
      [](const RunFigures& f) {
        return static_cast<double>(f.runner.counters().dropped_observations);
      }},
+    {"gyro_fallback_steps", true,
+     [](const RunFigures& f) {
+       return static_cast<double>(f.runner.runtime_stats().gyro_fallback_steps);
+     }},
     {"rejected_observations", true,
      [](const RunFigures& f) { return count(f.filter.stats().rejected_observations); }},
     {"map_full_drops", true,
@@ -238,6 +242,9 @@ void write_log_header(logio::LogWriter* log, const sim::WorldConfig& world, Simu
 
 void write_log_tick(logio::LogWriter* log, const SourceTick& t, bool first) {
   const double t_s = logio::us_to_seconds(t.tick.stamp_us);
+  if (!first && t.tick.has_gyro) {
+    log->gyro(logio::us_to_seconds(t.tick.gyro_stamp_us), t.tick.gyro_radps);
+  }
   if (!first) log->odom(t_s, t.tick.left_increment_rad, t.tick.right_increment_rad);
   log->truth(t_s, t.tick.truth_x_m, t.tick.truth_y_m, t.tick.truth_theta_rad);
   if (t.tick.has_scan) log->scan(t_s, t.scan);
@@ -294,6 +301,8 @@ RunResult run_world(const RunSpec& spec) {
   pipeline::SlamRunner runner(&filter);
   runner.on_truth(t.tick.stamp_us, t.tick.truth_x_m, t.tick.truth_y_m, t.tick.truth_theta_rad);
   while (src.next(&t)) {
+    // The gyro's reading holds over the tick, from its start: it goes in before the odometry.
+    if (t.tick.has_gyro) runner.on_gyro(t.tick.gyro_stamp_us, t.tick.gyro_radps);
     runner.on_odom(t.tick.stamp_us, t.tick.left_increment_rad, t.tick.right_increment_rad);
     runner.on_truth(t.tick.stamp_us, t.tick.truth_x_m, t.tick.truth_y_m, t.tick.truth_theta_rad);
     if (log) write_log_tick(log.get(), t, false);

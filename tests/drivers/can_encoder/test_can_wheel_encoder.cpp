@@ -142,17 +142,10 @@ TEST_CASE("adapter with SYNC from another node, and transport failures passed th
   CHECK(enc.poll(&w, 100000) == Status::kOk);
   CHECK(enc.poll(&w, 10000) == Status::kTimeout);
   CHECK(bus.sent.empty());  // not the SYNC producer
-  CanFrame err;
-  err.id = CanFrame::kErrorFlag | 0x004;  // controller warning: counted, not fatal
-  err.dlc = 8;
-  err.stamp_us = clock.now_us() + 10;
-  bus.push(err);
-  CHECK(enc.poll(&w, 1000) == Status::kTimeout);
-  err.id = CanFrame::kErrorFlag | 0x040;  // bus-off
-  err.stamp_us = clock.now_us() + 10;
-  bus.push(err);
-  bus.bus_state = CanBusState::kBusOff;  // as the transport reports after that frame
-  CHECK(enc.poll(&w, 1000) == Status::kBusOff);
+  const poleslam::test::ErrorFrameReplies r =
+      poleslam::test::play_error_frames(bus, [&] { return enc.poll(&w, 1000); });
+  CHECK(r.after_warning == Status::kTimeout);  // counted, not fatal
+  CHECK(r.after_bus_off == Status::kBusOff);
   CHECK(enc.stats().bus_errors == 2);
   bus.fail_receive = Status::kBusOff;
   CHECK(enc.poll(&w, 10000) == Status::kBusOff);

@@ -54,6 +54,14 @@ CanFrame sync_frame(uint8_t counter, uint64_t t) {
   return f;
 }
 
+/// A SYNC without a counter byte (DLC 0).
+CanFrame bare(uint64_t t) {
+  CanFrame f;
+  f.id = 0x080;
+  f.stamp_us = t;
+  return f;
+}
+
 CanFrame tpdo(uint8_t node, uint32_t counts, uint64_t t, int seq = -1) {
   CanFrame f;
   f.id = 0x180 + node;
@@ -508,12 +516,6 @@ TEST_CASE("SYNC without counter: DLC 0 SYNC opens epochs") {
   ce::Config c = sync_config();
   c.sync_has_counter = false;
   Harness h(c);
-  auto bare = [](uint64_t t) {
-    CanFrame f;
-    f.id = 0x080;
-    f.stamp_us = t;
-    return f;
-  };
   h.feed(bare(kT0));
   h.feed(tpdo(1, 10, kT0 + 100));
   h.feed(tpdo(2, 10, kT0 + 200));
@@ -522,6 +524,20 @@ TEST_CASE("SYNC without counter: DLC 0 SYNC opens epochs") {
   h.feed(tpdo(2, 0, kT0 + kP + 200));
   REQUIRE(h.incs.size() == 1);
   h.check_counts(0, 10, 10);
+  // A SYNC stamped like the open epoch's (found by fuzz_can_encoder: counter-less SYNCs at one
+  // stamp gave an increment of dt_s == 0) is out of order: no epoch, no increment.
+  CHECK(h.feed(bare(kT0 + kP)) == Status::kWouldBlock);
+  CHECK(h.dec.last_fault() == ce::Fault::kOutOfOrder);
+  CHECK(h.dec.stats().sync_out_of_order == 1);
+  h.feed(tpdo(1, 25, kT0 + kP + 300));
+  h.feed(tpdo(2, 0, kT0 + kP + 400));
+  CHECK(h.incs.size() == 1);
+  h.feed(bare(kT0 + 2 * kP));
+  h.feed(tpdo(1, 30, kT0 + 2 * kP + 100));
+  h.feed(tpdo(2, 0, kT0 + 2 * kP + 200));
+  REQUIRE(h.incs.size() == 2);
+  CHECK(h.incs[1].dt_s == doctest::Approx(kP * 1e-6));
+  h.check_counts(1, 10, 0);
 }
 
 TEST_CASE("malformed, foreign, RTR, extended and error frames never disturb the increments") {
@@ -611,34 +627,10 @@ TEST_CASE("free-running pairing: window, duplicates and gaps by time") {
   CHECK(h.incs.size() == 3);
 }
 
-TEST_CASE("no increment ever covers 0 s: SYNCs or pairs sharing a stamp are refused and counted") {
-  // Found by fuzz_can_encoder: SYNCs without a counter at one stamp gave dt_s == 0.
-  ce::Config c = sync_config();
-  c.sync_has_counter = false;
-  Harness h(c);
-  auto bare = [](uint64_t t) {
-    CanFrame f;
-    f.id = 0x080;
-    f.stamp_us = t;
-    return f;
-  };
-  h.feed(bare(kT0));
-  h.feed(tpdo(1, 10, kT0 + 100));
-  h.feed(tpdo(2, 10, kT0 + 200));
-  CHECK(h.feed(bare(kT0)) == Status::kWouldBlock);  // same stamp as the open epoch
-  CHECK(h.dec.last_fault() == ce::Fault::kOutOfOrder);
-  CHECK(h.dec.stats().sync_out_of_order == 1);
-  h.feed(tpdo(1, 20, kT0 + 300));
-  h.feed(tpdo(2, 0, kT0 + 400));
-  CHECK(h.incs.empty());
-  h.feed(bare(kT0 + kP));
-  h.feed(tpdo(1, 30, kT0 + kP + 100));
-  h.feed(tpdo(2, 0, kT0 + kP + 200));
-  REQUIRE(h.incs.size() == 1);
-  CHECK(h.incs[0].dt_s == doctest::Approx(kP * 1e-6));
-
-  // Free-running: a second pair at the anchor's stamp is no increment; its rotation is not
-  // lost, the next pair measures from the anchor.
+TEST_CASE("free-running: a pair sharing the last one's stamp is no increment of 0 s") {
+  // Found by fuzz_can_encoder in SYNC mode (see "SYNC without counter"). A second pair at the
+  // anchor's stamp is no increment; its rotation is not lost, the next pair measures from the
+  // anchor.
   ce::Config f = sync_config();
   f.pairing = ce::Pairing::kFreeRunning;
   Harness g(f);

@@ -13,6 +13,7 @@ add_dependencies(test_daemon_cli poleslamd)
 if(TARGET poleslam)
   poleslam_add_test(NAME test_hil SOURCES test_hil.cpp LIBS nlohmann_json::nlohmann_json)
   target_compile_definitions(test_hil PRIVATE POLESLAM_CLI_PATH="$<TARGET_FILE:poleslam>"
-    POLESLAMD_PATH="$<TARGET_FILE:poleslamd>")
+    POLESLAMD_PATH="$<TARGET_FILE:poleslamd>"
+    POLESLAM_GYRO_WORLD="${PROJECT_SOURCE_DIR}/tests/data/worlds/lab_hall_gyro.yaml")
   add_dependencies(test_hil poleslam poleslamd)
 endif()

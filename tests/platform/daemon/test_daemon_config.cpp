@@ -103,9 +103,52 @@ TEST_CASE("a bad value is an error naming the key and the value") {
         std::string::npos);
 }
 
-TEST_CASE("gyro_turn is refused by the daemon, which reads no gyro") {
+TEST_CASE("gyro: the section's values, its errors, and gyro_turn only with a gyro") {
   CHECK(error_of(std::string(kBase) + "filter: {gyro_turn: true}\n")
-            .find("filter.gyro_turn: the daemon has no gyro device") != std::string::npos);
+            .find("filter.gyro_turn: needs a gyro: section") != std::string::npos);
+  DaemonConfig c;
+  std::string err;
+  REQUIRE_MESSAGE(parse_config(std::string(kBase) +
+                                   "gyro: {cob_id: 0x186, rate_bits: 32, rate_lsb_radps: 1e-6, "
+                                   "direction: -1, sequence_byte: 4, expected_period_s: 0.01, "
+                                   "stale_timeout_s: 0.2, max_rate_radps: 5, node_id: 6, "
+                                   "heartbeat_timeout_s: 0.5}\n"
+                                   "filter: {gyro_turn: true}\n",
+                               "robot.yaml", &c, &err),
+                  err);
+  CHECK(c.gyro.enabled);
+  CHECK(c.filter.geometry.gyro_turn);
+  CHECK(c.gyro.decoder.cob_id == 0x186);
+  CHECK(c.gyro.decoder.rate_bits == 32);
+  CHECK(c.gyro.decoder.rate_lsb_radps == 1e-6);
+  CHECK(c.gyro.decoder.direction == -1);
+  CHECK(c.gyro.decoder.sequence_byte == 4);
+  CHECK(c.gyro.decoder.expected_period_us == 10000);
+  CHECK(c.gyro.decoder.stale_timeout_us == 200000);
+  CHECK(c.gyro.decoder.max_rate_radps == 5.0);
+  CHECK(c.gyro.decoder.node_id == 6);
+  CHECK(c.gyro.decoder.heartbeat_timeout_us == 500000);
+  DaemonConfig none;
+  REQUIRE(parse_config(kBase, "robot.yaml", &none, &err));
+  CHECK_FALSE(none.gyro.enabled);
+  // The bus is shared: the drives' ids (left node 3) are not the gyro's.
+  CHECK(error_of(std::string(kBase) + "gyro: {cob_id: 0x183}\n").find("gyro.cob_id") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {cob_id: 0x80}\n").find("gyro.cob_id") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {node_id: 4}\n").find("gyro.node_id") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {rate_bits: 24}\n").find("gyro.rate_bits") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {direction: 0}\n").find("gyro.direction") !=
+        std::string::npos);
+  CHECK(
+      error_of(std::string(kBase) + "gyro: {rate_lsb_radps: .nan}\n").find("gyro.rate_lsb_radps") !=
+      std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {rate_offset: 7}\n").find("gyro") !=
+        std::string::npos);  // 16 bits from byte 7 do not fit in 8 bytes
+  CHECK(error_of(std::string(kBase) + "gyro: {cob_idd: 1}\n").find("gyro.cob_idd") !=
+        std::string::npos);
 }
 
 TEST_CASE(

@@ -60,6 +60,25 @@ TEST_CASE("hil without faults: the daemon tracks the truth and reports healthy d
   CHECK(seen(r.j, "pose_valid"));
 }
 
+TEST_CASE("hil with a gyro on the CAN bus: the daemon turns by it, every step, no fault") {
+  const Run r = hil("--duration 10 --world " + std::string(POLESLAM_GYRO_WORLD));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.j.is_object());
+  CHECK(r.j["pose_rmse_m"].get<double>() < 0.05);
+  CHECK(r.j["counters"]["hil"]["gyro_frames_sent"].get<int>() > 300);
+  const auto& d = r.j["counters"]["daemon"];
+  REQUIRE(d.contains("gyro"));
+  CHECK(d["gyro"]["samples"].get<int>() > 300);
+  CHECK(d["gyro"]["samples"].get<int>() == d["filter"]["gyro_inputs"].get<int>());
+  CHECK(d["gyro"]["missing"].get<int>() == 0);
+  CHECK(d["gyro"]["out_of_order"].get<int>() == 0);
+  CHECK(d["filter"]["rejected_gyro"].get<int>() == 0);
+  CHECK(d["filter"]["gyro_fallback_steps"].get<int>() <= 2);  // before the first reading
+  CHECK(d["filter"]["motion_steps"].get<int>() > 50);
+  CHECK(seen(r.j, "encoders_ok"));
+}
+
 TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recovered") {
   const Run r = hil("--duration 12 --faults lidar-unplug@4:2");
   INFO(r.output);

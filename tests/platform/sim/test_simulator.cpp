@@ -1,11 +1,14 @@
 // Simulator: determinism, exact ray casting, occlusion, encoders, the default world's promises.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <vector>
 
+#include "sim/feature_simulator.hpp"
 #include "sim/simulator.hpp"
 #include "units/angle.hpp"
 
@@ -418,4 +421,118 @@ TEST_CASE("an invalid world never runs") {
   std::string err;
   CHECK_FALSE(validate_world(w, &err));
   CHECK(!err.empty());
+}
+
+namespace {
+
+/// Runs `Sim` over `w` and returns every tick.
+template <typename Sim>
+std::vector<SimTick> all_ticks(const WorldConfig& w, uint64_t seed) {
+  Sim sim(w, seed);
+  std::vector<SimTick> out;
+  SimTick t;
+  while (sim.next(&t)) out.push_back(t);
+  return out;
+}
+
+/// The gyro's promises, for either simulator: off by default; exact (the true turn over the tick,
+/// slip included) without noise; the same slip and sensor draws as the world without a gyro; its
+/// bias, scale error and noise as configured.
+template <typename Sim>
+void check_gyro() {
+  WorldConfig w = default_world();
+  w.laps = 1;
+  const std::vector<SimTick> plain = all_ticks<Sim>(w, 7);
+  REQUIRE(plain.size() > 1000);
+  for (const SimTick& t : plain) REQUIRE_FALSE(t.has_gyro);
+
+  w.gyro.enabled = true;
+  w.gyro.rate_sigma_radps = 0.0;
+  const std::vector<SimTick> exact = all_ticks<Sim>(w, 7);
+  REQUIRE(exact.size() == plain.size());
+  const double dt = w.robot.control_period_s;
+  double worst = 0.0;
+  for (size_t i = 1; i < exact.size(); ++i) {
+    const SimTick& t = exact[i];
+    REQUIRE(t.has_gyro);
+    // Everything else is drawn as without the gyro.
+    REQUIRE(t.truth_x_m == plain[i].truth_x_m);
+    REQUIRE(t.left_increment_rad == plain[i].left_increment_rad);
+    CHECK(t.gyro_stamp_us == exact[i - 1].stamp_us);
+    const double turn = units::wrap_angle(t.truth_theta_rad - exact[i - 1].truth_theta_rad);
+    worst = std::max(worst, std::fabs(t.gyro_radps * dt - turn));
+  }
+  CHECK(worst < 1e-12);
+
+  // Bias, scale and noise: the residual against the true rate has the bias as its mean and the
+  // noise as its spread; the scale error shows in the regression on the true rate.
+  w.gyro.rate_sigma_radps = 0.01;
+  w.gyro.bias_radps = 0.003;
+  w.gyro.scale_error_rel = 0.05;
+  const std::vector<SimTick> noisy = all_ticks<Sim>(w, 7);
+  double n = 0, sr = 0, srr = 0, sx = 0, sxx = 0, sxr = 0;
+  for (size_t i = 1; i < noisy.size(); ++i) {
+    const double rate = exact[i].gyro_radps;  // the true rate
+    const double res = noisy[i].gyro_radps - rate;
+    n += 1;
+    sr += res;
+    srr += res * res;
+    sx += rate;
+    sxx += rate * rate;
+    sxr += rate * res;
+  }
+  const double slope = (n * sxr - sx * sr) / (n * sxx - sx * sx);
+  const double mean = (sr - slope * sx) / n;
+  const double var = srr / n - (sr / n) * (sr / n);
+  CHECK(slope == doctest::Approx(0.05).epsilon(0.2));
+  CHECK(mean == doctest::Approx(0.003).epsilon(0.2));
+  CHECK(std::sqrt(var) == doctest::Approx(0.01).epsilon(0.1));
+  // A random walk moves the bias: late readings drift away from early ones (same draws of the
+  // white noise, so the difference is the walk alone).
+  w.gyro.bias_walk_radps_per_sqrt_s = 0.001;
+  const std::vector<SimTick> walking = all_ticks<Sim>(w, 7);
+  const double late = walking.back().gyro_radps - noisy.back().gyro_radps;
+  CHECK(std::fabs(late) > 1e-4);
+  CHECK(std::fabs(walking[1].gyro_radps - noisy[1].gyro_radps) < 1e-3);  // one step of it
+}
+
+}  // namespace
+
+TEST_CASE("gyro: both simulators read the true turn through the configured errors") {
+  SUBCASE("beam simulator") {
+    check_gyro<Simulator>();
+  }
+  SUBCASE("feature simulator") {
+    check_gyro<FeatureSimulator>();
+  }
+}
+
+TEST_CASE("world files: the gyro section, its errors and limits") {
+  WorldConfig w;
+  std::string err;
+  REQUIRE(
+      parse_world("path: [[0,0],[1,0]]\ngyro: {rate_sigma_radps: 0.001, bias_radps: -0.002, "
+                  "bias_walk_radps_per_sqrt_s: 1e-5, scale_error_rel: 0.01}\n",
+                  "t.yaml", &w, &err));
+  CHECK(w.gyro.enabled);
+  CHECK(w.gyro.rate_sigma_radps == 0.001);
+  CHECK(w.gyro.bias_radps == -0.002);
+  CHECK(w.gyro.bias_walk_radps_per_sqrt_s == 1e-5);
+  CHECK(w.gyro.scale_error_rel == 0.01);
+  REQUIRE(parse_world("path: [[0,0],[1,0]]\ngyro: {enabled: false}\n", "t.yaml", &w, &err));
+  CHECK_FALSE(w.gyro.enabled);
+  WorldConfig none;
+  REQUIRE(parse_world("path: [[0,0],[1,0]]\n", "t.yaml", &none, &err));
+  CHECK_FALSE(none.gyro.enabled);
+  CHECK_FALSE(parse_world("path: [[0,0],[1,0]]\ngyro: {rate_sigma: 0.1}\n", "t.yaml", &w, &err));
+  CHECK(err.find("rate_sigma") != std::string::npos);
+  CHECK_FALSE(parse_world("path: [[0,0],[1,0]]\ngyro: 3\n", "t.yaml", &w, &err));
+  for (const char* bad : {"rate_sigma_radps: -1", "rate_sigma_radps: .nan", "bias_radps: 2",
+                          "bias_walk_radps_per_sqrt_s: -0.1", "scale_error_rel: 0.5"}) {
+    CAPTURE(bad);
+    const bool ok =
+        parse_world(std::string("path: [[0,0],[1,0]]\ngyro: {") + bad + "}\n", "t.yaml", &w, &err);
+    CHECK_FALSE((ok && validate_world(w, &err)));
+    CHECK(err.find("gyro.") != std::string::npos);
+  }
 }

@@ -448,7 +448,8 @@ TEST_CASE("evaluate: the same results for any thread count; logs; reports") {
 
 TEST_CASE("shipped suites: every world parses, is realistic and is what its name promises") {
   std::set<std::string> used;
-  for (const char* file : {"full.yaml", "short.yaml"}) {
+  const std::set<std::string> suites{"full.yaml", "short.yaml", "gyro.yaml"};
+  for (const std::string& file : suites) {
     Suite s;
     std::string err;
     REQUIRE_MESSAGE(load_suite(kSuiteDir + "/" + file, &s, &err), err);
@@ -461,7 +462,7 @@ TEST_CASE("shipped suites: every world parses, is realistic and is what its name
   // Every YAML file of the folder is a suite or a world one of them uses.
   for (const auto& e : std::filesystem::directory_iterator(kSuiteDir)) {
     const std::string name = e.path().filename().string();
-    if (name == "full.yaml" || name == "short.yaml") continue;
+    if (suites.count(name) == 1) continue;
     CHECK_MESSAGE(used.count(name) == 1, name << " is in no suite");
   }
   for (const std::string& file : used) {
@@ -490,6 +491,27 @@ TEST_CASE("shipped suites: every world parses, is realistic and is what its name
   const sim::WorldConfig site = load("site_43.yaml");
   CHECK(site.poles.size() >= 40);
   CHECK(static_cast<int32_t>(site.poles.size()) > estimator::kMaxLandmarks);
+  // The gyro worlds are their originals plus a gyro, nothing else (docs/eval.md compares them).
+  for (const auto& [copy, original] :
+       {std::pair<const char*, const sim::WorldConfig*>{"hall_gyro.yaml", &hall},
+        {"corridor_gyro.yaml", &corridor}}) {
+    CAPTURE(copy);
+    const sim::WorldConfig g = load(copy);
+    CHECK(g.gyro.enabled);
+    CHECK_FALSE(original->gyro.enabled);
+    REQUIRE(g.poles.size() == original->poles.size());
+    for (size_t i = 0; i < g.poles.size(); ++i) {
+      CHECK(g.poles[i].centre.x_m == original->poles[i].centre.x_m);
+      CHECK(g.poles[i].centre.y_m == original->poles[i].centre.y_m);
+    }
+    REQUIRE(g.path.size() == original->path.size());
+    for (size_t i = 0; i < g.path.size(); ++i) CHECK(g.path[i].x_m == original->path[i].x_m);
+    CHECK(g.walls.size() == original->walls.size());
+    CHECK(g.laps == original->laps);
+    CHECK(g.robot.slip_sigma_rel == original->robot.slip_sigma_rel);
+    CHECK(g.lidar.mount_x_m == original->lidar.mount_x_m);
+    CHECK(g.features.miss_prob == original->features.miss_prob);
+  }
   const sim::WorldConfig offset = load("offset_slip.yaml");
   CHECK(offset.lidar.mount_x_m == 0.49);
   CHECK(offset.robot.slip_sigma_rel == 0.015);

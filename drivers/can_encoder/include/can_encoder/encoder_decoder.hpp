@@ -28,24 +28,17 @@
 
 #include <cstdint>
 
+#include "canopen/canopen.hpp"
 #include "hal/can_bus.hpp"
 #include "hal/status.hpp"
 #include "hal/wheel_encoder.hpp"
 
 namespace poleslam::drivers::can_encoder {
 
-constexpr uint32_t kCobSync = 0x080;
-constexpr uint32_t kCobTpdo1 = 0x180;      ///< + node id
-constexpr uint32_t kCobHeartbeat = 0x700;  ///< + node id
-
-/// CiA 301 NMT states as carried in the heartbeat byte.
-enum class NmtState : uint8_t {
-  kBootUp = 0x00,
-  kStopped = 0x04,
-  kOperational = 0x05,
-  kPreOperational = 0x7F,
-  kUnknown = 0xFF,  ///< no heartbeat seen yet (not on the wire)
-};
+using canopen::kCobHeartbeat;
+using canopen::kCobSync;
+using canopen::kCobTpdo1;
+using canopen::NmtState;
 
 enum class Side : uint8_t { kLeft = 0, kRight = 1 };
 
@@ -259,9 +252,7 @@ class EncoderDecoder {
   uint32_t anchor_raw_[2] = {0, 0};
   uint64_t anchor_stamp_us_ = 0;
   // time base
-  bool started_ = false;
-  uint64_t start_us_ = 0;
-  uint64_t now_us_ = 0;
+  canopen::FrameClock clock_;  ///< time base of the stamps fed
 };
 
 }  // namespace poleslam::drivers::can_encoder

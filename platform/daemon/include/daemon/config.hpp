@@ -15,6 +15,7 @@
 #include <string>
 
 #include "can_encoder/can_wheel_encoder.hpp"
+#include "can_gyro/gyro_decoder.hpp"
 #include "estimator/config.hpp"
 #include "estimator/reflector_extraction.hpp"
 #include "mapio/map_file.hpp"
@@ -51,6 +52,13 @@ struct EncoderSettings {
   drivers::can_encoder::AdapterConfig adapter;
 };
 
+/// The `gyro:` section: a yaw-rate sensor on the encoders' CAN bus (drivers/can_gyro). Its
+/// readings go to the runtime, which turns by them when filter.gyro_turn is on.
+struct GyroSettings {
+  bool enabled = false;  ///< the section is present
+  drivers::can_gyro::Config decoder;
+};
+
 struct ModbusSettings {
   bool enabled = true;
   platform::modbus::ServerConfig server;
@@ -70,6 +78,7 @@ struct DaemonConfig {
   std::string file;  ///< where it was read from
   LidarSettings lidar;
   EncoderSettings encoders;
+  GyroSettings gyro;
   estimator::FilterConfig filter;
   estimator::ReflectorConfig extraction;
   std::string backend = "cpu";  ///< cpu | cuda

@@ -90,6 +90,17 @@ struct FeatureSensorConfig {
   bool occlusion = true;             ///< nearer poles and walls hide farther poles
 };
 
+/// A yaw-rate sensor (gyro) on the robot (world-file section `gyro:`; docs/simulator.md). Each
+/// tick it reads the robot's true mean yaw rate over the tick, including the turn that wheel slip
+/// causes (which the encoders do not see), through its own errors. Both simulators use it.
+struct GyroConfig {
+  bool enabled = false;                     ///< the world has one (the section is present)
+  double rate_sigma_radps = 0.002;          ///< white noise of each reading
+  double bias_radps = 0.0;                  ///< constant bias, added to every reading
+  double bias_walk_radps_per_sqrt_s = 0.0;  ///< random walk of the bias (0: constant)
+  double scale_error_rel = 0.0;             ///< reading = (1 + this) * true rate + bias + noise
+};
+
 struct WorldConfig {
   std::string name;
   std::vector<Wall> walls;
@@ -102,6 +113,7 @@ struct WorldConfig {
   RobotConfig robot;
   LidarConfig lidar;
   FeatureSensorConfig features;
+  GyroConfig gyro;
 };
 
 /// One simulation tick (control period).
@@ -114,6 +126,12 @@ struct SimTick {
   double left_increment_rad = 0.0, right_increment_rad = 0.0;
   /// Commanded (= true body) velocity during this tick, for twist logs.
   double v_mps = 0.0, omega_radps = 0.0;
+  /// The world has a gyro: its reading of this tick's yaw rate (rad/s, CCW positive). It holds
+  /// over the tick, so it is stamped at the tick's start, gyro_stamp_us = stamp_us - the
+  /// control period (the runtime holds each gyro rate forward from its stamp).
+  bool has_gyro = false;
+  uint64_t gyro_stamp_us = 0;
+  double gyro_radps = 0.0;
   bool has_scan = false;  ///< a scan completed during this tick; see Simulator::scan()
   uint64_t tick = 0;      ///< 1 for the first call of next()
 };
