@@ -17,6 +17,7 @@
 //   lidar-corrupt-burst[:P[:L]]  a fraction P (0.05) of the LIDAR bytes replaced, in bursts of
 //                         mean length L bytes (64): a Gilbert-Elliott channel
 //   drive-silent[@T][:D]  the left drive sends nothing (TPDO, heartbeat) for D s (default 1)
+//   gyro-silent[@T][:D]   the gyro (a world with one) sends nothing for D s (default 2)
 //   daemon-kill[@T]       SIGKILL the daemon and start it again, localising on the map it saved
 //                         last (map.save_period_s) from the pose the PLC read last; the robot
 //                         waits until the new daemon answers (docs/hil.md)
@@ -101,6 +102,8 @@ struct FaultPlan {
   double corrupt_burst_bytes = 1.0;  ///< 1: bytes hit independently
   bool drive_silent = false;
   double silent_at_s = -1.0, silent_for_s = 1.0;
+  bool gyro_silent = false;
+  double gyro_silent_at_s = -1.0, gyro_silent_for_s = 2.0;
   bool daemon_kill = false;
   double kill_at_s = -1.0;
   std::vector<std::string> names;
@@ -170,13 +173,17 @@ bool parse_faults(const std::string& spec, FaultPlan* f, std::string* error) {
       f->drive_silent = true;
       f->silent_at_s = at_s;
       if (!number_arg(0.01, 600.0, &f->silent_for_s)) return false;
+    } else if (name == "gyro-silent") {
+      f->gyro_silent = true;
+      f->gyro_silent_at_s = at_s;
+      if (!number_arg(0.01, 600.0, &f->gyro_silent_for_s)) return false;
     } else if (name == "daemon-kill") {
       f->daemon_kill = true;
       f->kill_at_s = at_s;
     } else {
       *error = "--faults: unknown fault '" + name +
                "' (lidar-unplug, can-drop, lidar-corrupt, lidar-corrupt-burst, drive-silent, "
-               "daemon-kill, none)";
+               "gyro-silent, daemon-kill, none)";
       return false;
     }
     f->names.push_back(item);
@@ -673,7 +680,8 @@ int run_hil(int argc, char** argv) {
   app.add_option("--world", world_file, "world YAML (default: the built-in laboratory hall)");
   app.add_option("--faults", faults_spec,
                  "comma-separated faults: lidar-unplug[@T][:D], can-drop[:P], lidar-corrupt[:P], "
-                 "lidar-corrupt-burst[:P[:L]], drive-silent[@T][:D], daemon-kill[@T], none (T "
+                 "lidar-corrupt-burst[:P[:L]], drive-silent[@T][:D], gyro-silent[@T][:D], "
+                 "daemon-kill[@T], none (T "
                  "simulated s, default 40 % in; L mean burst bytes)");
   app.add_option("--duration", duration_s, "simulated seconds to drive (0: the whole path)")
       ->check(CLI::NonNegativeNumber);
@@ -717,6 +725,9 @@ int run_hil(int argc, char** argv) {
     return fail(kCmd, error, kExitUsage);
   }
   if (!sim::validate_world(world, &error)) return fail(kCmd, "world: " + error, kExitUsage);
+  if (faults.gyro_silent && !world.gyro.enabled) {
+    return fail(kCmd, "--faults gyro-silent: the world has no gyro (a gyro: section)", kExitUsage);
+  }
   if (daemon_exe.empty()) daemon_exe = self_dir() + "/poleslamd";
   if (::access(daemon_exe.c_str(), X_OK) != 0) {
     return fail(kCmd, "daemon '" + daemon_exe + "' is not executable (--daemon PATH)");
@@ -822,6 +833,7 @@ int run_hil(int argc, char** argv) {
   auto default_at = [&](double at) { return at >= 0.0 ? at : 0.4 * std::min(end_s, path_s); };
   faults.unplug_at_s = default_at(faults.unplug_at_s);
   faults.silent_at_s = default_at(faults.silent_at_s);
+  faults.gyro_silent_at_s = default_at(faults.gyro_silent_at_s);
   faults.kill_at_s = default_at(faults.kill_at_s);
 
   std::mt19937_64 drop_rng(seed ^ 0xc0ffeeu);
@@ -829,6 +841,7 @@ int run_hil(int argc, char** argv) {
   std::vector<eval::TimedPose> truth, plc_poses;
   truth.reserve(20000);
   uint64_t can_sent = 0, can_dropped = 0, can_send_failures = 0, ticks = 0, scans = 0;
+  uint64_t gyro_silent_ticks = 0;
   uint64_t late_ticks = 0, max_late_us = 0;
   uint64_t plc_status_or = 0, plc_bits[16] = {}, plc_tallied = 0;
   uint64_t plc_flips[16] = {};  // tallied reads whose bit differs from the read before
@@ -874,7 +887,11 @@ int run_hil(int argc, char** argv) {
     em::EncoderSample sample = em::sample_from_tick(tick);
     sample.stamp_us = now;
     size_t n = encoders.step(sample, frames, em::CanEncoderEmulator::kMaxFramesPerStep);
-    if (world.gyro.enabled && n < em::CanEncoderEmulator::kMaxFramesPerStep) {
+    const double tick_s = static_cast<double>(tick.stamp_us) * 1e-6;
+    const bool gyro_quiet = faults.gyro_silent && tick_s >= faults.gyro_silent_at_s &&
+                            tick_s < faults.gyro_silent_at_s + faults.gyro_silent_for_s;
+    if (gyro_quiet) ++gyro_silent_ticks;
+    if (world.gyro.enabled && !gyro_quiet && n < em::CanEncoderEmulator::kMaxFramesPerStep) {
       // The tick's reading (0 while the robot is held still), on the bus with the drives'.
       frames[n++] = gyro.frame(frozen ? 0.0 : tick.gyro_radps, now);
     }
@@ -1149,6 +1166,7 @@ int run_hil(int argc, char** argv) {
                      {"can_frames_dropped", can_dropped},
                      {"can_send_failures", can_send_failures},
                      {"gyro_frames_sent", gyro.frames()},
+                     {"gyro_silent_ticks", gyro_silent_ticks},
                      {"lidar_scans_sent", lidar.stats.scans_sent.load()},
                      {"lidar_connections", proxy.stats.connections.load()},
                      {"lidar_refused", proxy.stats.refused.load()},

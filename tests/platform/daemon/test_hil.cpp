@@ -77,6 +77,23 @@ TEST_CASE("hil with a gyro on the CAN bus: the daemon turns by it, every step, n
   CHECK(d["filter"]["gyro_fallback_steps"].get<int>() <= 2);  // before the first reading
   CHECK(d["filter"]["motion_steps"].get<int>() > 50);
   CHECK(seen(r.j, "encoders_ok"));
+
+  // The gyro silent for 3 s (longer than the 2 s stale timeout hil configures): the wheels' own
+  // turn meanwhile, counted; the gyro's return too; the track holds.
+  const Run s = hil("--duration 10 --world " + std::string(POLESLAM_GYRO_WORLD) +
+                    " --faults gyro-silent@3:3");
+  INFO(s.output);
+  REQUIRE(s.exit_code == 0);
+  const auto& ds = s.j["counters"]["daemon"];
+  CHECK(s.j["counters"]["hil"]["gyro_silent_ticks"].get<int>() == 150);  // 3 s of 20 ms ticks
+  CHECK(ds["gyro"]["stale_events"].get<int>() == 1);
+  CHECK(ds["filter"]["gyro_gaps"].get<int>() == 1);
+  // The steps of the 2.5 s after gyro_timeout_s (0.5 s): one per scan or odometry-only publish,
+  // so between the scan rate's 25 and the encoder rate's 125 (wall-clock timing decides).
+  CHECK(ds["filter"]["gyro_fallback_steps"].get<int>() >= 20);
+  CHECK(ds["filter"]["gyro_fallback_steps"].get<int>() <= 140);
+  CHECK(seen(s.j, "encoder_fault"));
+  CHECK(s.j["pose_rmse_m"].get<double>() < 0.05);
 }
 
 TEST_CASE("hil with the LIDAR unplugged for 2 s: counted, shown on Modbus, recovered") {
