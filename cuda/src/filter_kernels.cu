@@ -391,8 +391,11 @@ __global__ void __launch_bounds__(kThreads)
   extern __shared__ uint32_t stage[];
   // (The motions are read from global memory: the staged variant's shared memory is full.)
   const int32_t n_motion = with_motions ? b.in->n_motion : 0;
-  // The scan context (read by every particle many times) in shared memory.
-  __shared__ uint32_t sc_words[sizeof(estimator::ScanContext) / 4];
+  // The scan context (read by every particle many times) in shared memory. Aligned as the
+  // struct it is read as: a plain word array is only 4-byte aligned, and FastSLAM 2.0 reads the
+  // 64-bit rng_seed/rng_step from it (a misaligned 8-byte shared load is a launch failure on the
+  // GPU, where x86 would not mind).
+  __shared__ alignas(estimator::ScanContext) uint32_t sc_words[sizeof(estimator::ScanContext) / 4];
   static_assert(sizeof(estimator::ScanContext) % 4 == 0, "copied as 32-bit words");
   for (int w = threadIdx.x; w < static_cast<int>(sizeof(sc_words) / 4); w += blockDim.x) {
     sc_words[w] = reinterpret_cast<const uint32_t*>(&b.in->sc)[w];
@@ -403,6 +406,7 @@ __global__ void __launch_bounds__(kThreads)
   Particle local;
   uint32_t* pw =
       kStaged ? stage + threadIdx.x * kParticleWords : reinterpret_cast<uint32_t*>(&local);
+  static_assert(alignof(Particle) <= alignof(uint32_t), "a staged particle is 4-byte aligned");
   Particle* p = reinterpret_cast<Particle*>(pw);
   MaxItem it = kNoMax;
   if (i < b.m) {

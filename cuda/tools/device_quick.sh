@@ -17,45 +17,60 @@ S=$OUT/summary.txt; L=$OUT/log.txt; BL=$OUT/bench.txt; AL=$OUT/accuracy.txt
 el() { echo $(($(date +%s) - T0)); }
 have() { [ $(( LIMIT - $(el) )) -gt "$1" ]; }   # at least $1 s left
 note() { echo "$* ($(el) s)" >> "$S"; }
+# tmo N: N seconds, or what is left before LIMIT (less 5 s for the summary) if that is less, so a
+# session with little device time still gets the parity verdict and the first speed table back.
+tmo() { local left=$(( LIMIT - $(el) - 5 )); [ "$left" -lt 1 ] && left=1; [ "$1" -lt "$left" ] && echo "$1" || echo "$left"; }
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv > "$S" 2>&1
 export LD_LIBRARY_PATH=$W
 # 1. parity
-echo "== test_cuda_filter" >> "$L"; timeout 150 $W/test_cuda_filter >> "$L" 2>&1; note "test_cuda_filter rc=$?"
-echo "== test_cuda_sim_parity" >> "$L"; timeout 150 $W/test_cuda_sim_parity >> "$L" 2>&1; note "test_cuda_sim_parity rc=$?"
-echo "== test_cuda_localizer" >> "$L"; timeout 120 $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
+echo "== test_cuda_filter" >> "$L"; timeout $(tmo 150) $W/test_cuda_filter >> "$L" 2>&1; note "test_cuda_filter rc=$?"
+if [ "$LIMIT" -lt 300 ]; then
+  # Little device time: the first speed table (ours in both kept modes, the 2013 kernels on the
+  # same card) before the other parity runs.
+  for mode in fastslam1 thesis; do
+    have 15 || break
+    echo "## ours mode=$mode" >> "$BL"
+    timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages >> "$BL" 2>&1
+    note "bench ours $mode rc=$?"
+  done
+  have 10 && { timeout $(tmo 40) $W/thesis_slam > "$OUT/thesis_baseline.txt" 2>&1; note "thesis kernels rc=$?"; }
+fi
+echo "== test_cuda_sim_parity" >> "$L"; timeout $(tmo 150) $W/test_cuda_sim_parity >> "$L" 2>&1; note "test_cuda_sim_parity rc=$?"
+echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
 # 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the default
 # world's saved map (the same results by design; the step time is the figure)
 [ -d "$R/loc" ] && for run in "cuda 65536" "cpu 65536" "cuda 1048576" "cpu 1048576"; do
   set -- $run
   have 70 || break
   echo "## localise global $1 $2" >> "$AL"
-  timeout 60 $W/poleslam replay "$R/loc/world.log" --localise-map "$R/loc/world.map" --global --backend $1 --particles $2 --threads 16 --json > /tmp/loc.json 2>&1
+  timeout $(tmo 60) $W/poleslam replay "$R/loc/world.log" --localise-map "$R/loc/world.map" --global --backend $1 --particles $2 --threads 16 --json > /tmp/loc.json 2>&1
   echo "rc=$?" >> "$AL"
   grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|mean_step_us|time_to_converge_s|backend)":[^,}]*' /tmp/loc.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
 # 2. speed: ours (word), thesis kernels, main's record layout, same card
 for mode in fastslam1 thesis fastslam2; do
   have 60 || break
+  [ "$LIMIT" -lt 300 ] && [ $mode != fastslam2 ] && continue
   steps=300; [ $mode = fastslam2 ] && steps=100
   echo "## ours mode=$mode" >> "$BL"
-  timeout 100 $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages --steps $steps >> "$BL" 2>&1
+  timeout $(tmo 100) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages --steps $steps >> "$BL" 2>&1
   note "bench ours $mode rc=$?"
 done
-have 40 && { timeout 100 $W/thesis_slam > "$OUT/thesis_baseline.txt" 2>&1; note "thesis kernels rc=$?"; }
+[ "$LIMIT" -ge 300 ] && have 40 && { timeout $(tmo 100) $W/thesis_slam > "$OUT/thesis_baseline.txt" 2>&1; note "thesis kernels rc=$?"; }
 for mode in fastslam1 thesis; do
   [ -x "$R/base/bin/poleslam-bench" ] || break
   have 60 || break
   echo "## base mode=$mode" >> "$BL"
-  LD_LIBRARY_PATH=$R/base/bin timeout 100 $R/base/bin/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages >> "$BL" 2>&1
+  LD_LIBRARY_PATH=$R/base/bin timeout $(tmo 100) $R/base/bin/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages >> "$BL" 2>&1
   note "bench base $mode rc=$?"
 done
-echo "## cpu" >> "$BL"; timeout 30 $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
+echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
 # 3. accuracy on the default world against particle count
 for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
   set -- $run
   have 50 || break
   echo "## sim $1 $2" >> "$AL"
-  timeout 90 $W/poleslam sim --backend cuda --particles $1 --mode $2 --json > /tmp/sim.json 2>&1
+  timeout $(tmo 90) $W/poleslam sim --backend cuda --particles $1 --mode $2 --json > /tmp/sim.json 2>&1
   echo "rc=$?" >> "$AL"
   grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|heading_rmse_rad|max_error_m|map_rmse_m|map_rmse_aligned_m|landmarks_found|landmarks_spurious|mean_step_us)":[^,]*' /tmp/sim.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
@@ -64,7 +79,7 @@ note "sims done"
 for tool in memcheck racecheck; do
   have 100 || break
   cases="GPU bad*,thesis*,fastslam2: a long*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*"
-  timeout 90 compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
+  timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
   note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
 done
 # 5. MRCLAM Robot 1 (unknown association) with many particles
@@ -72,7 +87,7 @@ done
   set -- $run
   have 60 || break
   echo "## mrclam r1 $1 $2 seed $3" >> "$AL"
-  timeout 60 $W/poleslam replay --format mrclam "$R/mrclam" --robot 1 --estimate-period 0.1 --json --backend cuda --mode $1 --particles $2 --seed $3 > /tmp/mr.json 2>&1
+  timeout $(tmo 60) $W/poleslam replay --format mrclam "$R/mrclam" --robot 1 --estimate-period 0.1 --json --backend cuda --mode $1 --particles $2 --seed $3 > /tmp/mr.json 2>&1
   echo "rc=$?" >> "$AL"
   grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|map_rmse_m|landmarks_found|landmarks_spurious|mean_step_us|heading_rmse_rad)":[^,]*' /tmp/mr.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
@@ -86,7 +101,7 @@ fi
 for v in local local64; do
   have 40 || break
   echo "## ours update=$v" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$v timeout 30 $W/poleslam-bench --backend cuda --particles 65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
+  POLESLAM_CUDA_UPDATE=$v timeout $(tmo 30) $W/poleslam-bench --backend cuda --particles 65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
 done
 echo "==== summary"; cat "$S"
 echo "==== tests"; grep -E "MESSAGE|ERROR|FAILED|test cases|assertions|SKIPPED|differ|first" "$L" | cut -c1-300 | tail -30

@@ -9,7 +9,8 @@
 #   DEST/base/bin   poleslam-bench of BASE_BUILD (optional: an older build, timed on the same card)
 #   DEST/suite      the unseen-world suite files (platform/sim/suite)
 #   DEST/mrclam     MRCLAM Dataset 1 robot 1 (MRCLAM_DIR, if present: ~8 MB)
-#   DEST/loc        the default world's log and saved map (`poleslam sim`), for localisation
+#   DEST/loc        the log and saved map of platform/sim/worlds/lab_hall_asym.yaml, for
+#                   localisation from an unknown start
 #   DEST/device_quick.sh
 # Then, on the device: `run` with carry [DEST relative to the repository root] and the command
 # `LIMIT=540 bash DEST/device_quick.sh`.
@@ -35,8 +36,10 @@ stage_bins() {  # from-build to-dir names...
 stage_bins "$BUILD" "$DEST/bin" tests/test_cuda_filter tests/test_cuda_sim_parity \
   tests/test_cuda_localizer bin/poleslam-bench bin/poleslam
 mkdir -p "$DEST/loc"
-"$BUILD/bin/poleslam" sim --write-log "$DEST/loc/world.log" --save-map "$DEST/loc/world.map" \
-  > /dev/null
+# The default world with two poles moved (the default one is symmetric: a global start cannot
+# converge on it, docs/localisation.md).
+"$BUILD/bin/poleslam" sim --world "$ROOT/platform/sim/worlds/lab_hall_asym.yaml" \
+  --write-log "$DEST/loc/world.log" --save-map "$DEST/loc/world.map" > /dev/null
 if [ -n "$BASE" ]; then
   mkdir -p "$DEST/base/bin"
   stage_bins "$BASE" "$DEST/base/bin" bin/poleslam-bench

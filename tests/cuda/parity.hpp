@@ -170,6 +170,16 @@ inline void compare_particles(const estimator::ParticleFilterCpu& cpu,
   }
 }
 
+/// A GPU call that fails names its step and the CUDA call, error, file and line (last_error()):
+/// a device run is scarce, and its log must say what went wrong without a second one.
+inline void require_gpu_ok(estimator::Status s, const cuda_backend::ParticleFilterCuda& gpu,
+                           const char* what, int step) {
+  if (s != estimator::Status::kOk) {
+    FAIL("GPU " << what << " at step " << step << ": " << estimator::to_string(s) << ": "
+                << gpu.last_error());
+  }
+}
+
 /// Runs `steps` (each with .wheels and .scan) through both backends initialised with `c`,
 /// comparing every `particle_every` steps (and at every resampling) particle by particle.
 template <typename Steps>
@@ -181,9 +191,9 @@ Parity run_parity(estimator::ParticleFilterCpu* cpu, cuda_backend::ParticleFilte
   compare_particles(*cpu, *gpu, false, 0, &p);
   for (const auto& s : steps) {
     REQUIRE(cpu->predict(s.wheels) == estimator::Status::kOk);
-    REQUIRE(gpu->predict(s.wheels) == estimator::Status::kOk);
+    require_gpu_ok(gpu->predict(s.wheels), *gpu, "predict", p.steps + 1);
     REQUIRE(cpu->update(s.scan) == estimator::Status::kOk);
-    REQUIRE(gpu->update(s.scan) == estimator::Status::kOk);
+    require_gpu_ok(gpu->update(s.scan), *gpu, "update", p.steps + 1);
     ++p.steps;
     const bool rs = cpu->estimate().resampled;
     p.resamples += rs ? 1 : 0;

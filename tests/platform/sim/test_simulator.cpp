@@ -73,7 +73,7 @@ TEST_CASE("default world: parses from the embedded copy and equals the shipped f
 }
 
 TEST_CASE("shipped worlds: poles at least 1.5 m apart, 5 cm diameter, ids unique") {
-  for (std::string file : {"lab_hall.yaml", "warehouse.yaml"}) {
+  for (std::string file : {"lab_hall.yaml", "lab_hall_asym.yaml", "warehouse.yaml"}) {
     CAPTURE(file);
     WorldConfig w;
     std::string err;
@@ -96,7 +96,7 @@ TEST_CASE("shipped worlds: poles at least 1.5 m apart, 5 cm diameter, ids unique
 }
 
 TEST_CASE("shipped worlds: at least 3 poles within range and field at every tick of the path") {
-  for (std::string file : {"lab_hall.yaml", "warehouse.yaml"}) {
+  for (std::string file : {"lab_hall.yaml", "lab_hall_asym.yaml", "warehouse.yaml"}) {
     CAPTURE(file);
     WorldConfig w;
     std::string err;
@@ -113,6 +113,41 @@ TEST_CASE("shipped worlds: at least 3 poles within range and field at every tick
     CHECK(n > 1000);
     CHECK(min_visible >= 3);
   }
+}
+
+TEST_CASE("the default world maps onto itself by a half turn; lab_hall_asym does not") {
+  // Poles of `w` with a pole within 0.3 m after a half turn about the hall's centre (10, 6).
+  const auto symmetric_poles = [](const WorldConfig& w) {
+    int n = 0;
+    for (const auto& p : w.poles) {
+      const double x = 20.0 - p.centre.x_m, y = 12.0 - p.centre.y_m;
+      bool twin = false;
+      for (const auto& q : w.poles)
+        twin = twin || std::hypot(q.centre.x_m - x, q.centre.y_m - y) < 0.3;
+      n += twin ? 1 : 0;
+    }
+    return n;
+  };
+  const WorldConfig d = default_world();
+  CHECK(symmetric_poles(d) == static_cast<int>(d.poles.size()));
+  WorldConfig a;
+  std::string err;
+  REQUIRE_MESSAGE(
+      load_world(std::string(POLESLAM_SIM_WORLDS_DIR) + "/lab_hall_asym.yaml", &a, &err), err);
+  REQUIRE(a.poles.size() == d.poles.size());
+  // Only poles 2 and 16 moved (and with them their twins lost their match).
+  int moved = 0;
+  for (size_t i = 0; i < a.poles.size(); ++i) {
+    if (a.poles[i].centre.x_m != d.poles[i].centre.x_m ||
+        a.poles[i].centre.y_m != d.poles[i].centre.y_m) {
+      ++moved;
+      CHECK((a.poles[i].id == 2 || a.poles[i].id == 16));
+    }
+  }
+  CHECK(moved == 2);
+  CHECK(symmetric_poles(a) <= static_cast<int>(a.poles.size()) - 2);
+  CHECK(a.path.size() == d.path.size());
+  CHECK(a.walls.size() == d.walls.size());
 }
 
 TEST_CASE("default world: the robot drives the loop twice and comes back to the start") {
