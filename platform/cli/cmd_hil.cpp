@@ -17,7 +17,9 @@
 //   lidar-corrupt-burst[:P[:L]]  a fraction P (0.05) of the LIDAR bytes replaced, in bursts of
 //                         mean length L bytes (64): a Gilbert-Elliott channel
 //   drive-silent[@T][:D]  the left drive sends nothing (TPDO, heartbeat) for D s (default 1)
-//   gyro-silent[@T][:D]   the gyro (a world with one) sends nothing for D s (default 2)
+//   gyro-silent[@T][:D]   the gyro (a world with one) sends nothing for D s (default 3: longer than
+//   the
+//                         daemon's 2 s gyro stale timeout in HIL, so it goes stale)
 //   daemon-kill[@T]       SIGKILL the daemon and start it again, localising on the map it saved
 //                         last (map.save_period_s) from the pose the PLC read last; the robot
 //                         waits until the new daemon answers (docs/hil.md)
@@ -103,7 +105,7 @@ struct FaultPlan {
   bool drive_silent = false;
   double silent_at_s = -1.0, silent_for_s = 1.0;
   bool gyro_silent = false;
-  double gyro_silent_at_s = -1.0, gyro_silent_for_s = 2.0;
+  double gyro_silent_at_s = -1.0, gyro_silent_for_s = 3.0;
   bool daemon_kill = false;
   double kill_at_s = -1.0;
   std::vector<std::string> names;

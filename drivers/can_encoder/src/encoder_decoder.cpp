@@ -290,11 +290,7 @@ Status EncoderDecoder::handle_sync(const CanFrame& f) {
         note(Fault::kOutOfOrder);
         return Status::kWouldBlock;
       }
-      if (d > 1) {
-        stats_.sync_missed += d - 1;
-        note(Fault::kMissing);
-      }
-      advance = d;
+      advance = d;  // d - 1 SYNCs were missed: counted once the stamp is accepted below
     }
   } else if (f.dlc > 1) {
     ++stats_.sync_malformed;
@@ -307,6 +303,12 @@ Status EncoderDecoder::handle_sync(const CanFrame& f) {
     ++stats_.sync_out_of_order;
     note(Fault::kOutOfOrder);
     return Status::kWouldBlock;
+  }
+  // Only now: a SYNC refused for its stamp moves nothing on, so the next one would count the
+  // same gap again.
+  if (advance > 1) {
+    stats_.sync_missed += advance - 1;
+    note(Fault::kMissing);
   }
   close_epoch();
   epoch_ += advance;

@@ -218,17 +218,22 @@ Status GyroDecoder::handle_rate(const CanFrame& f, hal::YawRateSample* out) {
       return Status::kWouldBlock;
     }
   }
-  if (have_order_) {
+  if (have_order_ && f.stamp_us <= last_order_us_) {
+    // The sequence says new, the stamp says not: refused, but the frame did arrive, so the
+    // sequence moves on past it (else the next frame would count it as missing as well).
+    if (has_seq) {
+      if (have_seq_) stats_.missing += seq_d - 1;
+      have_seq_ = true;
+      last_seq_ = seq;
+    }
     if (f.stamp_us < last_order_us_) {
       ++stats_.out_of_order;
       note(Fault::kOutOfOrder);
-      return Status::kWouldBlock;
-    }
-    if (f.stamp_us == last_order_us_) {
+    } else {
       ++stats_.same_stamp;
       note(Fault::kSameStamp);
-      return Status::kWouldBlock;
     }
+    return Status::kWouldBlock;
   }
 
   // In order: the new reference for order, sequence and gap counting, whatever its reading.

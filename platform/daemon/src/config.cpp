@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <initializer_list>
@@ -177,6 +178,13 @@ void read_wheel(Reader& r, const YAML::Node& enc, const char* side, ce::WheelCon
 
 void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, GyroSettings* g) {
   if (!root["gyro"]) return;
+  if (root["gyro"].IsNull()) {
+    // A bare `gyro:` would otherwise mean no gyro, silently, beside a filter.gyro_turn that
+    // then says the section is missing.
+    r.fail(root["gyro"], "gyro",
+           "an empty section: give the gyro's settings, or `gyro: {}` for all defaults, or "
+           "remove the key");
+  }
   const YAML::Node s = r.section(
       root, "gyro", "gyro",
       {"cob_id", "rate_offset", "rate_bits", "rate_lsb_radps", "direction", "sequence_byte",
@@ -196,8 +204,16 @@ void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, Gy
   d.direction = static_cast<int8_t>(dir);
   r.integer(s, "sequence_byte", "gyro", -1, 7, &d.sequence_byte);
   r.micros(s, "expected_period_s", "gyro", 0.0, 10.0, &d.expected_period_us);
-  r.micros(s, "stale_timeout_s", "gyro", 0.0, 60.0, &d.stale_timeout_us);
-  r.number(s, "max_rate_radps", "gyro", 0.01, 1000.0, &d.max_rate_radps);
+  // 0 turns the check off; anything else below 1 ms would round to it (or trip every frame).
+  double stale_s = static_cast<double>(d.stale_timeout_us) * 1e-6;
+  r.number(s, "stale_timeout_s", "gyro", 0.0, 60.0, &stale_s);
+  if (stale_s != 0.0 && stale_s < 0.001) {
+    r.fail(s["stale_timeout_s"], "gyro.stale_timeout_s", "expected 0 (off) or at least 0.001 s");
+  }
+  d.stale_timeout_us = static_cast<uint32_t>(std::llround(stale_s * 1e6));
+  // The runtime refuses a rate above 100 rad/s as implausible: a larger bound would pass readings
+  // the decoder calls good and the filter then drops.
+  r.number(s, "max_rate_radps", "gyro", 0.01, 100.0, &d.max_rate_radps);
   r.integer(s, "node_id", "gyro", 0, 127, &d.node_id);
   r.micros(s, "heartbeat_timeout_s", "gyro", 0.0, 60.0, &d.heartbeat_timeout_us);
   const char* why = nullptr;
@@ -206,13 +222,26 @@ void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, Gy
   }
   // One bus: the gyro's frames must not be taken for the drives' (or the other way round).
   const ce::Config& e = enc.adapter.decoder;
+  const auto hex = [](uint32_t id) {
+    char b[16];
+    std::snprintf(b, sizeof(b), "0x%03X", static_cast<unsigned>(id));
+    return std::string(b);
+  };
   for (const ce::WheelConfig* w : {&e.left, &e.right}) {
     const uint32_t tpdo = w->tpdo_cob_id != 0 ? w->tpdo_cob_id : 0x180u + w->node_id;
-    if (d.cob_id == tpdo || d.cob_id == 0x700u + w->node_id) {
-      r.fail(s, "gyro.cob_id", "the id of a wheel drive's frames (" + std::to_string(tpdo) + ")");
+    const uint32_t heartbeat = 0x700u + w->node_id;
+    if (d.cob_id == tpdo) {
+      r.fail(s, "gyro.cob_id", "the id of a wheel drive's TPDO (" + hex(tpdo) + ")");
+    }
+    if (d.cob_id == heartbeat) {
+      r.fail(s, "gyro.cob_id", "the id of a wheel drive's heartbeat (" + hex(heartbeat) + ")");
     }
     if (d.node_id != 0 && d.node_id == w->node_id) {
       r.fail(s, "gyro.node_id", "the node id of a wheel drive");
+    }
+    if (d.node_id != 0 && 0x700u + static_cast<uint32_t>(d.node_id) == tpdo) {
+      r.fail(s, "gyro.node_id",
+             "its heartbeat id (" + hex(0x700u + d.node_id) + ") is a wheel drive's TPDO id");
     }
   }
   if (d.cob_id == 0x080) r.fail(s, "gyro.cob_id", "the SYNC id (0x80)");

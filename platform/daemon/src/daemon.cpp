@@ -332,7 +332,12 @@ struct Daemon::Impl : runtime::Sink {
   /// Reads wheel increments (and gyro readings) into the rings, waiting at most wait_us for the
   /// first increment.
   void read_encoders(uint64_t now, uint32_t wait_us) {
-    if (!bus_open) return;
+    if (!bus_open) {
+      // Nothing arrives while the bus is closed: the gyro goes stale by the clock as it would
+      // with the bus open (else its health would read true through the whole outage).
+      if (gyro) (void)gyro->check(clock.now_us());
+      return;
+    }
     struct Drain {
       Impl* m;
       ~Drain() {
@@ -419,7 +424,9 @@ struct Daemon::Impl : runtime::Sink {
     const uint64_t e =
         encoder_faults(encoder->stats(), bus_open ? bus->stats() : hal::CanBusStats{}) +
         bus_open_failures + bus_failures + wheel_ring_overflows + odometry_gaps +
-        (gyro ? gyro_faults(gyro->stats()) + gyro_tap->overflows() + gyro_ring_overflows : 0);
+        (gyro ? gyro_faults(gyro->stats()) + gyro_tap->overflows() + gyro_ring_overflows +
+                    rt->stats().gyro_fallback_steps
+              : 0);
     if (e != enc_fault_sum) {
       enc_fault_sum = e;
       enc_fault_at_us = now;
@@ -456,7 +463,9 @@ struct Daemon::Impl : runtime::Sink {
       s.status_bits |= pm::status_bits::kNeffLow;
     }
     if (e.landmark_count >= est::kMaxLandmarks) s.status_bits |= pm::status_bits::kMapFull;
-    if (bus_open && encoder->decoder().healthy() && !gap_at(now)) {
+    // A configured gyro is part of the odometry: while it is stale, dead or not yet heard the
+    // encoders are not OK (a transition alone would show only for fault_hold_s).
+    if (bus_open && encoder->decoder().healthy() && !gap_at(now) && (!gyro || gyro->healthy())) {
       s.status_bits |= pm::status_bits::kEncodersOk;
     }
     const bool scan_fresh = last_scan_us != 0 && now - last_scan_us < cfg.lidar.timing.watchdog_us;

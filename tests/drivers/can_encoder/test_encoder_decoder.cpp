@@ -512,6 +512,23 @@ TEST_CASE("SYNC counter: missed, duplicated, out-of-order and malformed SYNCs") 
   CHECK(h.incs.size() == 4);
 }
 
+TEST_CASE("a SYNC with a counter gap but no later stamp is refused whole: the gap counts once") {
+  Harness h(sync_config());
+  h.epoch(1, kT0, 1000, 1000);
+  // Counter 3 (SYNC 2 lost) stamped like SYNC 1: out of order, and the gap is not counted yet.
+  CHECK(h.feed(sync_frame(3, kT0)) == Status::kWouldBlock);
+  CHECK(h.dec.last_fault() == ce::Fault::kOutOfOrder);
+  CHECK(h.dec.stats().sync_out_of_order == 1);
+  CHECK(h.dec.stats().sync_missed == 0);
+  // The same counter, properly stamped: one SYNC missed, counted here and only here.
+  h.epoch(3, kT0 + 2 * kP, 1200, 800);
+  CHECK(h.dec.stats().sync_missed == 1);
+  h.epoch(4, kT0 + 3 * kP, 1300, 700);
+  CHECK(h.dec.stats().sync_missed == 1);
+  REQUIRE(h.incs.size() == 2);
+  CHECK(h.incs[0].dt_s == doctest::Approx(2 * kP * 1e-6));
+}
+
 TEST_CASE("SYNC without counter: DLC 0 SYNC opens epochs") {
   ce::Config c = sync_config();
   c.sync_has_counter = false;

@@ -424,6 +424,25 @@ TEST_CASE("stamps: an earlier frame is out of order, an equal one is refused as 
   CHECK(dec.stats().same_stamp == 2);
 }
 
+TEST_CASE("sequence byte: a frame refused for its stamp is not counted as missing as well") {
+  cg::GyroDecoder dec(seq_config());
+  YawRateSample s;
+  REQUIRE(dec.on_frame(rate_frame(1, kT0, 7), &s) == Status::kOk);
+  CHECK(dec.on_frame(rate_frame(1, kT0, 8), &s) == Status::kWouldBlock);  // stamped like 7
+  CHECK(dec.last_fault() == cg::Fault::kSameStamp);
+  CHECK(dec.stats().same_stamp == 1);
+  // 8 was received (and refused): 9 follows it with no gap.
+  REQUIRE(dec.on_frame(rate_frame(1, kT0 + 20000, 9), &s) == Status::kOk);
+  CHECK(dec.stats().missing == 0);
+  // A gap before a refused frame still counts: 9 -> 12 (10, 11 lost), 12 refused, 13 fine.
+  CHECK(dec.on_frame(rate_frame(1, kT0 + 10000, 12), &s) == Status::kWouldBlock);
+  CHECK(dec.last_fault() == cg::Fault::kOutOfOrder);
+  CHECK(dec.stats().missing == 2);
+  REQUIRE(dec.on_frame(rate_frame(1, kT0 + 40000, 13), &s) == Status::kOk);
+  CHECK(dec.stats().missing == 2);
+  CHECK(dec.stats().samples == 3);
+}
+
 TEST_CASE("sequence byte: duplicates and steps back refused; gaps counted; 255 -> 0 is no fault") {
   cg::GyroDecoder dec(seq_config());
   YawRateSample s;

@@ -149,6 +149,27 @@ TEST_CASE("gyro: the section's values, its errors, and gyro_turn only with a gyr
         std::string::npos);  // 16 bits from byte 7 do not fit in 8 bytes
   CHECK(error_of(std::string(kBase) + "gyro: {cob_idd: 1}\n").find("gyro.cob_idd") !=
         std::string::npos);
+  // A drive's heartbeat id (node 4: 0x704) is named in hexadecimal.
+  CHECK(error_of(std::string(kBase) + "gyro: {cob_id: 0x704}\n").find("heartbeat (0x704)") !=
+        std::string::npos);
+  // A bare `gyro:` is an error, not a silent "no gyro"; `gyro: {}` is a gyro with defaults.
+  CHECK(error_of(std::string(kBase) + "gyro:\n").find("empty section") != std::string::npos);
+  DaemonConfig defaults;
+  REQUIRE_MESSAGE(parse_config(std::string(kBase) + "gyro: {}\n", "robot.yaml", &defaults, &err),
+                  err);
+  CHECK(defaults.gyro.enabled);
+  // The runtime refuses rates above 100 rad/s, so the decoder's bound may not exceed it; a stale
+  // timeout that would round to 0 (off) is refused, 0 itself is allowed.
+  CHECK(
+      error_of(std::string(kBase) + "gyro: {max_rate_radps: 200}\n").find("gyro.max_rate_radps") !=
+      std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {stale_timeout_s: 1e-7}\n")
+            .find("gyro.stale_timeout_s") != std::string::npos);
+  DaemonConfig off;
+  REQUIRE_MESSAGE(
+      parse_config(std::string(kBase) + "gyro: {stale_timeout_s: 0}\n", "robot.yaml", &off, &err),
+      err);
+  CHECK(off.gyro.decoder.stale_timeout_us == 0);
 }
 
 TEST_CASE(

@@ -55,8 +55,10 @@ class CanYawRateSensor final : public hal::YawRateSensor {
 /// belong to the receiving thread.
 class GyroTapBus final : public hal::CanBus {
  public:
-  /// Samples held between two drains: 32 covers 320 ms of a 100 Hz gyro.
-  static constexpr uint32_t kQueueCapacity = 32;
+  /// Samples held between two drains: 256 cover 2.56 s of a 100 Hz gyro. A consumer's one
+  /// receive-until-empty pass (the encoder adapter after a stalled loop turn reads every frame the
+  /// socket holds before the daemon drains) may pass many gyro frames at once. 4 KiB.
+  static constexpr uint32_t kQueueCapacity = 256;
 
   GyroTapBus(hal::CanBus& inner, GyroDecoder& decoder) : inner_(inner), decoder_(decoder) {}
 
