@@ -43,8 +43,12 @@ include(install)
 if(POLESLAM_FUZZ)
   # Instrument every library (not only the fuzz targets) so libFuzzer sees coverage inside the
   # parsers it drives; the targets add -fsanitize=fuzzer for the driver (tests/fuzz).
-  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined>)
-  add_link_options(-fsanitize=address,undefined)
+  # UBSan stops at its first finding (by default it prints and goes on, and libFuzzer would
+  # never see it).
+  add_compile_options(
+    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined>
+    $<$<COMPILE_LANGUAGE:CXX>:-fno-sanitize-recover=undefined>)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)
 endif()
 
 add_subdirectory(units)

@@ -9,11 +9,12 @@
 
 #include "gyro_model.hpp"
 #include "random.hpp"
+#include "units/angle.hpp"
 
 namespace poleslam::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using units::kPi;  // a constant, not a model: the simulators share no model code
 
 double wrap(double a) {
   return std::atan2(std::sin(a), std::cos(a));

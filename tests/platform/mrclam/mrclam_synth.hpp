@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "units/angle.hpp"
+
 namespace poleslam::test {
 
 /// Barcodes: subject 1 (a robot) = barcode 5, subjects 6-9 (landmarks) = barcodes 72, 27, 54,
@@ -71,7 +73,7 @@ struct SynthPose {
 inline SynthPose synth_arc(const SynthPose& p, double ds, double dth) {
   const double h = 0.5 * dth;
   const double chord = std::fabs(h) < 1e-12 ? ds : ds * std::sin(h) / h;
-  double th = std::remainder(p.th + dth, 2.0 * 3.14159265358979323846);
+  double th = std::remainder(p.th + dth, units::kTwoPi);
   return SynthPose{p.x + chord * std::cos(p.th + h), p.y + chord * std::sin(p.th + h), th};
 }
 
@@ -93,8 +95,7 @@ inline void write_synthetic_robot(const TempDataset& d, const SynthOptions& o) {
   const int steps = static_cast<int>(std::llround(o.seconds * 100.0));
   const int lag = static_cast<int>(std::llround(o.command_lag_s * 100.0));
   auto commanded_w = [](int i) {
-    return std::round((0.1 + 0.1 * std::sin(2.0 * 3.14159265358979323846 * i / 2000.0)) * 1e6) /
-           1e6;
+    return std::round((0.1 + 0.1 * std::sin(units::kTwoPi * i / 2000.0)) * 1e6) / 1e6;
   };
   for (int i = 0; i <= steps; ++i) {
     const double t = kSynthEpochS + i * 0.01;
@@ -110,8 +111,7 @@ inline void write_synthetic_robot(const TempDataset& d, const SynthOptions& o) {
       const double cx = p.x + c * o.mount_x_m, cy = p.y + s * o.mount_x_m;
       for (const auto& l : lm) {
         const double r = std::hypot(l[1] - cx, l[2] - cy);
-        const double b =
-            std::remainder(std::atan2(l[2] - cy, l[1] - cx) - p.th, 2.0 * 3.14159265358979323846);
+        const double b = std::remainder(std::atan2(l[2] - cy, l[1] - cx) - p.th, units::kTwoPi);
         if (r > 6.0 || std::fabs(b) > 0.5) continue;
         const double er = (k % 2 == 0) ? o.range_noise_m : -o.range_noise_m;
         const double eb = ((k / 2) % 2 == 0) ? o.bearing_noise_rad : -o.bearing_noise_rad;

@@ -17,7 +17,7 @@ using poleslam::test::TempDataset;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using poleslam::units::kPi;
 
 struct Stream {
   std::vector<logio::Record> records;
