@@ -424,6 +424,33 @@ TEST_CASE("stamps: an earlier frame is out of order, an equal one is refused as 
   CHECK(dec.stats().same_stamp == 2);
 }
 
+TEST_CASE(
+    "sequence byte: a counter that restarts without a silence or a boot-up recovers by stale") {
+  // A node whose counter jumps back (60 -> 0) with no heartbeat and no pause: its frames look
+  // old and are refused, so no sample is emitted, the decoder goes stale after stale_timeout_us
+  // and then takes the new counter. The loss is bounded by the timeout, not by the 128 frames
+  // the counter needs to look new again.
+  cg::GyroDecoder dec(seq_config());  // stale after 100 ms
+  YawRateSample s;
+  uint64_t t = kT0;
+  for (int q = 1; q <= 60; ++q)
+    REQUIRE(dec.on_frame(rate_frame(1, t += 10000, q), &s) == Status::kOk);
+  int refused = 0;
+  int q = 0;
+  while (dec.on_frame(rate_frame(1, t += 10000, q++), &s) != Status::kOk) {
+    ++refused;
+    REQUIRE(refused < 128);
+  }
+  CHECK(refused == 10);  // the frames of the 100 ms timeout
+  CHECK(dec.stats().out_of_order == 10);
+  CHECK(dec.stats().stale_events == 1);
+  CHECK(dec.stats().missing == 0);
+  // The new counter is the reference now: the next frames are in order.
+  REQUIRE(dec.on_frame(rate_frame(1, t += 10000, q++), &s) == Status::kOk);
+  CHECK(dec.healthy());
+  CHECK(dec.stats().missing == 0);
+}
+
 TEST_CASE("sequence byte: a frame refused for its stamp is not counted as missing as well") {
   cg::GyroDecoder dec(seq_config());
   YawRateSample s;
