@@ -3,9 +3,10 @@
 # in priority order with a deadline (LIMIT s after the start; device time is scarce, and a
 # machine may come late): parity tests -> speed (ours in every mode, the 2013 thesis kernels and
 # base/, an older build, on the same card) -> accuracy on the default world against particle
-# count -> compute-sanitizer memcheck + racecheck -> MRCLAM robot 1 -> the suite at 65,536
-# particles -> update-kernel variants. Logs in $OUT (8 files: what comes back); a short table on
-# stdout last.
+# count -> kernel times (ncu) -> compute-sanitizer memcheck + racecheck -> MRCLAM robot 1 -> the
+# suite at 65,536 particles -> update-kernel variants. With LIMIT < 300 the first speed table
+# comes right after test_cuda_filter. Every timeout is cut to what is left (tmo). Logs in $OUT
+# (8 files: what comes back); a short table on stdout last.
 set -u
 R=$(cd "$(dirname "$0")" && pwd)
 OUT=${OUT:-/tmp/out}
@@ -37,8 +38,9 @@ if [ "$LIMIT" -lt 300 ]; then
 fi
 echo "== test_cuda_sim_parity" >> "$L"; timeout $(tmo 150) $W/test_cuda_sim_parity >> "$L" 2>&1; note "test_cuda_sim_parity rc=$?"
 echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
-# 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the default
-# world's saved map (the same results by design; the step time is the figure)
+# 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the saved
+# map of lab_hall_asym (stage_device.sh; the same results by design: the step time and the time
+# to converge are the figures)
 [ -d "$R/loc" ] && for run in "cuda 65536" "cpu 65536" "cuda 1048576" "cpu 1048576"; do
   set -- $run
   have 70 || break
@@ -75,6 +77,15 @@ for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" 
   grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|heading_rmse_rad|max_error_m|map_rmse_m|map_rmse_aligned_m|landmarks_found|landmarks_spurious|mean_step_us)":[^,]*' /tmp/sim.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
 note "sims done"
+# 3b. kernel times (what each kernel of a resampling step costs: k_counts, k_fill against k_update)
+for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
+  set -- $run
+  have 60 || break
+  echo "## ncu $1 $2" >> "$OUT/ncu.txt"
+  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 200 --launch-count 24 \
+    $W/poleslam-bench --backend cuda --particles $1 --steps 40 --mode $2 >> "$OUT/ncu.txt" 2>&1
+  note "ncu $1 $2 rc=$?"
+done
 # 4. sanitizers
 for tool in memcheck racecheck; do
   have 100 || break
@@ -107,4 +118,5 @@ echo "==== summary"; cat "$S"
 echo "==== tests"; grep -E "MESSAGE|ERROR|FAILED|test cases|assertions|SKIPPED|differ|first" "$L" | cut -c1-300 | tail -30
 echo "==== bench"; grep -E "^##|^ *[0-9]+ +(fastslam1|fastslam2|thesis)|stage|median" "$BL" | cut -c1-200
 echo "==== thesis kernels"; tail -8 "$OUT/thesis_baseline.txt" 2>/dev/null
+echo "==== ncu"; grep -E "^##|k_[a-z_]+|gpu__time_duration" "$OUT/ncu.txt" 2>/dev/null | sed 's/poleslam::cuda_backend:://' | cut -c1-140 | tail -60
 echo "==== accuracy"; grep -v "^eval" "$AL" | cut -c1-330 | tail -60
