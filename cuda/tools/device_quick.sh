@@ -82,14 +82,15 @@ for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
   set -- $run
   have 60 || break
   echo "## ncu $1 $2" >> "$OUT/ncu.txt"
-  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 200 --launch-count 24 \
-    $W/poleslam-bench --backend cuda --particles $1 --steps 40 --mode $2 >> "$OUT/ncu.txt" 2>&1
+  # The bench's warm-up lap is 252 steps of 4-6 kernels: skip past it into the timed steps.
+  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 1400 --launch-count 40 \
+    $W/poleslam-bench --backend cuda --particles $1 --steps 80 --mode $2 >> "$OUT/ncu.txt" 2>&1
   note "ncu $1 $2 rc=$?"
 done
 # 4. sanitizers
 for tool in memcheck racecheck; do
   have 100 || break
-  cases="GPU bad*,thesis*,fastslam2: a long*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*"
+  cases="GPU bad*,thesis*,fastslam2*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
   timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
   note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
 done

@@ -39,9 +39,24 @@ constexpr double kCpuGpuMeanHeadingToleranceRad = 2e-6;
 /// in a second pass about the mean; both in double.
 constexpr double kCpuGpuCovRelTolerance = 1e-6;
 
+/// True when a GPU is usable; otherwise the case is skipped (request_skip: the executable exits
+/// 77). Once a GPU has served this process, losing it is a failure, not a skip: a kernel fault
+/// (a misaligned or illegal address) leaves a sticky error that makes every later CUDA call
+/// fail, and the cases after the faulting one would otherwise count as passed without running
+/// (an H100 run of 2026-12-25 showed 6 such cases behind FastSLAM 2.0's misaligned load).
 inline bool gpu_available() {
+  static bool seen = false;
   std::string why;
-  if (cuda_backend::cuda_device_available(&why)) return true;
+  if (cuda_backend::cuda_device_available(&why)) {
+    seen = true;
+    return true;
+  }
+  if (seen) {
+    FAIL(
+        "the GPU served earlier cases of this run and fails now (a sticky error from an earlier "
+        "case?): "
+        << why);
+  }
   static std::string reason;
   reason = "no usable CUDA device: " + why;
   request_skip(reason.c_str());
@@ -186,7 +201,7 @@ template <typename Steps>
 Parity run_parity(estimator::ParticleFilterCpu* cpu, cuda_backend::ParticleFilterCuda* gpu,
                   const estimator::FilterConfig& c, const Steps& steps, int particle_every = 1) {
   REQUIRE(cpu->init(c) == estimator::Status::kOk);
-  REQUIRE(gpu->init(c) == estimator::Status::kOk);
+  require_gpu_ok(gpu->init(c), *gpu, "init", 0);
   Parity p;
   compare_particles(*cpu, *gpu, false, 0, &p);
   for (const auto& s : steps) {
