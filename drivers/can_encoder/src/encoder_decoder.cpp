@@ -124,6 +124,7 @@ void EncoderDecoder::reset() {
   }
   have_sync_ = false;
   sync_counter_ = 0;
+  for (uint8_t& c : stamp_refused_) c = 0;
   epoch_ = 0;
   epoch_stamp_us_ = 0;
   epoch_emitted_ = false;
@@ -302,14 +303,37 @@ Status EncoderDecoder::handle_sync(const CanFrame& f) {
   if (have_sync_ && f.stamp_us <= epoch_stamp_us_) {
     ++stats_.sync_out_of_order;
     note(Fault::kOutOfOrder);
+    // It did arrive: remember its counter so that the gap it leaves is not also counted missed.
+    // (The epoch count still moves on by the whole gap at the next SYNC: the drives saw this
+    // SYNC and advanced their own counters.)
+    if (counter != 0) {
+      bool known = false;
+      for (const uint8_t c : stamp_refused_) known = known || c == counter;
+      for (uint8_t& c : stamp_refused_) {
+        if (!known && c == 0) {
+          c = counter;
+          known = true;
+        }
+      }
+    }
     return Status::kWouldBlock;
   }
   // Only now: a SYNC refused for its stamp moves nothing on, so the next one would count the
-  // same gap again.
+  // same gap again. The SYNCs inside the gap that arrived but were refused for their stamp are
+  // counted as out of order already.
   if (advance > 1) {
-    stats_.sync_missed += advance - 1;
-    note(Fault::kMissing);
+    uint64_t missed = advance - 1;
+    const uint8_t n = config_.sync_counter_overflow;
+    for (const uint8_t c : stamp_refused_) {
+      const unsigned d = (static_cast<unsigned>(c) + n - sync_counter_) % n;
+      if (c != 0 && d >= 1 && d < advance && missed > 0) --missed;
+    }
+    if (missed > 0) {
+      stats_.sync_missed += missed;
+      note(Fault::kMissing);
+    }
   }
+  for (uint8_t& c : stamp_refused_) c = 0;
   close_epoch();
   epoch_ += advance;
   sync_counter_ = counter;

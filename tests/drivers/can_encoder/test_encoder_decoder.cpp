@@ -527,6 +527,17 @@ TEST_CASE("a SYNC with a counter gap but no later stamp is refused whole: the ga
   CHECK(h.dec.stats().sync_missed == 1);
   REQUIRE(h.incs.size() == 2);
   CHECK(h.incs[0].dt_s == doctest::Approx(2 * kP * 1e-6));
+  // SYNC 5 arrives but is refused for its stamp; 6 then shows the gap 4 -> 6, which holds no
+  // lost SYNC: 5 is counted once, as out of order, not also as missed.
+  CHECK(h.feed(sync_frame(5, kT0 + 3 * kP)) == Status::kWouldBlock);
+  CHECK(h.dec.stats().sync_out_of_order == 2);
+  h.epoch(6, kT0 + 5 * kP, 1500, 500);
+  CHECK(h.dec.stats().sync_missed == 1);
+  REQUIRE(h.incs.size() == 3);
+  CHECK(h.incs[2].dt_s == doctest::Approx(2 * kP * 1e-6));
+  // The refused counter is forgotten once a SYNC is accepted: 6 -> 8 is one missed SYNC.
+  h.epoch(8, kT0 + 7 * kP, 1700, 300);
+  CHECK(h.dec.stats().sync_missed == 2);
 }
 
 TEST_CASE("SYNC without counter: DLC 0 SYNC opens epochs") {

@@ -246,6 +246,9 @@ class EncoderDecoder {
   uint64_t epoch_ = 0;
   uint64_t epoch_stamp_us_ = 0;
   bool epoch_emitted_ = false;
+  // Counters of SYNCs refused for their stamp since the last accepted one (counted as out of
+  // order; not again as missed when the next SYNC shows their counter gap). 0: an empty entry.
+  uint8_t stamp_refused_[4] = {0, 0, 0, 0};
   // Pair anchor (positions of the previous emitted pair)
   bool anchored_ = false;
   bool need_anchor_ = true;
