@@ -77,6 +77,9 @@ TEST_CASE("hil with a gyro on the CAN bus: the daemon turns by it, every step, n
   CHECK(d["filter"]["gyro_fallback_steps"].get<int>() <= 2);  // before the first reading
   CHECK(d["filter"]["motion_steps"].get<int>() > 50);
   CHECK(seen(r.j, "encoders_ok"));
+  // A healthy gyro keeps ENCODERS_OK set: at most the first reads lack it.
+  const uint64_t r_reads = r.j["modbus_status"]["tallied"].get<uint64_t>();
+  CHECK(r_reads - reads_with(r.j, "encoders_ok") <= 3);
 
   // The gyro silent for 3 s (longer than the 2 s stale timeout hil configures): the wheels' own
   // turn meanwhile, counted; the gyro's return too; the track holds.
@@ -93,6 +96,10 @@ TEST_CASE("hil with a gyro on the CAN bus: the daemon turns by it, every step, n
   CHECK(ds["filter"]["gyro_fallback_steps"].get<int>() >= 20);
   CHECK(ds["filter"]["gyro_fallback_steps"].get<int>() <= 140);
   CHECK(seen(s.j, "encoder_fault"));
+  // ENCODERS_OK is clear while the gyro is stale (from 2 s into the silence to its return: about
+  // 1 s, 10 reads at the PLC's 10 Hz), not only for the fault bit's hold after a transition.
+  const uint64_t s_reads = s.j["modbus_status"]["tallied"].get<uint64_t>();
+  CHECK(s_reads - reads_with(s.j, "encoders_ok") >= 5);
   CHECK(s.j["pose_rmse_m"].get<double>() < 0.05);
 }
 
