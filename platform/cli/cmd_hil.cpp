@@ -17,9 +17,8 @@
 //   lidar-corrupt-burst[:P[:L]]  a fraction P (0.05) of the LIDAR bytes replaced, in bursts of
 //                         mean length L bytes (64): a Gilbert-Elliott channel
 //   drive-silent[@T][:D]  the left drive sends nothing (TPDO, heartbeat) for D s (default 1)
-//   gyro-silent[@T][:D]   the gyro (a world with one) sends nothing for D s (default 3: longer than
-//   the
-//                         daemon's 2 s gyro stale timeout in HIL, so it goes stale)
+//   gyro-silent[@T][:D]   the gyro (a world with one) sends nothing for D s (default 3: longer
+//                         than the daemon's 2 s gyro stale timeout in HIL, so it goes stale)
 //   daemon-kill[@T]       SIGKILL the daemon and start it again, localising on the map it saved
 //                         last (map.save_period_s) from the pose the PLC read last; the robot
 //                         waits until the new daemon answers (docs/hil.md)

@@ -1,7 +1,9 @@
 #include "can_encoder/encoder_decoder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 
 #include "units/angle.hpp"
 
@@ -306,15 +308,10 @@ Status EncoderDecoder::handle_sync(const CanFrame& f) {
     // It did arrive: remember its counter so that the gap it leaves is not also counted missed.
     // (The epoch count still moves on by the whole gap at the next SYNC: the drives saw this
     // SYNC and advanced their own counters.)
-    if (counter != 0) {
-      bool known = false;
-      for (const uint8_t c : stamp_refused_) known = known || c == counter;
-      for (uint8_t& c : stamp_refused_) {
-        if (!known && c == 0) {
-          c = counter;
-          known = true;
-        }
-      }
+    uint8_t* const end = std::end(stamp_refused_);
+    if (counter != 0 && std::find(stamp_refused_, end, counter) == end) {
+      uint8_t* const free_slot = std::find(stamp_refused_, end, uint8_t{0});
+      if (free_slot != end) *free_slot = counter;
     }
     return Status::kWouldBlock;
   }
