@@ -73,40 +73,85 @@ __device__ __forceinline__ void zero_unused_words(uint32_t* p) {
   }
 }
 
-__device__ __forceinline__ uint32_t* word_ptr(const DeviceBuffers& b, int w, int32_t i) {
-  return b.words + static_cast<int64_t>(w) * b.pitch + i;
+/// One of the two particle stores (DeviceBuffers::words).
+struct Store {
+  uint32_t* w;
+  int64_t pitch;
+};
+
+__device__ __forceinline__ Store store_at(const DeviceBuffers& b, int32_t which) {
+  return Store{b.words[which], b.pitch};
 }
 
-__device__ __forceinline__ Pose2 load_pose(const DeviceBuffers& b, int32_t i) {
-  return Pose2{__uint_as_float(*word_ptr(b, kWordX, i)), __uint_as_float(*word_ptr(b, kWordY, i)),
-               __uint_as_float(*word_ptr(b, kWordTheta, i))};
+__device__ __forceinline__ uint32_t* word_ptr(const Store& s, int w, int32_t i) {
+  return s.w + static_cast<int64_t>(w) * s.pitch + i;
 }
 
-__device__ __forceinline__ void store_pose(const DeviceBuffers& b, int32_t i, const Pose2& p) {
-  *word_ptr(b, kWordX, i) = __float_as_uint(p.x_m);
-  *word_ptr(b, kWordY, i) = __float_as_uint(p.y_m);
-  *word_ptr(b, kWordTheta, i) = __float_as_uint(p.theta_rad);
+__device__ __forceinline__ Pose2 load_pose(const Store& s, int32_t i) {
+  return Pose2{__uint_as_float(*word_ptr(s, kWordX, i)), __uint_as_float(*word_ptr(s, kWordY, i)),
+               __uint_as_float(*word_ptr(s, kWordTheta, i))};
 }
 
-__device__ __forceinline__ float load_log_w(const DeviceBuffers& b, int32_t i) {
-  return __uint_as_float(*word_ptr(b, kWordLogW, i));
+__device__ __forceinline__ void store_pose(const Store& s, int32_t i, const Pose2& p) {
+  *word_ptr(s, kWordX, i) = __float_as_uint(p.x_m);
+  *word_ptr(s, kWordY, i) = __float_as_uint(p.y_m);
+  *word_ptr(s, kWordTheta, i) = __float_as_uint(p.theta_rad);
 }
 
-__device__ __forceinline__ void store_log_w(const DeviceBuffers& b, int32_t i, float lw) {
-  *word_ptr(b, kWordLogW, i) = __float_as_uint(lw);
+__device__ __forceinline__ float load_log_w(const Store& s, int32_t i) {
+  return __uint_as_float(*word_ptr(s, kWordLogW, i));
+}
+
+__device__ __forceinline__ void store_log_w(const Store& s, int32_t i, float lw) {
+  *word_ptr(s, kWordLogW, i) = __float_as_uint(lw);
 }
 
 /// Particle i into p (the words of a Particle; local or shared memory).
 template <Mode kMode>
-__device__ __forceinline__ void load_particle(const DeviceBuffers& b, int32_t i, uint32_t* p) {
-  for_used_words<kMode>([&](int w) { p[w] = *word_ptr(b, w, i); });
+__device__ __forceinline__ void load_particle(const Store& s, int32_t i, uint32_t* p) {
+  for_used_words<kMode>([&](int w) { p[w] = *word_ptr(s, w, i); });
   zero_unused_words<kMode>(p);
 }
 
 template <Mode kMode>
-__device__ __forceinline__ void store_particle(const DeviceBuffers& b, int32_t i,
-                                               const uint32_t* p) {
-  for_used_words<kMode>([&](int w) { *word_ptr(b, w, i) = p[w]; });
+__device__ __forceinline__ void store_particle(const Store& s, int32_t i, const uint32_t* p) {
+  for_used_words<kMode>([&](int w) { *word_ptr(s, w, i) = p[w]; });
+}
+
+/// Where this step's first kernel reads particle i and writes it (DevState::gather). After a
+/// resampling in gather mode, slot i of the new particles is slot ancestor[i] of the current
+/// store with log weight 0 (the CPU backend's in-place copy, without the copy): the first
+/// kernel that reads every particle reads it from there and writes the other store.
+struct Route {
+  Store src;
+  Store dst;
+  bool gather;
+  int32_t next;  ///< the current store once this kernel is done
+  __device__ int32_t source(const DeviceBuffers& b, int32_t i) const {
+    return gather ? b.ancestor[i] : i;
+  }
+};
+
+__device__ __forceinline__ Route route_of(const DeviceBuffers& b) {
+  const int32_t cur = b.state->cur;
+  const bool g = b.state->gather != 0;
+  const int32_t next = g ? 1 - cur : cur;
+  return Route{store_at(b, cur), store_at(b, next), g, next};
+}
+
+/// The current store (no gather may be pending: after a kernel that took the route).
+__device__ __forceinline__ Store current(const DeviceBuffers& b) {
+  return store_at(b, b.state->cur);
+}
+
+/// A pending gather of particle i done by copying: every word from the route's source slot
+/// (log weight 0). For the kernels that do not load whole particles (motions, reset), which
+/// run on a pending gather only when no update came between a resampling and them.
+__device__ __forceinline__ void gather_copy(const DeviceBuffers& b, const Route& r, int32_t i) {
+  const int32_t si = r.source(b, i);
+  for (int w = 0; w < kParticleWords; ++w) {
+    *word_ptr(r.dst, w, i) = w == kWordLogW ? 0u : __ldcg(word_ptr(r.src, w, si));
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -248,16 +293,18 @@ __global__ void __launch_bounds__(kThreads)
   const Pose2 ref = tmp->pose;
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   const double w0 = 1.0 / static_cast<double>(b.m);
+  const Route r = route_of(b);
   double v[12] = {};
   if (i < b.m) {
     // particle_reset writes the pose, log weight and count only (stale landmark slots stay, as
-    // on the CPU backend).
+    // on the CPU backend: so a reset right after a gather resampling does the gather first).
+    if (r.gather) gather_copy(b, r, i);
     Particle p;
     estimator::particle_init(&p, start, sigma_xy, sigma_th,
                              RngKey{seed, 0, static_cast<uint32_t>(i), RngStream::kInit});
-    store_pose(b, i, p.pose);
-    store_log_w(b, i, p.log_w);
-    *word_ptr(b, kWordN, i) = static_cast<uint32_t>(p.n);
+    store_pose(r.dst, i, p.pose);
+    store_log_w(r.dst, i, p.log_w);
+    *word_ptr(r.dst, kWordN, i) = static_cast<uint32_t>(p.n);
     b.e[i] = 1.0;
     b.ancestor[i] = i;
     accumulate(v, w0, p.pose, ref);
@@ -279,6 +326,8 @@ __global__ void __launch_bounds__(kThreads)
     b.state->nonfinite = 0;
     b.state->best_moved = 0;
     b.state->ref_index = 0;
+    b.state->cur = r.next;
+    b.state->gather = 0;
   }
 }
 
@@ -307,20 +356,34 @@ __global__ void __launch_bounds__(kThreads)
     ref = tmp->pose;
   }
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  const Route r = route_of(b);
   double v[12] = {};
   if (i < b.m) {
     Particle p;  // the motion touches the pose only
-    p.pose = load_pose(b, i);
+    p.pose = load_pose(r.src, r.source(b, i));
+    // A gather pending (motions with no update since a resampling): the whole particle moves.
+    if (r.gather) gather_copy(b, r, i);
     for (int32_t k = 0; k < n; ++k) {
       apply_motion(&p, motion[k], g, mode, seed, static_cast<uint32_t>(i));
     }
-    store_pose(b, i, p.pose);
+    store_pose(r.dst, i, p.pose);
     if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p.pose, ref);
   }
-  if (!kEstimate) return;
+  if (!kEstimate) {
+    // The gather done (the stage-timed graphs' motions then carry its copy): the last block
+    // makes the other store current. (r.gather is the same in every block.)
+    if (r.gather && last_block_done(&b.state->tickets[kTicketPredict]) && threadIdx.x == 0) {
+      b.state->tickets[kTicketPredict] = 0u;
+      b.state->cur = r.next;
+      b.state->gather = 0;
+    }
+    return;
+  }
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
     finalize_pose(v, 1.0, ref, b.out);
     b.state->best_pose = ref;
+    b.state->cur = r.next;
+    b.state->gather = 0;
   }
 }
 
@@ -409,8 +472,11 @@ __global__ void __launch_bounds__(kThreads)
   static_assert(alignof(Particle) <= alignof(uint32_t), "a staged particle is 4-byte aligned");
   Particle* p = reinterpret_cast<Particle*>(pw);
   MaxItem it = kNoMax;
+  const Route r = route_of(b);
   if (i < b.m) {
-    load_particle<kMode>(b, i, pw);
+    // After a gather resampling: the ancestor's words, log weight 0 (the CPU's copy plan).
+    load_particle<kMode>(r.src, r.source(b, i), pw);
+    if (r.gather) p->log_w = 0.0f;
     for (int32_t k = 0; k < n_motion; ++k) {
       apply_motion(p, b.in->motion[k], g, kMode, seed, static_cast<uint32_t>(i));
     }
@@ -429,7 +495,7 @@ __global__ void __launch_bounds__(kThreads)
     }
     b.pstats[i] = ps;
     it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions, ps.recalled};
-    store_particle<kMode>(b, i, pw);
+    store_particle<kMode>(r.dst, i, pw);
   }
   it = block_max(it);
   if (threadIdx.x == 0) {
@@ -456,6 +522,8 @@ __global__ void __launch_bounds__(kThreads)
     b.out->drops = acc.drops;
     b.out->evictions = acc.evictions;
     b.out->recalls = acc.recalls;
+    b.state->cur = r.next;
+    b.state->gather = 0;
   }
 }
 
@@ -556,19 +624,20 @@ __global__ void __launch_bounds__(kThreads)
   const bool restart = b.state->nonfinite != 0;
   const float max_lw = b.state->max_lw;
   const int32_t best = b.state->best;
-  const Pose2 ref = load_pose(b, best);  // poses do not change in this kernel
+  const Store cs = current(b);            // k_update has done any gather
+  const Pose2 ref = load_pose(cs, best);  // poses do not change in this kernel
   const int32_t frac_bits = estimator::weight_fixed_bits(b.m);
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   double v[12] = {};
   uint64_t q = 0;
   if (i < b.m) {
     // Log weights stay relative to the best particle so they never drift out of range.
-    const float lw = (restart ? 0.0f : load_log_w(b, i)) - max_lw;
-    store_log_w(b, i, lw);
+    const float lw = (restart ? 0.0f : load_log_w(cs, i)) - max_lw;
+    store_log_w(cs, i, lw);
     const double e = estimator::relative_weight(lw);
     q = estimator::weight_to_fixed(e, frac_bits);
     b.e[i] = e;
-    accumulate(v, e, load_pose(b, i), ref);
+    accumulate(v, e, load_pose(cs, i), ref);
   }
   uint64_t block_q = 0;
   const uint64_t c = block_inclusive_scan(q, warp_tot, &block_q);
@@ -594,6 +663,14 @@ __global__ void __launch_bounds__(kThreads)
   const FixedPartial* fp = b.fixed;
   const uint64_t total_q =
       scan_block_totals([fp](unsigned int k) { return __ldcg(&fp[k].sum); }, b.cdf_off, warp_tot);
+  // The best particle, for the published map: all words (so no mode's unused words matter),
+  // a few per thread of this block (from one thread, 205 loads were a serial chain at the end of
+  // every step).
+  __shared__ uint32_t best_words[kParticleWords];
+  for (int w = threadIdx.x; w < kParticleWords; w += blockDim.x) {
+    best_words[w] = *word_ptr(cs, w, best);
+  }
+  __syncthreads();
   if (threadIdx.x != 0) return;
   *ticket = 0u;
   const double s = 1.0 / v[kW];
@@ -606,10 +683,8 @@ __global__ void __launch_bounds__(kThreads)
   out->nonfinite = restart ? 1 : 0;
   const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
   out->resampled = rs;
-  // The best particle's confirmed landmarks are the published map (from a copy of the particle:
-  // all words, so no mode's unused words matter here).
-  Particle bp;
-  load_particle<Mode::kFastSlam1>(b, best, reinterpret_cast<uint32_t*>(&bp));
+  // The best particle's confirmed landmarks are the published map.
+  const Particle& bp = *reinterpret_cast<const Particle*>(best_words);
   out->landmark_count = estimator::particle_confirmed_map(bp, confirm_seen, out->map);
   // For the host's site map and noise adaptation, from the best particle as the CPU backend.
   out->best_pose = ref;
@@ -699,44 +774,60 @@ __global__ void __launch_bounds__(kThreads) k_counts(DeviceBuffers b) {
   if (threadIdx.x == 0) *ticket = 0u;
 }
 
-/// The copy plan executed: empty slot i, the h-th empty slot, takes the source of the h-th extra
-/// copy (the first s whose inclusive extra-copy count exceeds h), copied word by word by its own
-/// thread (the words are independent loads, all in flight together; the empty slots of a warp and
-/// their sources, consecutive in rank, lie close together). Then every log weight is 0 (no copy
-/// reads one), every weight 1/m, and the copy counts are 0 again for the next resampling.
+/// The copy plan: empty slot i, the h-th empty slot, takes the source of the h-th extra copy
+/// (the first s whose inclusive extra-copy count exceeds h). Gather mode (the default) only
+/// records it in ancestor[i] and leaves the copy to the next kernel that reads every particle
+/// (k_update, or k_predict / k_init / k_to_records when they come first: Route), which reads
+/// the ancestors' words where it would have read the particle's own. Copy mode copies the words
+/// here, each empty slot by its own thread (independent loads, all in flight together; the
+/// empty slots of a warp and their sources, consecutive in rank, lie close together), and sets
+/// every log weight 0. Then every weight is 1/m and the copy counts are 0 again for the next
+/// resampling.
 template <Mode kMode>
 __global__ void __launch_bounds__(kThreads) k_fill(DeviceBuffers b) {
   if (!b.state->resample) return;
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   if (i >= b.m) return;
+  const Store cs = current(b);
   if (b.count[i] == 0) {
     const uint64_t plan = __ldcg(&b.plan_off[blockIdx.x]) + b.plan_loc[i];
     const uint64_t rank = (plan >> 32) - 1;  // empty slots before this one
     const int32_t src =
         estimator::cdf_search(BlockedSum{b.plan_loc, b.plan_off, 0xffffffffu, 0}, b.m, rank);
     b.ancestor[i] = src;
-    for_used_words<kMode>([&](int w) {
-      if (w != kWordLogW) *word_ptr(b, w, i) = __ldcg(word_ptr(b, w, src));
-    });
+    if (!b.gather_resample) {
+      for_used_words<kMode>([&](int w) {
+        if (w != kWordLogW) *word_ptr(cs, w, i) = __ldcg(word_ptr(cs, w, src));
+      });
+    }
   }
-  store_log_w(b, i, 0.0f);
+  if (!b.gather_resample) store_log_w(cs, i, 0.0f);
   b.e[i] = 1.0;
   b.count[i] = 0;
   if (i == 0) {
     b.state->scale = 1.0 / static_cast<double>(b.m);
     // A best particle that lost its slot is reported as slot 0 (k_counts): the next motion
-    // estimate's reference is then slot 0's pose (which this thread has just copied, if any).
-    if (b.state->best_moved) b.state->best_pose = load_pose(b, 0);
+    // estimate's reference is then slot 0's pose (which this thread has just copied or
+    // recorded, if slot 0 was empty).
+    if (b.state->best_moved) {
+      b.state->best_pose = load_pose(cs, b.gather_resample ? b.ancestor[0] : 0);
+    }
+    if (b.gather_resample) b.state->gather = 1;
   }
 }
 
-/// The store as estimator::Particle records (downloads).
+/// The particles as estimator::Particle records (downloads; a pending gather read through, not
+/// done: the store stays as it is).
 __global__ void __launch_bounds__(kThreads)
     k_to_records(DeviceBuffers b, Particle* out, int32_t count) {
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   if (i >= count) return;
+  const Route r = route_of(b);
+  const int32_t si = r.source(b, i);
   uint32_t* o = reinterpret_cast<uint32_t*>(out + i);
-  for (int w = 0; w < kParticleWords; ++w) o[w] = *word_ptr(b, w, i);
+  for (int w = 0; w < kParticleWords; ++w) {
+    o[w] = r.gather && w == kWordLogW ? 0u : *word_ptr(r.src, w, si);
+  }
 }
 
 inline unsigned int blocks_for(int64_t items, int64_t per_block) {
@@ -773,8 +864,8 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   const unsigned int grid = blocks_for(b.m, kThreads);
   const int32_t with = motions ? 1 : 0;
   if (b.update_threads == 0) {
-    const size_t shmem = sizeof(uint32_t) * kParticleWords * kStagedThreads;
-    k_update<kMode, true><<<blocks_for(b.m, kStagedThreads), kStagedThreads, shmem, stream>>>(
+    const size_t shmem = sizeof(uint32_t) * kParticleWords * b.staged_threads;
+    k_update<kMode, true><<<blocks_for(b.m, b.staged_threads), b.staged_threads, shmem, stream>>>(
         b, st.params, st.geometry, st.seed, with);
   } else {
     k_update<kMode, false><<<blocks_for(b.m, b.update_threads), b.update_threads, 0, stream>>>(
@@ -803,19 +894,32 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 
 }  // namespace
 
-cudaError_t prepare_kernels() {
-  // The staged update keeps kStagedThreads particles in shared memory: more than the 48 KiB a
-  // block may use without opting in.
-  const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kStagedThreads);
-  cudaError_t err = cudaFuncSetAttribute(k_update<Mode::kThesis, true>,
-                                         cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
-  if (err == cudaSuccess) {
-    err = cudaFuncSetAttribute(k_update<Mode::kFastSlam1, true>,
-                               cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+cudaError_t prepare_kernels(int32_t carveout_percent) {
+  // The update kernels: staged (the first three), then direct.
+  const void* update[] = {reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kThesis, false>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>)};
+  // The staged update keeps up to kMaxStagedThreads particles in shared memory: more than the
+  // 48 KiB a block may use without opting in.
+  const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kMaxStagedThreads);
+  for (int k = 0; k < 3; ++k) {
+    const cudaError_t err =
+        cudaFuncSetAttribute(update[k], cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+    if (err != cudaSuccess) return err;
   }
-  if (err != cudaSuccess) return err;
-  return cudaFuncSetAttribute(k_update<Mode::kFastSlam2, true>,
-                              cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
+  if (carveout_percent < 0) return cudaSuccess;  // the driver's choice
+  // The per-particle update's pair table lives in local memory, cached in L1, which shares its
+  // SRAM with shared memory: less shared memory means fewer staged blocks per multiprocessor and
+  // more L1 for their local memory (measured: docs/performance.md).
+  for (const void* f : update) {
+    const cudaError_t err =
+        cudaFuncSetAttribute(f, cudaFuncAttributePreferredSharedMemoryCarveout, carveout_percent);
+    if (err != cudaSuccess) return err;
+  }
+  return cudaSuccess;
 }
 
 cudaError_t enqueue_step(const DeviceBuffers& b, const StepStatic& st, bool predict, bool update,

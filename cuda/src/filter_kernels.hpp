@@ -31,8 +31,10 @@ constexpr int kParticleWords = static_cast<int>(sizeof(estimator::Particle) / 4)
 /// block of the scans).
 constexpr int32_t kThreads = 256;
 /// Threads per block of the staged update kernel (its particles in shared memory: 64 x 820 B =
-/// 52 KiB, above the 48 KiB a block gets without opting in: prepare_kernels()).
+/// 52 KiB, above the 48 KiB a block gets without opting in: prepare_kernels()), and the most a
+/// variant may use (POLESLAM_CUDA_UPDATE=staged32 | staged128).
 constexpr int32_t kStagedThreads = 64;
+constexpr int32_t kMaxStagedThreads = 128;
 /// The smallest block of any update variant (sizes the update's block partials).
 constexpr int32_t kMinUpdateThreads = 32;
 
@@ -74,6 +76,10 @@ struct DevState {
   int32_t ref_index;     ///< the estimate's best particle (the motion estimate's reference)
   estimator::Pose2 best_pose;  ///< pose of the best particle after the latest step
   uint32_t tickets[4];         ///< last-block-done counters, one per reduction kernel
+  int32_t cur;                 ///< the store (0 or 1) that holds the particles
+  /// A gather resampling is pending: particle i is slot ancestor[i] of store `cur` with log
+  /// weight 0, until the next kernel that reads every particle writes it into the other store.
+  int32_t gather;
 };
 
 /// What a step sends back to the host in one small copy.
@@ -132,9 +138,16 @@ struct StepIn {
 /// makes to one field of its 32 particles is one coalesced 128-byte transaction (a particle-major
 /// record is 820 bytes: the same field of 32 particles lies in 32 cache lines), kernels that need
 /// only the pose and weight read 16 bytes per particle, and thesis mode skips the 80 words it
-/// never uses. Resampling copies word by word in place.
+/// never uses.
+///
+/// Two stores: resampling (gather mode, the default) only records each slot's ancestor, and the
+/// next step's update reads slot i's words from the ancestor's slot in the current store and
+/// writes them to slot i of the other one, which then becomes current (DevState::cur, gather).
+/// The update reads and writes every particle anyway, so a resampling costs no copy. Copy mode
+/// (POLESLAM_CUDA_RESAMPLE=copy, for comparison) copies into the empty slots in place, as the
+/// CPU backend does, and uses one store.
 struct DeviceBuffers {
-  uint32_t* words;  ///< the particles, kParticleWords x pitch
+  uint32_t* words[2];  ///< the particle stores, kParticleWords x pitch each
   int64_t pitch;
   double* e;            ///< relative weights exp(log_w - max), m
   uint64_t* cdf_loc;    ///< fixed-point weights' inclusive prefix sums within each block, m
@@ -151,9 +164,12 @@ struct DeviceBuffers {
   StepOut* out;
   StepIn* in;
   int32_t m;
-  /// Update kernel variant: 0 = particles staged in shared memory (kStagedThreads per block),
+  /// Update kernel variant: 0 = particles staged in shared memory (staged_threads per block),
   /// else each thread works on its particle in global memory, this many threads per block.
   int32_t update_threads;
+  int32_t staged_threads;  ///< 32, kStagedThreads (default) or kMaxStagedThreads
+  /// 1: resampling gathers (the next update reads the ancestors); 0: it copies in place.
+  int32_t gather_resample;
 };
 
 /// Everything a step's kernels take that does not change after init().
@@ -177,7 +193,9 @@ cudaError_t enqueue_init(const DeviceBuffers& b, const estimator::Pose2& start, 
                          float sigma_theta, uint64_t seed, StepOut* host_out, cudaStream_t stream);
 
 /// Kernel attributes set once before any launch (the staged update kernel's shared memory).
-cudaError_t prepare_kernels();
+/// carveout_percent: the update kernels' preferred shared-memory carveout (0..100 % of the
+/// unified L1/shared SRAM), or -1 to leave it to the driver.
+cudaError_t prepare_kernels(int32_t carveout_percent);
 
 /// One step, on `stream` (the host captures it into a CUDA graph once and replays it): copy of
 /// *host_in to the device, the pending motions (`predict`: keys {seed, motion step, i, kMotion};

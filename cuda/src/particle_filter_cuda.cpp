@@ -98,9 +98,9 @@ void ParticleFilterCuda::release() {
     if (g) cudaGraphExecDestroy(g);
     g = nullptr;
   }
-  void* ptrs[] = {b.words,    b.e,        b.cdf_loc, b.cdf_off,    b.count, b.plan_loc,
-                  b.plan_off, b.ancestor, b.moments, b.fixed,      b.maxp,  b.state,
-                  b.out,      b.in,       b.pstats,  dev_->records};
+  void* ptrs[] = {b.words[0], b.words[1], b.e,        b.cdf_loc, b.cdf_off,    b.count,
+                  b.plan_loc, b.plan_off, b.ancestor, b.moments, b.fixed,      b.maxp,
+                  b.state,    b.out,      b.in,       b.pstats,  dev_->records};
   for (void* p : ptrs) {
     if (p) cudaFree(p);
   }
@@ -138,14 +138,22 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   const size_t update_blocks = static_cast<size_t>((m + kMinUpdateThreads - 1) / kMinUpdateThreads);
   b.pitch = (static_cast<int64_t>(m) + 31) / 32 * 32;
   // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
-  // POLESLAM_CUDA_UPDATE=staged (default) | local (256 threads per block) | local128 | local64 |
-  // local32.
+  // POLESLAM_CUDA_UPDATE=staged (default, 64 threads per block) | staged32 | staged128 | local
+  // (256 threads per block) | local128 | local64 | local32.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
   b.update_threads = 0;
+  b.staged_threads = kStagedThreads;
   if (variant != nullptr && std::strncmp(variant, "local", 5) == 0) {
     const int t = std::atoi(variant + 5);
     b.update_threads = t == kMinUpdateThreads || t == 64 || t == 128 ? t : kThreads;
+  } else if (variant != nullptr && std::strncmp(variant, "staged", 6) == 0) {
+    const int t = std::atoi(variant + 6);
+    b.staged_threads = t == kMinUpdateThreads || t == kMaxStagedThreads ? t : kStagedThreads;
   }
+  // Resampling (filter_kernels.hpp, DeviceBuffers): POLESLAM_CUDA_RESAMPLE=gather (default) |
+  // copy (in place, one store; the same particles, for measuring the two on one build).
+  const char* resample = std::getenv("POLESLAM_CUDA_RESAMPLE");
+  b.gather_resample = resample != nullptr && std::strcmp(resample, "copy") == 0 ? 0 : 1;
   StepStatic& st = dev_->st;
   st.mode = config.mode;
   st.geometry = config.geometry;
@@ -161,7 +169,16 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
                           : static_cast<double>(config.fastslam.resample_neff_ratio);
   st.confirm_seen = config.fastslam.confirm_seen;
   st.seed = config.seed;
-  PS_CUDA_CHECK(prepare_kernels());
+  // POLESLAM_CUDA_CARVEOUT=0..100: the update kernels' shared-memory carveout in percent (unset:
+  // the driver's choice), for measuring the L1 / shared-memory split on one build.
+  const char* carveout = std::getenv("POLESLAM_CUDA_CARVEOUT");
+  int32_t carveout_percent = -1;
+  if (carveout != nullptr && *carveout != '\0') {
+    char* end = nullptr;
+    const long v = std::strtol(carveout, &end, 10);
+    if (*end == '\0' && v >= 0 && v <= 100) carveout_percent = static_cast<int32_t>(v);
+  }
+  PS_CUDA_CHECK(prepare_kernels(carveout_percent));
   PS_CUDA_CHECK(cudaStreamCreateWithFlags(&dev_->stream, cudaStreamNonBlocking));
   for (cudaEvent_t& e : dev_->ev) PS_CUDA_CHECK(cudaEventCreate(&e));
 
@@ -171,9 +188,11 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
     size_t bytes;
     bool pinned;
   };
+  const size_t store_bytes = sizeof(uint32_t) * kParticleWords * size_t(b.pitch);
   const Alloc allocs[] = {
-      {reinterpret_cast<void**>(&b.words), sizeof(uint32_t) * kParticleWords * size_t(b.pitch),
-       false},
+      {reinterpret_cast<void**>(&b.words[0]), store_bytes, false},
+      // The second store only for gather resampling (copy mode never reads or writes it).
+      {reinterpret_cast<void**>(&b.words[1]), b.gather_resample ? store_bytes : 0, false},
       {reinterpret_cast<void**>(&b.e), sizeof(double) * m, false},
       {reinterpret_cast<void**>(&b.cdf_loc), sizeof(uint64_t) * m, false},
       {reinterpret_cast<void**>(&b.cdf_off), sizeof(uint64_t) * blocks, false},
@@ -192,6 +211,7 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
       {reinterpret_cast<void**>(&dev_->host_out), sizeof(StepOut), true},
   };
   for (const Alloc& a : allocs) {
+    if (a.bytes == 0) continue;
     const cudaError_t err = a.pinned ? cudaMallocHost(a.ptr, a.bytes) : cudaMalloc(a.ptr, a.bytes);
     if (err == cudaErrorMemoryAllocation) {
       cudaGetLastError();
@@ -206,8 +226,9 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   // Zeroed like the CPU backend's value-initialised buffers: unused landmark slots are 0, so
   // particle bytes are reproducible; the tickets start at 0; the copy counts are 0 between
   // resamplings (k_fill restores it).
-  PS_CUDA_CHECK(cudaMemsetAsync(b.words, 0, sizeof(uint32_t) * kParticleWords * size_t(b.pitch),
-                                dev_->stream));
+  for (uint32_t* w : b.words) {
+    if (w != nullptr) PS_CUDA_CHECK(cudaMemsetAsync(w, 0, store_bytes, dev_->stream));
+  }
   PS_CUDA_CHECK(cudaMemsetAsync(b.count, 0, sizeof(int32_t) * m, dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.state, 0, sizeof(DevState), dev_->stream));
   PS_CUDA_CHECK(cudaMemsetAsync(b.out, 0, sizeof(StepOut), dev_->stream));

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # cuda/tools/device_quick.sh: one GPU session from binaries staged by cuda/tools/stage_device.sh,
 # in priority order with a deadline (LIMIT s after the start; device time is scarce, and a
-# machine may come late): parity tests -> speed (ours in every mode, the 2013 thesis kernels and
-# base/, an older build, on the same card) -> accuracy on the default world against particle
-# count -> kernel times (ncu) -> compute-sanitizer memcheck + racecheck -> MRCLAM robot 1 -> the
-# suite at 65,536 particles -> update-kernel variants. With LIMIT < 300 the first speed table
-# comes right after test_cuda_filter. Every timeout is cut to what is left (tmo). Logs in $OUT
+# machine may come late): parity tests -> speed (ours in every mode, resampling by copies, the
+# 2013 thesis kernels and base/, an older build, on the same card) -> update-kernel variants ->
+# accuracy on the default world against particle count -> kernel times (ncu) ->
+# compute-sanitizer memcheck + racecheck -> MRCLAM robot 1 -> the suite at 65,536 particles.
+# With LIMIT < 300 the first speed table comes right after test_cuda_filter. Every timeout is cut to what is left (tmo). Logs in $OUT
 # (8 files: what comes back); a short table on stdout last.
 set -u
 R=$(cd "$(dirname "$0")" && pwd)
@@ -58,6 +58,13 @@ for mode in fastslam1 thesis fastslam2; do
   timeout $(tmo 100) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages --steps $steps >> "$BL" 2>&1
   note "bench ours $mode rc=$?"
 done
+# Resampling by in-place copies (the former default) against gather (DeviceBuffers), same build.
+for mode in fastslam1 thesis; do
+  have 60 || break
+  echo "## ours resample=copy mode=$mode" >> "$BL"
+  POLESLAM_CUDA_RESAMPLE=copy timeout $(tmo 60) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $mode --stages >> "$BL" 2>&1
+  note "bench copy $mode rc=$?"
+done
 [ "$LIMIT" -ge 300 ] && have 40 && { timeout $(tmo 100) $W/thesis_slam > "$OUT/thesis_baseline.txt" 2>&1; note "thesis kernels rc=$?"; }
 for mode in fastslam1 thesis; do
   [ -x "$R/base/bin/poleslam-bench" ] || break
@@ -67,6 +74,15 @@ for mode in fastslam1 thesis; do
   note "bench base $mode rc=$?"
 done
 echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
+# 2b. update-kernel variants: the shared-memory carveout (L1 for the pair table's local memory
+# against staged blocks per multiprocessor), and the local variant with the most L1
+for v in "staged 50" "staged32 none" "staged128 none" "staged 25" "staged 100" "local 0"; do
+  set -- $v
+  have 60 || break
+  echo "## ours update=$1 carveout=$2" >> "$BL"
+  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
+  note "bench update=$1 carveout=$2 rc=$?"
+done
 # 3. accuracy on the default world against particle count
 for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
   set -- $run
@@ -90,7 +106,7 @@ done
 # 4. sanitizers
 for tool in memcheck racecheck; do
   have 100 || break
-  cases="GPU bad*,thesis*,fastslam2*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
+  cases="GPU bad*,thesis*,fastslam2*,a resampling*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
   timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
   note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
 done
@@ -109,12 +125,6 @@ if have 90; then
   timeout $((LIMIT - $(el) - 15)) $W/poleslam eval --suite "$R/suite/full.yaml" --backend cuda --particles 65536 --noise-scale 1 --threads 12 --no-goals >> "$AL" 2>&1
   note "suite rc=$?"
 fi
-# 7. update-kernel variants (if time is left)
-for v in local local64; do
-  have 40 || break
-  echo "## ours update=$v" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$v timeout $(tmo 30) $W/poleslam-bench --backend cuda --particles 65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
-done
 echo "==== summary"; cat "$S"
 echo "==== tests"; grep -E "MESSAGE|ERROR|FAILED|test cases|assertions|SKIPPED|differ|first" "$L" | cut -c1-300 | tail -30
 echo "==== bench"; grep -E "^##|^ *[0-9]+ +(fastslam1|fastslam2|thesis)|stage|median" "$BL" | cut -c1-200

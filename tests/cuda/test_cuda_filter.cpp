@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -143,6 +144,69 @@ TEST_CASE("fastslam1: particles, ancestors, Neff and maps equal the CPU's at eve
   CHECK(max_rel < 1e-12);
 }
 
+TEST_CASE("a resampling's gather done by motions, a download or a reset equals the CPU's copies") {
+  if (!gpu_available()) return;
+  // After a resampling the GPU (gather mode) only records the ancestors; the next kernel that
+  // reads every particle does the copy. Usually that is the update; here motion-only steps
+  // (predict + estimate), downloads and a reset come first. Copy mode (in place, as the CPU)
+  // must give the same particles.
+  for (const char* resample : {"gather", "copy"}) {
+    CAPTURE(resample);
+    REQUIRE(setenv("POLESLAM_CUDA_RESAMPLE", resample, 1) == 0);
+    for (Mode mode : {Mode::kFastSlam1, Mode::kThesis, Mode::kFastSlam2}) {
+      CAPTURE(static_cast<int>(mode));
+      const FilterConfig c = make_config(mode, 3000, 29);
+      ParticleFilterCpu cpu;
+      ParticleFilterCuda gpu;
+      REQUIRE(cpu.init(c) == Status::kOk);
+      REQUIRE(gpu.init(c) == Status::kOk);
+      const auto data = SyntheticWorld{}.generate(90, 8);
+      Parity p;
+      int after_resampling = 0;  // motion-only steps run right after a resampling
+      for (size_t k = 0; k < data.size(); ++k) {
+        const auto& s = data[k];
+        REQUIRE(cpu.predict(s.wheels) == Status::kOk);
+        poleslam::test::require_gpu_ok(gpu.predict(s.wheels), gpu, "predict", int(k));
+        REQUIRE(cpu.update(s.scan) == Status::kOk);
+        poleslam::test::require_gpu_ok(gpu.update(s.scan), gpu, "update", int(k));
+        ++p.steps;
+        if (!cpu.estimate().resampled) continue;
+        ++p.resamples;
+        // Every other resampling: a download while the gather is pending (read through), then
+        // a motion-only step (the motion kernel gathers).
+        if (p.resamples % 2 == 0) {
+          poleslam::test::compare_particles(cpu, gpu, true, p.steps, &p);
+        }
+        const TwistInput t{s.wheels.stamp_us + 1000, 0.4f, 0.05f, 0.02f};
+        REQUIRE(cpu.predict(t) == Status::kOk);
+        poleslam::test::require_gpu_ok(gpu.predict(t), gpu, "predict (twist)", int(k));
+        poleslam::test::compare_estimates(cpu.estimate(), gpu.estimate(), p.steps, &p);
+        poleslam::test::compare_particles(cpu, gpu, false, p.steps, &p);
+        ++after_resampling;
+      }
+      // A reset right after a resampling: the stale landmark slots it keeps are the copies'.
+      REQUIRE(cpu.estimate().resampled == gpu.estimate().resampled);
+      int reset_after_resampling = 0;
+      for (size_t k = 0; k < data.size() && reset_after_resampling == 0; ++k) {
+        REQUIRE(cpu.predict(data[k].wheels) == Status::kOk);
+        REQUIRE(gpu.predict(data[k].wheels) == Status::kOk);
+        REQUIRE(cpu.update(data[k].scan) == Status::kOk);
+        REQUIRE(gpu.update(data[k].scan) == Status::kOk);
+        if (!cpu.estimate().resampled) continue;
+        REQUIRE(cpu.reset(Pose2{0.5f, -0.25f, 1.0f}) == Status::kOk);
+        poleslam::test::require_gpu_ok(gpu.reset(Pose2{0.5f, -0.25f, 1.0f}), gpu, "reset", int(k));
+        poleslam::test::compare_particles(cpu, gpu, false, int(k), &p);
+        ++reset_after_resampling;
+      }
+      p.print(resample);
+      check_exact(p);
+      CHECK(after_resampling > 2);
+      CHECK(reset_after_resampling == 1);
+    }
+  }
+  REQUIRE(unsetenv("POLESLAM_CUDA_RESAMPLE") == 0);
+}
+
 TEST_CASE("fastslam2: particles, ancestors, Neff and maps equal the CPU's at every step") {
   if (!gpu_available()) return;
   // 2600 particles: the last block partial.
@@ -259,7 +323,7 @@ TEST_CASE("GPU runs are bitwise repeatable; another seed differs") {
                        ea.best_particle == eb.best_particle && ea.resampled == eb.resampled;
     }
     CHECK(same_estimates);
-    // Resampling runs in both modes (the scans, the copy plan and the in-place copies too).
+    // Resampling runs in every mode (the scans, the copy plan and the gathers too).
     CHECK(a.stats().resamples > 0);
     CHECK(a.stats().resamples == b.stats().resamples);
     const std::vector<Particle> pa = gpu_particles(a);
