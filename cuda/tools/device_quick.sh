@@ -80,7 +80,7 @@ for v in "staged 50" "staged32 none" "staged128 none" "staged 25" "staged 100" "
   set -- $v
   have 60 || break
   echo "## ours update=$1 carveout=$2" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
+  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
   note "bench update=$1 carveout=$2 rc=$?"
 done
 # 3. accuracy on the default world against particle count
@@ -103,6 +103,16 @@ for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
     $W/poleslam-bench --backend cuda --particles $1 --steps 80 --mode $2 >> "$OUT/ncu.txt" 2>&1
   note "ncu $1 $2 rc=$?"
 done
+# 3c. why the fastslam1 update is slow at 1M: one k_update (a timed step) with memory traffic,
+# occupancy and stall reasons (ncu's sections)
+if have 80; then
+  echo "## ncu k_update detail 1048576 fastslam1" >> "$OUT/ncu.txt"
+  timeout $(tmo 70) ncu -k regex:k_update --launch-skip 260 --launch-count 1 --section SpeedOfLight \
+    --section MemoryWorkloadAnalysis --section Occupancy --section WarpStateStats --section LaunchStats \
+    $W/poleslam-bench --backend cuda --particles 1048576 --steps 40 --mode fastslam1 > /tmp/ncu_update.txt 2>&1
+  note "ncu k_update detail rc=$?"
+  cat /tmp/ncu_update.txt >> "$OUT/ncu.txt"  # (at most 8 files come back)
+fi
 # 4. sanitizers
 for tool in memcheck racecheck; do
   have 100 || break
@@ -130,4 +140,5 @@ echo "==== tests"; grep -E "MESSAGE|ERROR|FAILED|test cases|assertions|SKIPPED|d
 echo "==== bench"; grep -E "^##|^ *[0-9]+ +(fastslam1|fastslam2|thesis)|stage|median" "$BL" | cut -c1-200
 echo "==== thesis kernels"; tail -8 "$OUT/thesis_baseline.txt" 2>/dev/null
 echo "==== ncu"; grep -E "^##|k_[a-z_]+|gpu__time_duration" "$OUT/ncu.txt" 2>/dev/null | sed 's/poleslam::cuda_backend:://' | cut -c1-140 | tail -60
+echo "==== k_update"; grep -E "Duration|DRAM Throughput|Memory Throughput|L1/TEX Hit|L2 Hit|Achieved Occupancy|Theoretical Occupancy|Registers Per|Local Memory|Block Limit|Warp Cycles Per Issued|Compute \(SM\)" /tmp/ncu_update.txt 2>/dev/null | head -24
 echo "==== accuracy"; grep -v "^eval" "$AL" | cut -c1-330 | tail -60
