@@ -76,12 +76,12 @@ done
 echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
 # 2b. update-kernel variants: the shared-memory carveout (L1 for the pair table's local memory
 # against staged blocks per multiprocessor), and the local variant with the most L1
-for v in "staged 50" "staged32 none" "staged128 none" "staged 25" "staged 100" "local 0"; do
+for v in "staged 50 fastslam1" "staged32 none fastslam1" "staged128 none fastslam1" "local none thesis" "staged 25 fastslam1" "staged 100 fastslam1" "local 0 fastslam1"; do
   set -- $v
   have 60 || break
-  echo "## ours update=$1 carveout=$2" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode fastslam1 --steps 100 >> "$BL" 2>&1
-  note "bench update=$1 carveout=$2 rc=$?"
+  echo "## ours update=$1 carveout=$2 mode=$3" >> "$BL"
+  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $3 --steps 100 >> "$BL" 2>&1
+  note "bench update=$1 carveout=$2 $3 rc=$?"
 done
 # 3. accuracy on the default world against particle count
 for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
