@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # cuda/tools/device_quick.sh: one GPU session from binaries staged by cuda/tools/stage_device.sh,
 # in priority order with a deadline (LIMIT s after the start; device time is scarce, and a
-# machine may come late): parity tests -> speed (ours in every mode, resampling by copies, the
-# 2013 thesis kernels and base/, an older build, on the same card) -> update-kernel variants ->
-# accuracy on the default world against particle count -> kernel times (ncu) ->
-# compute-sanitizer memcheck + racecheck -> MRCLAM robot 1 -> the suite at 65,536 particles.
-# With LIMIT < 300 the first speed table comes right after test_cuda_filter. Every timeout is cut to what is left (tmo). Logs in $OUT
-# (8 files: what comes back); a short table on stdout last.
+# machine may come late): parity tests -> (LIMIT >= 560: localisation, GPU against CPU) ->
+# speed (ours in every mode, resampling by copies, the 2013 thesis kernels and base/, an older
+# build, on the same card) -> update-kernel variants -> compute-sanitizer memcheck + racecheck
+# -> one update kernel under ncu -> accuracy on the default world against particle count ->
+# kernel times (ncu) -> MRCLAM robot 1 -> the suite at 65,536 particles. With LIMIT < 300 the
+# first speed table comes right after test_cuda_filter. Every timeout is cut to what is left
+# (tmo). Logs in $OUT (8 files: what comes back); a short table on stdout last.
 set -u
 R=$(cd "$(dirname "$0")" && pwd)
 OUT=${OUT:-/tmp/out}
@@ -41,7 +42,7 @@ echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer
 # 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the saved
 # map of lab_hall_asym (stage_device.sh; the same results by design: the step time and the time
 # to converge are the figures)
-[ -d "$R/loc" ] && for run in "cuda 65536" "cpu 65536" "cuda 1048576" "cpu 1048576"; do
+[ -d "$R/loc" ] && [ "$LIMIT" -ge 560 ] && for run in "cuda 65536" "cpu 65536" "cuda 1048576" "cpu 1048576"; do
   set -- $run
   have 70 || break
   echo "## localise global $1 $2" >> "$AL"
@@ -76,34 +77,21 @@ done
 echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
 # 2b. update-kernel variants: the shared-memory carveout (L1 for the pair table's local memory
 # against staged blocks per multiprocessor), and the local variant with the most L1
-for v in "staged 50 fastslam1" "staged32 none fastslam1" "staged128 none fastslam1" "local none thesis" "staged 25 fastslam1" "staged 100 fastslam1" "local 0 fastslam1"; do
+for v in "staged 50 fastslam1" "staged32 none fastslam1" "staged128 none fastslam1" "local none thesis" "staged 100 fastslam1"; do
   set -- $v
   have 60 || break
   echo "## ours update=$1 carveout=$2 mode=$3" >> "$BL"
   POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $3 --steps 100 >> "$BL" 2>&1
   note "bench update=$1 carveout=$2 $3 rc=$?"
 done
-# 3. accuracy on the default world against particle count
-for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
-  set -- $run
-  have 50 || break
-  echo "## sim $1 $2" >> "$AL"
-  timeout $(tmo 90) $W/poleslam sim --backend cuda --particles $1 --mode $2 --json > /tmp/sim.json 2>&1
-  echo "rc=$?" >> "$AL"
-  grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|heading_rmse_rad|max_error_m|map_rmse_m|map_rmse_aligned_m|landmarks_found|landmarks_spurious|mean_step_us)":[^,]*' /tmp/sim.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
+# 3. sanitizers
+for tool in memcheck racecheck; do
+  have 100 || break
+  cases="GPU bad*,thesis*,fastslam2*,a resampling*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
+  timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
+  note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
 done
-note "sims done"
-# 3b. kernel times (what each kernel of a resampling step costs: k_counts, k_fill against k_update)
-for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
-  set -- $run
-  have 60 || break
-  echo "## ncu $1 $2" >> "$OUT/ncu.txt"
-  # The bench's warm-up lap is 252 steps of 4-6 kernels: skip past it into the timed steps.
-  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 1400 --launch-count 40 \
-    $W/poleslam-bench --backend cuda --particles $1 --steps 80 --mode $2 >> "$OUT/ncu.txt" 2>&1
-  note "ncu $1 $2 rc=$?"
-done
-# 3c. why the fastslam1 update is slow at 1M: one k_update (a timed step) with memory traffic,
+# 4. why the fastslam1 update is slow at 1M: one k_update (a timed step) with memory traffic,
 # occupancy and stall reasons (ncu's sections)
 if have 80; then
   echo "## ncu k_update detail 1048576 fastslam1" >> "$OUT/ncu.txt"
@@ -113,14 +101,27 @@ if have 80; then
   note "ncu k_update detail rc=$?"
   cat /tmp/ncu_update.txt >> "$OUT/ncu.txt"  # (at most 8 files come back)
 fi
-# 4. sanitizers
-for tool in memcheck racecheck; do
-  have 100 || break
-  cases="GPU bad*,thesis*,fastslam2*,a resampling*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
-  timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
-  note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
+# 5. accuracy on the default world against particle count
+for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
+  set -- $run
+  have 50 || break
+  echo "## sim $1 $2" >> "$AL"
+  timeout $(tmo 90) $W/poleslam sim --backend cuda --particles $1 --mode $2 --json > /tmp/sim.json 2>&1
+  echo "rc=$?" >> "$AL"
+  grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|heading_rmse_rad|max_error_m|map_rmse_m|map_rmse_aligned_m|landmarks_found|landmarks_spurious|mean_step_us)":[^,]*' /tmp/sim.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
-# 5. MRCLAM Robot 1 (unknown association) with many particles
+note "sims done"
+# 6. kernel times (what each kernel of a resampling step costs: k_counts, k_fill against k_update)
+for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
+  set -- $run
+  have 60 || break
+  echo "## ncu $1 $2" >> "$OUT/ncu.txt"
+  # The bench's warm-up lap is 252 steps of 4-6 kernels: skip past it into the timed steps.
+  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 1400 --launch-count 40 \
+    $W/poleslam-bench --backend cuda --particles $1 --steps 80 --mode $2 >> "$OUT/ncu.txt" 2>&1
+  note "ncu $1 $2 rc=$?"
+done
+# 7. MRCLAM Robot 1 (unknown association) with many particles
 [ -d "$R/mrclam" ] && for run in "fastslam1 65536 1" "fastslam2 65536 1" "fastslam1 65536 2" "fastslam2 65536 2" "fastslam1 65536 3" "fastslam2 65536 3" "fastslam1 1048576 1"; do
   set -- $run
   have 60 || break
@@ -129,7 +130,7 @@ done
   echo "rc=$?" >> "$AL"
   grep -oE '"(pose_rmse_m|pose_rmse_aligned_m|map_rmse_m|landmarks_found|landmarks_spurious|mean_step_us|heading_rmse_rad)":[^,]*' /tmp/mr.json | tr '\n' ' ' >> "$AL"; echo >> "$AL"
 done
-# 6. the suite at 65,536 particles, x1 noise
+# 8. the suite at 65,536 particles, x1 noise
 if have 90; then
   echo "## suite cuda 65536 x1" >> "$AL"
   timeout $((LIMIT - $(el) - 15)) $W/poleslam eval --suite "$R/suite/full.yaml" --backend cuda --particles 65536 --noise-scale 1 --threads 12 --no-goals >> "$AL" 2>&1
