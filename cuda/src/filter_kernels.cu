@@ -118,25 +118,37 @@ __device__ __forceinline__ void store_particle(const Store& s, int32_t i, const 
   for_used_words<kMode>([&](int w) { *word_ptr(s, w, i) = p[w]; });
 }
 
-/// Where this step's first kernel reads particle i and writes it (DevState::gather). After a
-/// resampling in gather mode, slot i of the new particles is slot ancestor[i] of the current
-/// store with log weight 0 (the CPU backend's in-place copy, without the copy): the first
-/// kernel that reads every particle reads it from there and writes the other store.
+/// Where a kernel reads particle i and writes it (DevState::gather). After a resampling in
+/// gather mode, slot i of the new particles is slot ancestor[i] of the current store with log
+/// weight 0 (the CPU backend's in-place copy, without the copy): the next kernel that reads
+/// every particle (the update) reads it from there and writes it to slot i of the other store.
+/// Motions before that update move only the poses: they read them from there too and write them
+/// to the other store (kGatherPoseMoved), where the update then takes them.
 struct Route {
   Store src;
   Store dst;
   bool gather;
-  int32_t next;  ///< the current store once this kernel is done
+  bool pose_moved;  ///< the poses are already at dst[i] (motions ran since the resampling)
+  int32_t next;     ///< the current store once the gather is done
   __device__ int32_t source(const DeviceBuffers& b, int32_t i) const {
     return gather ? b.ancestor[i] : i;
   }
+  /// Particle i's pose, wherever it is.
+  __device__ Pose2 pose(const DeviceBuffers& b, int32_t i) const {
+    return pose_moved ? load_pose(dst, i) : load_pose(src, source(b, i));
+  }
 };
 
+constexpr int32_t kGatherPending = 1;    ///< DevState::gather: every word at src[ancestor[i]]
+constexpr int32_t kGatherPoseMoved = 2;  ///< ... but the poses at dst[i]
+
+/// Every block reads the route at its start; a kernel changes DevState::cur / gather only in its
+/// last block (after every block has read it).
 __device__ __forceinline__ Route route_of(const DeviceBuffers& b) {
   const int32_t cur = b.state->cur;
-  const bool g = b.state->gather != 0;
-  const int32_t next = g ? 1 - cur : cur;
-  return Route{store_at(b, cur), store_at(b, next), g, next};
+  const int32_t g = b.state->gather;
+  const int32_t next = g != 0 ? 1 - cur : cur;
+  return Route{store_at(b, cur), store_at(b, next), g != 0, g == kGatherPoseMoved, next};
 }
 
 /// The current store (no gather may be pending: after a kernel that took the route).
@@ -145,11 +157,12 @@ __device__ __forceinline__ Store current(const DeviceBuffers& b) {
 }
 
 /// A pending gather of particle i done by copying: every word from the route's source slot
-/// (log weight 0). For the kernels that do not load whole particles (motions, reset), which
-/// run on a pending gather only when no update came between a resampling and them.
+/// (log weight 0; the pose words are left alone if the motions have moved them). For a reset
+/// right after a resampling (the update does the gather otherwise).
 __device__ __forceinline__ void gather_copy(const DeviceBuffers& b, const Route& r, int32_t i) {
   const int32_t si = r.source(b, i);
   for (int w = 0; w < kParticleWords; ++w) {
+    if (r.pose_moved && (w == kWordX || w == kWordY || w == kWordTheta)) continue;
     *word_ptr(r.dst, w, i) = w == kWordLogW ? 0u : __ldcg(word_ptr(r.src, w, si));
   }
 }
@@ -360,9 +373,9 @@ __global__ void __launch_bounds__(kThreads)
   double v[12] = {};
   if (i < b.m) {
     Particle p;  // the motion touches the pose only
-    p.pose = load_pose(r.src, r.source(b, i));
-    // A gather pending (motions with no update since a resampling): the whole particle moves.
-    if (r.gather) gather_copy(b, r, i);
+    // A gather pending (motions after a resampling, before the update): the pose from where it
+    // is, to the store the gather fills.
+    p.pose = r.pose(b, i);
     for (int32_t k = 0; k < n; ++k) {
       apply_motion(&p, motion[k], g, mode, seed, static_cast<uint32_t>(i));
     }
@@ -370,20 +383,19 @@ __global__ void __launch_bounds__(kThreads)
     if (kEstimate) accumulate(v, b.e[i] * b.state->scale, p.pose, ref);
   }
   if (!kEstimate) {
-    // The gather done (the stage-timed graphs' motions then carry its copy): the last block
-    // makes the other store current. (r.gather is the same in every block.)
-    if (r.gather && last_block_done(&b.state->tickets[kTicketPredict]) && threadIdx.x == 0) {
+    // The poses of a pending gather moved: the last block says so. (r.gather is the same in
+    // every block.)
+    if (r.gather && !r.pose_moved && last_block_done(&b.state->tickets[kTicketPredict]) &&
+        threadIdx.x == 0) {
       b.state->tickets[kTicketPredict] = 0u;
-      b.state->cur = r.next;
-      b.state->gather = 0;
+      b.state->gather = kGatherPoseMoved;
     }
     return;
   }
   if (reduce_moments(v, b.moments, &b.state->tickets[kTicketPredict])) {
     finalize_pose(v, 1.0, ref, b.out);
     b.state->best_pose = ref;
-    b.state->cur = r.next;
-    b.state->gather = 0;
+    if (r.gather) b.state->gather = kGatherPoseMoved;
   }
 }
 
@@ -476,7 +488,10 @@ __global__ void __launch_bounds__(kThreads)
   if (i < b.m) {
     // After a gather resampling: the ancestor's words, log weight 0 (the CPU's copy plan).
     load_particle<kMode>(r.src, r.source(b, i), pw);
-    if (r.gather) p->log_w = 0.0f;
+    if (r.gather) {
+      p->log_w = 0.0f;
+      if (r.pose_moved) p->pose = load_pose(r.dst, i);
+    }
     for (int32_t k = 0; k < n_motion; ++k) {
       apply_motion(p, b.in->motion[k], g, kMode, seed, static_cast<uint32_t>(i));
     }
@@ -776,9 +791,9 @@ __global__ void __launch_bounds__(kThreads) k_counts(DeviceBuffers b) {
 
 /// The copy plan: empty slot i, the h-th empty slot, takes the source of the h-th extra copy
 /// (the first s whose inclusive extra-copy count exceeds h). Gather mode (the default) only
-/// records it in ancestor[i] and leaves the copy to the next kernel that reads every particle
-/// (k_update, or k_predict / k_init / k_to_records when they come first: Route), which reads
-/// the ancestors' words where it would have read the particle's own. Copy mode copies the words
+/// records it in ancestor[i] and leaves the copy to the next update (Route), which reads the
+/// ancestors' words where it would have read the particle's own (motions before it move the
+/// poses alone; a reset copies; a download reads through). Copy mode copies the words
 /// here, each empty slot by its own thread (independent loads, all in flight together; the
 /// empty slots of a warp and their sources, consecutive in rank, lie close together), and sets
 /// every log weight 0. Then every weight is 1/m and the copy counts are 0 again for the next
@@ -812,7 +827,7 @@ __global__ void __launch_bounds__(kThreads) k_fill(DeviceBuffers b) {
     if (b.state->best_moved) {
       b.state->best_pose = load_pose(cs, b.gather_resample ? b.ancestor[0] : 0);
     }
-    if (b.gather_resample) b.state->gather = 1;
+    if (b.gather_resample) b.state->gather = kGatherPending;
   }
 }
 
@@ -828,6 +843,7 @@ __global__ void __launch_bounds__(kThreads)
   for (int w = 0; w < kParticleWords; ++w) {
     o[w] = r.gather && w == kWordLogW ? 0u : *word_ptr(r.src, w, si);
   }
+  if (r.pose_moved) reinterpret_cast<Particle*>(o)->pose = load_pose(r.dst, i);
 }
 
 inline unsigned int blocks_for(int64_t items, int64_t per_block) {

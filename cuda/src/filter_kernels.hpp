@@ -77,8 +77,9 @@ struct DevState {
   estimator::Pose2 best_pose;  ///< pose of the best particle after the latest step
   uint32_t tickets[4];         ///< last-block-done counters, one per reduction kernel
   int32_t cur;                 ///< the store (0 or 1) that holds the particles
-  /// A gather resampling is pending: particle i is slot ancestor[i] of store `cur` with log
-  /// weight 0, until the next kernel that reads every particle writes it into the other store.
+  /// A gather resampling is pending (0: none): particle i is slot ancestor[i] of store `cur`
+  /// with log weight 0 (1), or the same with its pose already moved to slot i of the other store
+  /// by the motions since (2), until the next update writes it into the other store.
   int32_t gather;
 };
 

@@ -77,11 +77,13 @@ done
 echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --particles 1024 --mode fastslam1 --threads 1 >> "$BL" 2>&1
 # 2b. update-kernel variants: the shared-memory carveout (L1 for the pair table's local memory
 # against staged blocks per multiprocessor), and the local variant with the most L1
-for v in "staged 50 fastslam1" "staged32 none fastslam1" "staged128 none fastslam1" "local none thesis" "staged 100 fastslam1"; do
+# (300 steps, as the bench above: the ring's first 100 steps carry smaller maps and are faster,
+# so a variant timed over 100 steps must not be set against the default's 300)
+for v in "staged none fastslam1" "staged 50 fastslam1" "staged128 none fastslam1" "staged32 none fastslam1" "local none thesis" "staged none thesis"; do
   set -- $v
   have 60 || break
   echo "## ours update=$1 carveout=$2 mode=$3" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $3 --steps 100 >> "$BL" 2>&1
+  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $3 --steps 300 >> "$BL" 2>&1
   note "bench update=$1 carveout=$2 $3 rc=$?"
 done
 # 3. sanitizers
@@ -93,14 +95,15 @@ for tool in memcheck racecheck; do
 done
 # 4. why the fastslam1 update is slow at 1M: one k_update (a timed step) with memory traffic,
 # occupancy and stall reasons (ncu's sections)
-if have 80; then
-  echo "## ncu k_update detail 1048576 fastslam1" >> "$OUT/ncu.txt"
+for mode in fastslam1 thesis; do
+  have 80 || break
+  echo "## ncu k_update detail 1048576 $mode" >> /tmp/ncu_update.txt
   timeout $(tmo 70) ncu -k regex:k_update --launch-skip 260 --launch-count 1 --section SpeedOfLight \
     --section MemoryWorkloadAnalysis --section Occupancy --section WarpStateStats --section LaunchStats \
-    $W/poleslam-bench --backend cuda --particles 1048576 --steps 40 --mode fastslam1 > /tmp/ncu_update.txt 2>&1
-  note "ncu k_update detail rc=$?"
-  cat /tmp/ncu_update.txt >> "$OUT/ncu.txt"  # (at most 8 files come back)
-fi
+    $W/poleslam-bench --backend cuda --particles 1048576 --steps 40 --mode $mode >> /tmp/ncu_update.txt 2>&1
+  note "ncu k_update detail $mode rc=$?"
+done
+cat /tmp/ncu_update.txt >> "$OUT/ncu.txt" 2>/dev/null  # (at most 8 files come back)
 # 5. accuracy on the default world against particle count
 for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do
   set -- $run
@@ -141,5 +144,5 @@ echo "==== tests"; grep -E "MESSAGE|ERROR|FAILED|test cases|assertions|SKIPPED|d
 echo "==== bench"; grep -E "^##|^ *[0-9]+ +(fastslam1|fastslam2|thesis)|stage|median" "$BL" | cut -c1-200
 echo "==== thesis kernels"; tail -8 "$OUT/thesis_baseline.txt" 2>/dev/null
 echo "==== ncu"; grep -E "^##|k_[a-z_]+|gpu__time_duration" "$OUT/ncu.txt" 2>/dev/null | sed 's/poleslam::cuda_backend:://' | cut -c1-140 | tail -60
-echo "==== k_update"; grep -E "Duration|DRAM Throughput|Memory Throughput|L1/TEX Hit|L2 Hit|Achieved Occupancy|Theoretical Occupancy|Registers Per|Local Memory|Block Limit|Warp Cycles Per Issued|Compute \(SM\)" /tmp/ncu_update.txt 2>/dev/null | head -24
+echo "==== k_update"; grep -E "^## ncu k_update|Duration|DRAM Throughput|Memory Throughput|L1/TEX Hit|L2 Hit|Achieved Occupancy|Theoretical Occupancy|Registers Per|Local Memory|Block Limit|Warp Cycles Per Issued|Compute \(SM\)" /tmp/ncu_update.txt 2>/dev/null | head -48
 echo "==== accuracy"; grep -v "^eval" "$AL" | cut -c1-330 | tail -60

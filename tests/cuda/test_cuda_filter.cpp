@@ -177,22 +177,33 @@ TEST_CASE("a resampling's gather done by motions, a download or a reset equals t
         if (p.resamples % 2 == 0) {
           poleslam::test::compare_particles(cpu, gpu, true, p.steps, &p);
         }
-        const TwistInput t{s.wheels.stamp_us + 1000, 0.4f, 0.05f, 0.02f};
-        REQUIRE(cpu.predict(t) == Status::kOk);
-        poleslam::test::require_gpu_ok(gpu.predict(t), gpu, "predict (twist)", int(k));
-        poleslam::test::compare_estimates(cpu.estimate(), gpu.estimate(), p.steps, &p);
-        poleslam::test::compare_particles(cpu, gpu, false, p.steps, &p);
+        // Motion-only steps (the poses move to the other store; the update takes them there):
+        // one, or every third resampling two, the second one after a download.
+        for (int m = 0; m < (p.resamples % 3 == 0 ? 2 : 1); ++m) {
+          const TwistInput t{s.wheels.stamp_us + 1000u * (m + 1), 0.4f, 0.05f, 0.02f};
+          REQUIRE(cpu.predict(t) == Status::kOk);
+          poleslam::test::require_gpu_ok(gpu.predict(t), gpu, "predict (twist)", int(k));
+          poleslam::test::compare_estimates(cpu.estimate(), gpu.estimate(), p.steps, &p);
+          poleslam::test::compare_particles(cpu, gpu, false, p.steps, &p);
+        }
         ++after_resampling;
       }
-      // A reset right after a resampling: the stale landmark slots it keeps are the copies'.
+      // A reset right after a resampling (the stale landmark slots it keeps are the copies'),
+      // the second time with the poses moved by a motion-only step first.
       REQUIRE(cpu.estimate().resampled == gpu.estimate().resampled);
       int reset_after_resampling = 0;
-      for (size_t k = 0; k < data.size() && reset_after_resampling == 0; ++k) {
+      for (size_t k = 0; k < data.size() && reset_after_resampling < 2; ++k) {
         REQUIRE(cpu.predict(data[k].wheels) == Status::kOk);
         REQUIRE(gpu.predict(data[k].wheels) == Status::kOk);
         REQUIRE(cpu.update(data[k].scan) == Status::kOk);
         REQUIRE(gpu.update(data[k].scan) == Status::kOk);
         if (!cpu.estimate().resampled) continue;
+        if (reset_after_resampling == 1) {
+          const TwistInput t{data[k].wheels.stamp_us + 1000u, 0.3f, -0.05f, 0.02f};
+          REQUIRE(cpu.predict(t) == Status::kOk);
+          REQUIRE(gpu.predict(t) == Status::kOk);
+          poleslam::test::compare_estimates(cpu.estimate(), gpu.estimate(), int(k), &p);
+        }
         REQUIRE(cpu.reset(Pose2{0.5f, -0.25f, 1.0f}) == Status::kOk);
         poleslam::test::require_gpu_ok(gpu.reset(Pose2{0.5f, -0.25f, 1.0f}), gpu, "reset", int(k));
         poleslam::test::compare_particles(cpu, gpu, false, int(k), &p);
@@ -201,7 +212,7 @@ TEST_CASE("a resampling's gather done by motions, a download or a reset equals t
       p.print(resample);
       check_exact(p);
       CHECK(after_resampling > 2);
-      CHECK(reset_after_resampling == 1);
+      CHECK(reset_after_resampling == 2);
     }
   }
   REQUIRE(unsetenv("POLESLAM_CUDA_RESAMPLE") == 0);
@@ -278,9 +289,12 @@ TEST_CASE("thesis: particles, ancestors (multinomial draws) and Neff equal the C
   CHECK(gpu.stats().resamples == cpu.stats().resamples);
 }
 
-TEST_CASE("bench ring scenario: full maps (map-full policy) equal the CPU's") {
+TEST_CASE("ring of 30 poles, 20 slots: full maps (map-full policy) equal the CPU's") {
   if (!gpu_available()) return;
-  const poleslam::bench::Scenario sc = poleslam::bench::make_ring_scenario(40);
+  // More poles than slots, so the maps fill and the policy evicts (on the bench's ring of 20
+  // poles, which fill the 20 slots exactly, the CPU backend now neither drops nor evicts: an
+  // H100 run of 2026-12-25 failed the last check there; 30 poles: 23,552 evictions on the CPU).
+  const poleslam::bench::Scenario sc = poleslam::bench::make_ring_scenario(40, 8, 30);
   FilterConfig c = make_config(Mode::kFastSlam1, 1024, 1);
   c.initial_pose = sc.start;
   c.initial_sigma_xy_m = 0.0f;
