@@ -119,8 +119,9 @@ for run in "1048576 fastslam1" "1048576 thesis" "65536 fastslam1"; do
   set -- $run
   have 60 || break
   echo "## ncu $1 $2" >> "$OUT/ncu.txt"
-  # The bench's warm-up lap is 252 steps of 4-6 kernels: skip past it into the timed steps.
-  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 1400 --launch-count 40 \
+  # The bench's warm-up lap is 252 steps of 4 (fastslam) or 5 (thesis) kernels: skip past it
+  # into the 80 timed steps (1,400 skipped all of fastslam1's 332 x 4).
+  timeout $(tmo 50) ncu --metrics gpu__time_duration.sum --launch-skip 1100 --launch-count 40 \
     $W/poleslam-bench --backend cuda --particles $1 --steps 80 --mode $2 >> "$OUT/ncu.txt" 2>&1
   note "ncu $1 $2 rc=$?"
 done
