@@ -50,17 +50,40 @@ static_assert(kWordPxx + 3 * estimator::kMaxLandmarks == kWordSeen &&
                   kWordMisses + estimator::kMaxLandmarks == kWordLastSeen,
               "the words thesis mode skips are two runs: the covariances and the misses");
 
-/// Calls f(w) for every word the mode uses, in increasing order. Thesis mode never writes a
+/// Words loaded before the first of them is stored, when copying a particle: a thread's copy is
+/// one memory latency per batch, not per word. (Where source and destination are both global,
+/// the compiler may not move a load above an earlier store, which could alias it: copied a word
+/// at a time, 205 words were 205 latencies in a row, ~45 us per particle on an H100.)
+constexpr int kCopyBatch = 16;
+
+/// Copies the words [kBegin, kEnd): st(w, ld(w)), in batches of kCopyBatch loads.
+template <int kBegin, int kEnd, typename Ld, typename St>
+__device__ __forceinline__ void copy_run(Ld ld, St st) {
+#pragma unroll
+  for (int w0 = kBegin; w0 < kEnd; w0 += kCopyBatch) {
+    uint32_t v[kCopyBatch];
+#pragma unroll
+    for (int k = 0; k < kCopyBatch; ++k) {
+      if (w0 + k < kEnd) v[k] = ld(w0 + k);
+    }
+#pragma unroll
+    for (int k = 0; k < kCopyBatch; ++k) {
+      if (w0 + k < kEnd) st(w0 + k, v[k]);
+    }
+  }
+}
+
+/// st(w, ld(w)) for every word the mode uses, in increasing order. Thesis mode never writes a
 /// landmark covariance or a miss count (particle_set_landmark sets them 0, nothing else touches
 /// them), so those words stay 0 on the device and are neither loaded nor stored.
-template <Mode kMode, typename F>
-__device__ __forceinline__ void for_used_words(F f) {
+template <Mode kMode, typename Ld, typename St>
+__device__ __forceinline__ void copy_used_words(Ld ld, St st) {
   if (kMode == Mode::kThesis) {
-    for (int w = 0; w < kWordPxx; ++w) f(w);
-    for (int w = kWordSeen; w < kWordMisses; ++w) f(w);
-    for (int w = kWordLastSeen; w < kParticleWords; ++w) f(w);
+    copy_run<0, kWordPxx>(ld, st);
+    copy_run<kWordSeen, kWordMisses>(ld, st);
+    copy_run<kWordLastSeen, kParticleWords>(ld, st);
   } else {
-    for (int w = 0; w < kParticleWords; ++w) f(w);
+    copy_run<0, kParticleWords>(ld, st);
   }
 }
 
@@ -109,13 +132,15 @@ __device__ __forceinline__ void store_log_w(const Store& s, int32_t i, float lw)
 /// Particle i into p (the words of a Particle; local or shared memory).
 template <Mode kMode>
 __device__ __forceinline__ void load_particle(const Store& s, int32_t i, uint32_t* p) {
-  for_used_words<kMode>([&](int w) { p[w] = *word_ptr(s, w, i); });
+  copy_used_words<kMode>([&](int w) { return *word_ptr(s, w, i); },
+                         [&](int w, uint32_t x) { p[w] = x; });
   zero_unused_words<kMode>(p);
 }
 
 template <Mode kMode>
 __device__ __forceinline__ void store_particle(const Store& s, int32_t i, const uint32_t* p) {
-  for_used_words<kMode>([&](int w) { *word_ptr(s, w, i) = p[w]; });
+  copy_used_words<kMode>([&](int w) { return p[w]; },
+                         [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
 /// Where a kernel reads particle i and writes it (DevState::gather). After a resampling in
@@ -161,10 +186,12 @@ __device__ __forceinline__ Store current(const DeviceBuffers& b) {
 /// right after a resampling (the update does the gather otherwise).
 __device__ __forceinline__ void gather_copy(const DeviceBuffers& b, const Route& r, int32_t i) {
   const int32_t si = r.source(b, i);
-  for (int w = 0; w < kParticleWords; ++w) {
-    if (r.pose_moved && (w == kWordX || w == kWordY || w == kWordTheta)) continue;
-    *word_ptr(r.dst, w, i) = w == kWordLogW ? 0u : __ldcg(word_ptr(r.src, w, si));
-  }
+  copy_run<0, kParticleWords>([&](int w) { return __ldcg(word_ptr(r.src, w, si)); },
+                              [&](int w, uint32_t x) {
+                                if (r.pose_moved && (w == kWordX || w == kWordY || w == kWordTheta))
+                                  return;
+                                *word_ptr(r.dst, w, i) = w == kWordLogW ? 0u : x;
+                              });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -811,9 +838,10 @@ __global__ void __launch_bounds__(kThreads) k_fill(DeviceBuffers b) {
         estimator::cdf_search(BlockedSum{b.plan_loc, b.plan_off, 0xffffffffu, 0}, b.m, rank);
     b.ancestor[i] = src;
     if (!b.gather_resample) {
-      for_used_words<kMode>([&](int w) {
-        if (w != kWordLogW) *word_ptr(cs, w, i) = __ldcg(word_ptr(cs, w, src));
-      });
+      copy_used_words<kMode>([&](int w) { return __ldcg(word_ptr(cs, w, src)); },
+                             [&](int w, uint32_t x) {
+                               if (w != kWordLogW) *word_ptr(cs, w, i) = x;
+                             });
     }
   }
   if (!b.gather_resample) store_log_w(cs, i, 0.0f);
@@ -840,9 +868,9 @@ __global__ void __launch_bounds__(kThreads)
   const Route r = route_of(b);
   const int32_t si = r.source(b, i);
   uint32_t* o = reinterpret_cast<uint32_t*>(out + i);
-  for (int w = 0; w < kParticleWords; ++w) {
-    o[w] = r.gather && w == kWordLogW ? 0u : *word_ptr(r.src, w, si);
-  }
+  copy_run<0, kParticleWords>(
+      [&](int w) { return *word_ptr(r.src, w, si); },
+      [&](int w, uint32_t x) { o[w] = r.gather && w == kWordLogW ? 0u : x; });
   if (r.pose_moved) reinterpret_cast<Particle*>(o)->pose = load_pose(r.dst, i);
 }
 
