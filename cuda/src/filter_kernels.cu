@@ -10,6 +10,7 @@
 
 #include <climits>
 #include <cstddef>
+#include <type_traits>
 
 #include "estimator/particle_steps.hpp"
 #include "filter_kernels.hpp"
@@ -142,6 +143,39 @@ __device__ __forceinline__ void store_particle(const Store& s, int32_t i, const 
   copy_used_words<kMode>([&](int w) { return p[w]; },
                          [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
+
+// A ThesisParticle's words are the words thesis mode uses, in order: the three runs of
+// copy_used_words<kThesis> one after another.
+constexpr int kThesisSeenShift = kWordSeen - kWordPxx;  // word w of a run at t[w - shift]
+constexpr int kThesisLastSeenShift = kWordLastSeen - kWordPxx - estimator::kMaxLandmarks;
+static_assert(offsetof(estimator::ThesisParticle, seen) / 4 == kWordSeen - kThesisSeenShift &&
+                  offsetof(estimator::ThesisParticle, last_seen) / 4 ==
+                      kWordLastSeen - kThesisLastSeenShift &&
+                  sizeof(estimator::ThesisParticle) / 4 == kParticleWords - kThesisLastSeenShift,
+              "a ThesisParticle is the words thesis mode uses, in order");
+
+/// Particle i (thesis mode) into the ThesisParticle words t.
+__device__ __forceinline__ void load_thesis_particle(const Store& s, int32_t i, uint32_t* t) {
+  const auto ld = [&](int w) { return *word_ptr(s, w, i); };
+  copy_run<0, kWordPxx>(ld, [&](int w, uint32_t x) { t[w] = x; });
+  copy_run<kWordSeen, kWordMisses>(ld, [&](int w, uint32_t x) { t[w - kThesisSeenShift] = x; });
+  copy_run<kWordLastSeen, kParticleWords>(
+      ld, [&](int w, uint32_t x) { t[w - kThesisLastSeenShift] = x; });
+}
+
+__device__ __forceinline__ void store_thesis_particle(const Store& s, int32_t i,
+                                                      const uint32_t* t) {
+  const auto st = [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; };
+  copy_run<0, kWordPxx>([&](int w) { return t[w]; }, st);
+  copy_run<kWordSeen, kWordMisses>([&](int w) { return t[w - kThesisSeenShift]; }, st);
+  copy_run<kWordLastSeen, kParticleWords>([&](int w) { return t[w - kThesisLastSeenShift]; }, st);
+}
+
+/// 32-bit words per particle in the staged update's shared memory.
+template <Mode kMode>
+constexpr int kStagedWords = kMode == Mode::kThesis
+                                 ? static_cast<int>(sizeof(estimator::ThesisParticle) / 4)
+                                 : kParticleWords;
 
 /// Where a kernel reads particle i and writes it (DevState::gather). After a resampling in
 /// gather mode, slot i of the new particles is slot ancestor[i] of the current store with log
@@ -505,22 +539,34 @@ __global__ void __launch_bounds__(kThreads)
   __syncthreads();
   const estimator::ScanContext& sc = *reinterpret_cast<const estimator::ScanContext*>(sc_words);
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
+  // Staged thesis mode keeps ThesisParticles (only the words it uses): more per multiprocessor.
+  constexpr bool kCompact = kStaged && kMode == Mode::kThesis;
+  using P = std::conditional_t<kCompact, estimator::ThesisParticle, Particle>;
   Particle local;
   uint32_t* pw =
-      kStaged ? stage + threadIdx.x * kParticleWords : reinterpret_cast<uint32_t*>(&local);
-  static_assert(alignof(Particle) <= alignof(uint32_t), "a staged particle is 4-byte aligned");
-  Particle* p = reinterpret_cast<Particle*>(pw);
+      kStaged ? stage + threadIdx.x * kStagedWords<kMode> : reinterpret_cast<uint32_t*>(&local);
+  static_assert(alignof(P) <= alignof(uint32_t), "a staged particle is 4-byte aligned");
+  P* p = reinterpret_cast<P*>(pw);
   MaxItem it = kNoMax;
   const Route r = route_of(b);
   if (i < b.m) {
     // After a gather resampling: the ancestor's words, log weight 0 (the CPU's copy plan).
-    load_particle<kMode>(r.src, r.source(b, i), pw);
+    if constexpr (kCompact) {
+      load_thesis_particle(r.src, r.source(b, i), pw);
+    } else {
+      load_particle<kMode>(r.src, r.source(b, i), pw);
+    }
     if (r.gather) {
       p->log_w = 0.0f;
       if (r.pose_moved) p->pose = load_pose(r.dst, i);
     }
-    for (int32_t k = 0; k < n_motion; ++k) {
-      apply_motion(p, b.in->motion[k], g, kMode, seed, static_cast<uint32_t>(i));
+    if (n_motion > 0) {
+      Particle mp;  // the motions touch the pose only
+      mp.pose = p->pose;
+      for (int32_t k = 0; k < n_motion; ++k) {
+        apply_motion(&mp, b.in->motion[k], g, kMode, seed, static_cast<uint32_t>(i));
+      }
+      p->pose = mp.pose;
     }
     // The update's sigmas come with the step (noise adaptation, noise_adapt.hpp).
     estimator::UpdateParams us = u;
@@ -528,16 +574,20 @@ __global__ void __launch_bounds__(kThreads)
     us.sigma_range_rel = b.in->sigma_range_rel;
     us.sigma_bearing_rad = b.in->sigma_bearing_rad;
     estimator::ParticleUpdateStats ps{};
-    if (kMode == Mode::kThesis) {
+    if constexpr (kMode == Mode::kThesis) {
       estimator::thesis_update_particle(p, sc, us, &ps);
-    } else if (kMode == Mode::kFastSlam2) {
+    } else if constexpr (kMode == Mode::kFastSlam2) {
       estimator::fastslam2_update_particle(p, sc, us, static_cast<uint32_t>(i), &ps);
     } else {
       estimator::fastslam1_update_particle(p, sc, us, &ps);
     }
     b.pstats[i] = ps;
     it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions, ps.recalled};
-    store_particle<kMode>(r.dst, i, pw);
+    if constexpr (kCompact) {
+      store_thesis_particle(r.dst, i, pw);
+    } else {
+      store_particle<kMode>(r.dst, i, pw);
+    }
   }
   it = block_max(it);
   if (threadIdx.x == 0) {
@@ -908,7 +958,7 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   const unsigned int grid = blocks_for(b.m, kThreads);
   const int32_t with = motions ? 1 : 0;
   if (b.update_threads == 0) {
-    const size_t shmem = sizeof(uint32_t) * kParticleWords * b.staged_threads;
+    const size_t shmem = sizeof(uint32_t) * kStagedWords<kMode> * b.staged_threads;
     k_update<kMode, true><<<blocks_for(b.m, b.staged_threads), b.staged_threads, shmem, stream>>>(
         b, st.params, st.geometry, st.seed, with);
   } else {

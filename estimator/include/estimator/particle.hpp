@@ -36,17 +36,56 @@ struct Particle {
 
 static_assert(std::is_trivially_copyable<Particle>::value, "particles are copied as bytes");
 
+/// A particle without what thesis mode never uses: the landmark covariances and miss counts,
+/// which stay 0 in a thesis-mode Particle. Otherwise the same members in the same order, so its
+/// 32-bit words are exactly the words of a Particle that thesis mode reads and writes (125 of
+/// 205). The CUDA backend stages these in shared memory, 500 bytes a particle instead of 820;
+/// thesis mode's per-particle functions are templates over both types (same source, same bits).
+struct ThesisParticle {
+  Pose2 pose;
+  float log_w;
+  int32_t n;
+  float lx[kMaxLandmarks];
+  float ly[kMaxLandmarks];
+  int32_t seen[kMaxLandmarks];
+  uint32_t last_seen[kMaxLandmarks];
+  int32_t id[kMaxLandmarks];
+  uint32_t uid[kMaxLandmarks];
+};
+static_assert(std::is_trivially_copyable<ThesisParticle>::value, "particles are copied as bytes");
+
+/// Whether particle type P carries landmark covariances and miss counts.
+template <typename P>
+struct CarriesCovariance : std::true_type {};
+template <>
+struct CarriesCovariance<ThesisParticle> : std::false_type {};
+
+/// Landmark k's miss count (0 for a type that carries none: thesis mode never counts one).
+template <typename P>
+PS_HD_INLINE int32_t landmark_misses(const P& p, int32_t k) {
+  if constexpr (CarriesCovariance<P>::value) {
+    return p.misses[k];
+  } else {
+    (void)p;
+    (void)k;
+    return 0;
+  }
+}
+
 /// Removes landmark slot k keeping the order of the others (order must not depend on anything
 /// but the data, for determinism).
-PS_HD_INLINE void particle_remove_landmark(Particle* p, int32_t k) {
+template <typename P>
+PS_HD_INLINE void particle_remove_landmark(P* p, int32_t k) {
   for (int32_t i = k; i + 1 < p->n; ++i) {
     p->lx[i] = p->lx[i + 1];
     p->ly[i] = p->ly[i + 1];
-    p->pxx[i] = p->pxx[i + 1];
-    p->pxy[i] = p->pxy[i + 1];
-    p->pyy[i] = p->pyy[i + 1];
+    if constexpr (CarriesCovariance<P>::value) {
+      p->pxx[i] = p->pxx[i + 1];
+      p->pxy[i] = p->pxy[i + 1];
+      p->pyy[i] = p->pyy[i + 1];
+      p->misses[i] = p->misses[i + 1];
+    }
     p->seen[i] = p->seen[i + 1];
-    p->misses[i] = p->misses[i + 1];
     p->last_seen[i] = p->last_seen[i + 1];
     p->id[i] = p->id[i + 1];
     p->uid[i] = p->uid[i + 1];
@@ -61,16 +100,23 @@ PS_HD_INLINE uint32_t landmark_uid(uint32_t scan_index, int32_t j) {
   return (scan_index << 6) | static_cast<uint32_t>(j & 63);
 }
 
-PS_HD_INLINE void particle_set_landmark(Particle* p, int32_t k, float x, float y, float cxx,
-                                        float cxy, float cyy, uint32_t scan_index, int32_t id,
-                                        uint32_t uid) {
+/// (A type without covariances (ThesisParticle) drops cxx, cxy and cyy: thesis mode passes 0.)
+template <typename P>
+PS_HD_INLINE void particle_set_landmark(P* p, int32_t k, float x, float y, float cxx, float cxy,
+                                        float cyy, uint32_t scan_index, int32_t id, uint32_t uid) {
   p->lx[k] = x;
   p->ly[k] = y;
-  p->pxx[k] = cxx;
-  p->pxy[k] = cxy;
-  p->pyy[k] = cyy;
+  if constexpr (CarriesCovariance<P>::value) {
+    p->pxx[k] = cxx;
+    p->pxy[k] = cxy;
+    p->pyy[k] = cyy;
+    p->misses[k] = 0;
+  } else {
+    (void)cxx;
+    (void)cxy;
+    (void)cyy;
+  }
   p->seen[k] = 1;
-  p->misses[k] = 0;
   p->last_seen[k] = scan_index;
   p->id[k] = id;
   p->uid[k] = uid;

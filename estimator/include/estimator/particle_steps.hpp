@@ -119,7 +119,8 @@ PS_HD_INLINE void particle_init(Particle* p, const Pose2& pose, float sigma_xy, 
 /// under kReplaceStale, when no tentative landmark is free, the confirmed landmark outside
 /// `visible` (the slots the scanner can see now) with the oldest sighting, then the lowest slot.
 /// A deterministic choice.
-PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, LandmarkMask visible,
+template <typename P>
+PS_HD_INLINE int32_t particle_new_slot(P* p, uint32_t scan_index, LandmarkMask visible,
                                        const UpdateParams& u, ParticleUpdateStats* st) {
   if (p->n < kMaxLandmarks) return p->n++;
   if (u.map_full != MapFullPolicy::kDropObservation) {
@@ -137,7 +138,9 @@ PS_HD_INLINE int32_t particle_new_slot(Particle* p, uint32_t scan_index, Landmar
       const bool tentative = p->seen[k] < u.confirm_seen;
       const uint64_t tent_key =
           (static_cast<uint64_t>(p->seen[k]) << 24) |
-          (static_cast<uint64_t>((0xffffu - static_cast<uint32_t>(p->misses[k])) & 0xffffu) << 8) |
+          (static_cast<uint64_t>((0xffffu - static_cast<uint32_t>(landmark_misses(*p, k))) &
+                                 0xffffu)
+           << 8) |
           static_cast<uint64_t>(k);
       const uint64_t stale_key =
           (1ull << 63) | (static_cast<uint64_t>(p->last_seen[k]) << 8) | static_cast<uint64_t>(k);
@@ -1101,8 +1104,10 @@ PS_HD_INLINE void fastslam2_update_particle(Particle* p, const ScanContext& sc,
 /// cannot vouch for itself), a new landmark contributes no factor, and there is no 1e-8 floor
 /// (weights are kept as logarithms, which cannot underflow).
 ///
-/// c, s: cos and sin of the particle's heading (as for fastslam1_update_oriented).
-PS_HD_INLINE void thesis_update_oriented(Particle* p, float c_robot, float s_robot,
+/// c, s: cos and sin of the particle's heading (as for fastslam1_update_oriented). P: Particle, or
+/// ThesisParticle (the same update without the words thesis mode never uses).
+template <typename P>
+PS_HD_INLINE void thesis_update_oriented(P* p, float c_robot, float s_robot,
                                          const ScanContext& sc, const UpdateParams& u,
                                          ParticleUpdateStats* st) {
   const SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
@@ -1171,7 +1176,8 @@ PS_HD_INLINE void thesis_update_oriented(Particle* p, float c_robot, float s_rob
   }
 }
 
-PS_HD_INLINE void thesis_update_particle(Particle* p, const ScanContext& sc, const UpdateParams& u,
+template <typename P>
+PS_HD_INLINE void thesis_update_particle(P* p, const ScanContext& sc, const UpdateParams& u,
                                          ParticleUpdateStats* st) {
   float s;
   float c;
