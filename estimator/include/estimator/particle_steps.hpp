@@ -1107,9 +1107,8 @@ PS_HD_INLINE void fastslam2_update_particle(Particle* p, const ScanContext& sc,
 /// c, s: cos and sin of the particle's heading (as for fastslam1_update_oriented). P: Particle, or
 /// ThesisParticle (the same update without the words thesis mode never uses).
 template <typename P>
-PS_HD_INLINE void thesis_update_oriented(P* p, float c_robot, float s_robot,
-                                         const ScanContext& sc, const UpdateParams& u,
-                                         ParticleUpdateStats* st) {
+PS_HD_INLINE void thesis_update_oriented(P* p, float c_robot, float s_robot, const ScanContext& sc,
+                                         const UpdateParams& u, ParticleUpdateStats* st) {
   const SensorPose sp = sensor_pose(p->pose, c_robot, s_robot, u);
   const Pose2 pose{sp.x_m, sp.y_m, 0.0f};  // heading only through (c, s)
   const float c = sp.c;
