@@ -38,6 +38,11 @@ if [ "$LIMIT" -lt 300 ]; then
   have 10 && { timeout $(tmo 40) $W/thesis_slam > "$OUT/thesis_baseline.txt" 2>&1; note "thesis kernels rc=$?"; }
 fi
 echo "== test_cuda_sim_parity" >> "$L"; timeout $(tmo 150) $W/test_cuda_sim_parity >> "$L" 2>&1; note "test_cuda_sim_parity rc=$?"
+# The staged update with 128 particles a block was 3-4 % faster at 65,536 and 1M on an H100 and
+# an H200 (docs/performance.md): its parity, so that it can become the default for large sets.
+echo "== test_cuda_filter staged128" >> "$L"
+POLESLAM_CUDA_UPDATE=staged128 timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*,thesis*" >> "$L" 2>&1
+note "test_cuda_filter staged128 rc=$?"
 echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
 # 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the saved
 # map of lab_hall_asym (stage_device.sh; the same results by design: the step time and the time
