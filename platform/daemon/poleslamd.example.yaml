@@ -30,6 +30,7 @@ encoders:                   # the two CANopen drives
 #   direction: 1            # -1 when mounted upside down
 #   node_id: 5              # heartbeat 0x705 listened to (0: none)
 #   stale_timeout_s: 0.1
+#   latency_s: 0.01         # measurement to receipt (its filter delay): stamped this much earlier
 # and in filter: gyro_turn: true to turn by it
 
 robot:                      # geometry and scanner mount (filter settings of these names)

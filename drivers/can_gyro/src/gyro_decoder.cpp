@@ -50,6 +50,8 @@ Status GyroDecoder::validate(const Config& c, const char** why) {
     err = "heartbeat_timeout_us needs a node_id";
   } else if (c.node_id != 0 && c.cob_id == kCobHeartbeat + c.node_id) {
     err = "cob_id collides with the heartbeat COB-ID of node_id";
+  } else if (c.latency_us > kMaxLatencyUs) {
+    err = "latency_us must be at most 500000 (0.5 s)";
   }
   if (why != nullptr) *why = err;
   return err == nullptr ? Status::kOk : Status::kInvalidArgument;
@@ -266,7 +268,8 @@ Status GyroDecoder::handle_rate(const CanFrame& f, hal::YawRateSample* out) {
       ++stats_.implausible;
       note(Fault::kImplausible);
     } else {
-      out->stamp_us = f.stamp_us;
+      // When the rate was true: the configured latency before the frame arrived.
+      out->stamp_us = f.stamp_us > config_.latency_us ? f.stamp_us - config_.latency_us : 0;
       out->rate_radps = rate;
       seen_ = true;
       last_sample_us_ = f.stamp_us;

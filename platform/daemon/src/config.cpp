@@ -185,10 +185,11 @@ void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, Gy
            "an empty section: give the gyro's settings, or `gyro: {}` for all defaults, or "
            "remove the key");
   }
-  const YAML::Node s = r.section(
-      root, "gyro", "gyro",
-      {"cob_id", "rate_offset", "rate_bits", "rate_lsb_radps", "direction", "sequence_byte",
-       "expected_period_s", "stale_timeout_s", "max_rate_radps", "node_id", "heartbeat_timeout_s"});
+  const YAML::Node s =
+      r.section(root, "gyro", "gyro",
+                {"cob_id", "rate_offset", "rate_bits", "rate_lsb_radps", "direction",
+                 "sequence_byte", "expected_period_s", "stale_timeout_s", "max_rate_radps",
+                 "node_id", "heartbeat_timeout_s", "latency_s"});
   if (!s.IsMap()) return;
   g->enabled = true;
   cg::Config& d = g->decoder;
@@ -216,6 +217,7 @@ void read_gyro(Reader& r, const YAML::Node& root, const EncoderSettings& enc, Gy
   r.number(s, "max_rate_radps", "gyro", 0.01, 100.0, &d.max_rate_radps);
   r.integer(s, "node_id", "gyro", 0, 127, &d.node_id);
   r.micros(s, "heartbeat_timeout_s", "gyro", 0.0, 60.0, &d.heartbeat_timeout_us);
+  r.micros(s, "latency_s", "gyro", 0.0, cg::kMaxLatencyUs * 1e-6, &d.latency_us);
   const char* why = nullptr;
   if (cg::GyroDecoder::validate(d, &why) != hal::Status::kOk) {
     r.fail(s, "gyro", std::string("invalid: ") + (why != nullptr ? why : "?"));

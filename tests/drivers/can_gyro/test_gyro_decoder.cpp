@@ -564,6 +564,39 @@ TEST_CASE("expected_period_us without a sequence byte: time gaps count missing f
   }
 }
 
+TEST_CASE(
+    "latency_us: samples stamped that much before their frame; order and staleness by receipt") {
+  cg::Config c = exact_config();
+  c.latency_us = 8000;
+  const char* why = nullptr;
+  REQUIRE(cg::GyroDecoder::validate(c, &why) == Status::kOk);
+  cg::GyroDecoder dec(c);
+  YawRateSample s = sentinel();
+  REQUIRE(dec.on_frame(rate_frame(2, kT0), &s) == Status::kOk);
+  CHECK(s.stamp_us == kT0 - 8000);
+  CHECK(s.rate_radps == 1.0);
+  REQUIRE(dec.on_frame(rate_frame(4, kT0 + kP), &s) == Status::kOk);
+  CHECK(s.stamp_us == kT0 + kP - 8000);
+  // Order is judged on the receive stamps: an equal one is still refused.
+  s = sentinel();
+  CHECK(dec.on_frame(rate_frame(6, kT0 + kP), &s) != Status::kOk);
+  CHECK(s.stamp_us == 4242);
+  CHECK(dec.stats().same_stamp == 1);
+  // Staleness runs on receipt too: 100 ms after the last frame arrived, not after its stamp.
+  CHECK(dec.check(kT0 + kP + 100000) == Status::kOk);
+  CHECK(dec.check(kT0 + kP + 100001) == Status::kStale);
+  // Received within the latency of the clock's zero: stamped 0.
+  cg::GyroDecoder early(c);
+  REQUIRE(early.on_frame(rate_frame(2, 5000), &s) == Status::kOk);
+  CHECK(s.stamp_us == 0);
+  // More than 0.5 s is refused by validate().
+  c.latency_us = cg::kMaxLatencyUs + 1;
+  CHECK(cg::GyroDecoder::validate(c, &why) == Status::kInvalidArgument);
+  CHECK(std::string(why).find("latency_us") != std::string::npos);
+  c.latency_us = cg::kMaxLatencyUs;
+  CHECK(cg::GyroDecoder::validate(c, &why) == Status::kOk);
+}
+
 TEST_CASE("staleness by check() alone; a returning sensor is healthy again") {
   cg::GyroDecoder dec(seq_config());  // stale after 100 ms
   YawRateSample s;

@@ -112,7 +112,7 @@ TEST_CASE("gyro: the section's values, its errors, and gyro_turn only with a gyr
                                    "gyro: {cob_id: 0x186, rate_bits: 32, rate_lsb_radps: 1e-6, "
                                    "direction: -1, sequence_byte: 4, expected_period_s: 0.01, "
                                    "stale_timeout_s: 0.2, max_rate_radps: 5, node_id: 6, "
-                                   "heartbeat_timeout_s: 0.5}\n"
+                                   "heartbeat_timeout_s: 0.5, latency_s: 0.012}\n"
                                    "filter: {gyro_turn: true}\n",
                                "robot.yaml", &c, &err),
                   err);
@@ -128,6 +128,7 @@ TEST_CASE("gyro: the section's values, its errors, and gyro_turn only with a gyr
   CHECK(c.gyro.decoder.max_rate_radps == 5.0);
   CHECK(c.gyro.decoder.node_id == 6);
   CHECK(c.gyro.decoder.heartbeat_timeout_us == 500000);
+  CHECK(c.gyro.decoder.latency_us == 12000);
   DaemonConfig none;
   REQUIRE(parse_config(kBase, "robot.yaml", &none, &err));
   CHECK_FALSE(none.gyro.enabled);
@@ -170,6 +171,12 @@ TEST_CASE("gyro: the section's values, its errors, and gyro_turn only with a gyr
       parse_config(std::string(kBase) + "gyro: {stale_timeout_s: 0}\n", "robot.yaml", &off, &err),
       err);
   CHECK(off.gyro.decoder.stale_timeout_us == 0);
+  CHECK(off.gyro.decoder.latency_us == 0);  // the default: stamped when received
+  // A latency above 0.5 s (or below 0) names the key and its range.
+  CHECK(error_of(std::string(kBase) + "gyro: {latency_s: 0.6}\n").find("gyro.latency_s") !=
+        std::string::npos);
+  CHECK(error_of(std::string(kBase) + "gyro: {latency_s: -0.01}\n").find("gyro.latency_s") !=
+        std::string::npos);
 }
 
 TEST_CASE(

@@ -62,7 +62,17 @@ struct Config {
   /// CANopen node id 1..127 whose heartbeat (0x700 + node_id) is listened to; 0: none.
   uint8_t node_id = 5;
   uint32_t heartbeat_timeout_us = 0;  ///< 0: heartbeat not required; else consumer time
+  /// From the sensor's measurement to the frame's receive stamp (its low-pass filter and
+  /// sampling delay, plus the bus), at most kMaxLatencyUs: each sample is stamped this much
+  /// before its frame, so that the rate holds from when it was true (a late stamp lags every
+  /// turn by it: 0.5 rad/s x 10 ms is 5 mrad per turn). Ordering, gaps and staleness stay on
+  /// the receive stamps. A frame received within latency_us of the clock's zero is stamped 0.
+  uint32_t latency_us = 0;
 };
+
+/// The largest Config::latency_us (a sensor whose data is older than this is not a yaw-rate
+/// sensor for a moving robot).
+constexpr uint32_t kMaxLatencyUs = 500000;
 
 /// What the last on_frame()/check() call detected (the first fault when there were several; a
 /// refusal of the frame wins over kMissing, which is informational).
