@@ -148,27 +148,26 @@ __device__ __forceinline__ void store_particle(const Store& s, int32_t i, const 
 // copy_used_words<kThesis> one after another.
 constexpr int kThesisSeenShift = kWordSeen - kWordPxx;  // word w of a run at t[w - shift]
 constexpr int kThesisLastSeenShift = kWordLastSeen - kWordPxx - estimator::kMaxLandmarks;
-static_assert(offsetof(estimator::ThesisParticle, seen) / 4 == kWordSeen - kThesisSeenShift &&
-                  offsetof(estimator::ThesisParticle, last_seen) / 4 ==
-                      kWordLastSeen - kThesisLastSeenShift &&
-                  sizeof(estimator::ThesisParticle) / 4 == kParticleWords - kThesisLastSeenShift,
+/// Where Particle word w (one thesis mode uses) lies in a ThesisParticle.
+__host__ __device__ constexpr int thesis_index(int w) {
+  return w < kWordPxx ? w : (w < kWordMisses ? w - kThesisSeenShift : w - kThesisLastSeenShift);
+}
+static_assert(thesis_index(kWordSeen) == offsetof(estimator::ThesisParticle, seen) / 4 &&
+                  thesis_index(kWordLastSeen) ==
+                      offsetof(estimator::ThesisParticle, last_seen) / 4 &&
+                  thesis_index(kParticleWords - 1) + 1 == sizeof(estimator::ThesisParticle) / 4,
               "a ThesisParticle is the words thesis mode uses, in order");
 
-/// Particle i (thesis mode) into the ThesisParticle words t.
+/// Particle i (thesis mode) into the ThesisParticle words t, and back.
 __device__ __forceinline__ void load_thesis_particle(const Store& s, int32_t i, uint32_t* t) {
-  const auto ld = [&](int w) { return *word_ptr(s, w, i); };
-  copy_run<0, kWordPxx>(ld, [&](int w, uint32_t x) { t[w] = x; });
-  copy_run<kWordSeen, kWordMisses>(ld, [&](int w, uint32_t x) { t[w - kThesisSeenShift] = x; });
-  copy_run<kWordLastSeen, kParticleWords>(
-      ld, [&](int w, uint32_t x) { t[w - kThesisLastSeenShift] = x; });
+  copy_used_words<Mode::kThesis>([&](int w) { return *word_ptr(s, w, i); },
+                                 [&](int w, uint32_t x) { t[thesis_index(w)] = x; });
 }
 
 __device__ __forceinline__ void store_thesis_particle(const Store& s, int32_t i,
                                                       const uint32_t* t) {
-  const auto st = [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; };
-  copy_run<0, kWordPxx>([&](int w) { return t[w]; }, st);
-  copy_run<kWordSeen, kWordMisses>([&](int w) { return t[w - kThesisSeenShift]; }, st);
-  copy_run<kWordLastSeen, kParticleWords>([&](int w) { return t[w - kThesisLastSeenShift]; }, st);
+  copy_used_words<Mode::kThesis>([&](int w) { return t[thesis_index(w)]; },
+                                 [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
 /// 32-bit words per particle in the staged update's shared memory.
