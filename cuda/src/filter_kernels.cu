@@ -519,7 +519,10 @@ __device__ MaxItem block_max(MaxItem x) {
 /// kStaged, into shared memory (kStagedThreads particles per block, 52 KiB, which bounds the
 /// block count per multiprocessor); otherwise into the thread's local memory (interleaved per
 /// thread, so a warp's accesses to the same field are coalesced too).
-template <Mode kMode, bool kStaged>
+/// kLean (fastslam modes): the pair table is estimator::LeanPairTable, whose candidates are
+/// evaluated one at a time and which stores only the kept entries' outputs, not PairTable's
+/// batches (its local-memory traffic: docs/performance.md); the same bits either way.
+template <Mode kMode, bool kStaged, bool kLean = false>
 __global__ void __launch_bounds__(kThreads)
     k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
              estimator::RobotGeometry g, uint64_t seed, int32_t with_motions) {
@@ -576,9 +579,11 @@ __global__ void __launch_bounds__(kThreads)
     if constexpr (kMode == Mode::kThesis) {
       estimator::thesis_update_particle(p, sc, us, &ps);
     } else if constexpr (kMode == Mode::kFastSlam2) {
-      estimator::fastslam2_update_particle(p, sc, us, static_cast<uint32_t>(i), &ps);
+      using Table = std::conditional_t<kLean, estimator::LeanPairTable, estimator::PairTable>;
+      estimator::fastslam2_update_particle<Table>(p, sc, us, static_cast<uint32_t>(i), &ps);
     } else {
-      estimator::fastslam1_update_particle(p, sc, us, &ps);
+      using Table = std::conditional_t<kLean, estimator::LeanPairTable, estimator::PairTable>;
+      estimator::fastslam1_update_particle<Table>(p, sc, us, &ps);
     }
     b.pstats[i] = ps;
     it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions, ps.recalled};
@@ -956,13 +961,28 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
                            cudaStream_t stream, const cudaEvent_t* marks) {
   const unsigned int grid = blocks_for(b.m, kThreads);
   const int32_t with = motions ? 1 : 0;
+  // Thesis mode has no pair table: one kernel either way.
+  constexpr bool kCanLean = kMode != Mode::kThesis;
+  const bool lean = kCanLean && b.lean_pairs != 0;
   if (b.update_threads == 0) {
     const size_t shmem = sizeof(uint32_t) * kStagedWords<kMode> * b.staged_threads;
-    k_update<kMode, true><<<blocks_for(b.m, b.staged_threads), b.staged_threads, shmem, stream>>>(
-        b, st.params, st.geometry, st.seed, with);
+    const unsigned int blocks = blocks_for(b.m, b.staged_threads);
+    if (lean) {
+      k_update<kMode, true, kCanLean>
+          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+    } else {
+      k_update<kMode, true>
+          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+    }
   } else {
-    k_update<kMode, false><<<blocks_for(b.m, b.update_threads), b.update_threads, 0, stream>>>(
-        b, st.params, st.geometry, st.seed, with);
+    const unsigned int blocks = blocks_for(b.m, b.update_threads);
+    if (lean) {
+      k_update<kMode, false, kCanLean>
+          <<<blocks, b.update_threads, 0, stream>>>(b, st.params, st.geometry, st.seed, with);
+    } else {
+      k_update<kMode, false>
+          <<<blocks, b.update_threads, 0, stream>>>(b, st.params, st.geometry, st.seed, with);
+    }
   }
   cudaError_t err = cudaGetLastError();
   if (err == cudaSuccess && marks != nullptr) err = record(marks[2], stream);
@@ -988,17 +1008,22 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 }  // namespace
 
 cudaError_t prepare_kernels(int32_t carveout_percent) {
-  // The update kernels: staged (the first three), then direct.
+  // The update kernels: staged (the first five), then direct.
+  constexpr int kStagedKernels = 5;
   const void* update[] = {reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
                           reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true>),
                           reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true>),
                           reinterpret_cast<const void*>(k_update<Mode::kThesis, false>),
                           reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>)};
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false, true>),
+                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false, true>)};
   // The staged update keeps up to kMaxStagedThreads particles in shared memory: more than the
   // 48 KiB a block may use without opting in.
   const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kMaxStagedThreads);
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < kStagedKernels; ++k) {
     const cudaError_t err =
         cudaFuncSetAttribute(update[k], cudaFuncAttributeMaxDynamicSharedMemorySize, bytes);
     if (err != cudaSuccess) return err;

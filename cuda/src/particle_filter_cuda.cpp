@@ -10,11 +10,11 @@
 #include <cstring>
 #include <new>
 
+#include "cuda_check.hpp"
 #include "estimator/angle.hpp"
 #include "estimator/fast_math.hpp"
 #include "estimator/rng.hpp"
 #include "estimator/step_setup.hpp"
-#include "cuda_check.hpp"
 #include "filter_kernels.hpp"
 
 // Every CUDA call goes through PS_CUDA_CHECK: on failure the filter records the call, the CUDA
@@ -138,11 +138,14 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   const size_t update_blocks = static_cast<size_t>((m + kMinUpdateThreads - 1) / kMinUpdateThreads);
   b.pitch = (static_cast<int64_t>(m) + 31) / 32 * 32;
   // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
-  // POLESLAM_CUDA_UPDATE=staged (default, 64 threads per block) | staged32 | staged128 | local
-  // (256 threads per block) | local128 | local64 | local32.
+  // Unset: staged, 64 threads per block, or 128 in the fastslam modes from
+  // kStaged128FromParticles on. POLESLAM_CUDA_UPDATE=staged (64 threads per block) | staged32 |
+  // staged128 | local (256 threads per block) | local128 | local64 | local32.
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
   b.update_threads = 0;
-  b.staged_threads = kStagedThreads;
+  b.staged_threads = config.mode != estimator::Mode::kThesis && m >= kStaged128FromParticles
+                         ? kMaxStagedThreads
+                         : kStagedThreads;
   if (variant != nullptr && std::strncmp(variant, "local", 5) == 0) {
     const int t = std::atoi(variant + 5);
     b.update_threads = t == kMinUpdateThreads || t == 64 || t == 128 ? t : kThreads;
@@ -154,6 +157,10 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   // copy (in place, one store; the same particles, for measuring the two on one build).
   const char* resample = std::getenv("POLESLAM_CUDA_RESAMPLE");
   b.gather_resample = resample != nullptr && std::strcmp(resample, "copy") == 0 ? 0 : 1;
+  // The fastslam updates' pair table: POLESLAM_CUDA_PAIRS=lean (default) | batch (PairTable, as
+  // the CPU; the same particles, for measuring the two on one build).
+  const char* pairs = std::getenv("POLESLAM_CUDA_PAIRS");
+  b.lean_pairs = pairs != nullptr && std::strcmp(pairs, "batch") == 0 ? 0 : 1;
   StepStatic& st = dev_->st;
   st.mode = config.mode;
   st.geometry = config.geometry;

@@ -43,6 +43,10 @@ echo "== test_cuda_sim_parity" >> "$L"; timeout $(tmo 150) $W/test_cuda_sim_pari
 echo "== test_cuda_filter staged128" >> "$L"
 POLESLAM_CUDA_UPDATE=staged128 timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*,thesis*" >> "$L" 2>&1
 note "test_cuda_filter staged128 rc=$?"
+# The batch pair table (PairTable, as the CPU) on the GPU: the former default, kept for measuring.
+echo "== test_cuda_filter pairs=batch" >> "$L"
+POLESLAM_CUDA_PAIRS=batch timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*" >> "$L" 2>&1
+note "test_cuda_filter pairs=batch rc=$?"
 echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
 # 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the saved
 # map of lab_hall_asym (stage_device.sh; the same results by design: the step time and the time
@@ -84,20 +88,27 @@ echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --part
 # against staged blocks per multiprocessor), and the local variant with the most L1
 # (300 steps, as the bench above: the ring's first 100 steps carry smaller maps and are faster,
 # so a variant timed over 100 steps must not be set against the default's 300)
-for v in "staged none fastslam1" "staged 50 fastslam1" "staged128 none fastslam1" "staged32 none fastslam1" "local none thesis" "staged none thesis"; do
+# The pair table: lean (the default since 2026-12-25: one candidate at a time, kept entries
+# only) against batch (PairTable, the CPU's), in both fastslam modes; then staged128 with lean.
+for v in "staged none lean fastslam1" "staged none batch fastslam1" "staged none lean fastslam2" "staged none batch fastslam2" "staged128 none lean fastslam1" "local none lean fastslam1" "staged 50 lean fastslam1"; do
   set -- $v
   have 60 || break
-  echo "## ours update=$1 carveout=$2 mode=$3" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $3 --steps 300 >> "$BL" 2>&1
-  note "bench update=$1 carveout=$2 $3 rc=$?"
+  echo "## ours update=$1 carveout=$2 pairs=$3 mode=$4" >> "$BL"
+  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 POLESLAM_CUDA_PAIRS=$3 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $4 --steps 300 >> "$BL" 2>&1
+  note "bench update=$1 carveout=$2 pairs=$3 $4 rc=$?"
 done
-# 3. sanitizers
+# 3. sanitizers (and racecheck of the 128-a-block staged update, the fastslam modes' default
+# from 65,536 particles on, forced onto the small cases)
 for tool in memcheck racecheck; do
   have 100 || break
   cases="GPU bad*,thesis*,fastslam2*,a resampling*"; [ $tool = racecheck ] && cases="GPU bad*,thesis*,fastslam2: particles*"
   timeout $(tmo 90) compute-sanitizer --tool $tool --error-exitcode 9 $W/test_cuda_filter -tc="$cases" > "$OUT/sanitizer_$tool.txt" 2>&1
   note "compute-sanitizer $tool rc=$?"; tail -2 "$OUT/sanitizer_$tool.txt" >> "$S"
 done
+if have 80; then
+  POLESLAM_CUDA_UPDATE=staged128 timeout $(tmo 60) compute-sanitizer --tool racecheck --error-exitcode 9 $W/test_cuda_filter -tc="fastslam1: particles*,fastslam2: particles*" > /tmp/rc128.txt 2>&1
+  note "compute-sanitizer racecheck staged128 rc=$?"; tail -2 /tmp/rc128.txt >> "$S"
+fi
 # 4. why the fastslam1 update is slow at 1M: one k_update (a timed step) with memory traffic,
 # occupancy and stall reasons (ncu's sections)
 for mode in fastslam1 thesis; do
@@ -108,6 +119,15 @@ for mode in fastslam1 thesis; do
     $W/poleslam-bench --backend cuda --particles 1048576 --steps 40 --mode $mode >> /tmp/ncu_update.txt 2>&1
   note "ncu k_update detail $mode rc=$?"
 done
+# k_weights costs ~16 us at 1,024 and 65,536 particles alike (the stage times): where its
+# latency goes (stall reasons per source line), for the small-particle-count step.
+if have 60; then
+  echo "## ncu k_weights detail 1024 fastslam1" >> /tmp/ncu_update.txt
+  timeout $(tmo 50) ncu -k regex:k_weights --launch-skip 260 --launch-count 1 --section SpeedOfLight \
+    --section WarpStateStats --section LaunchStats --section Occupancy --section SchedulerStats \
+    --print-details all $W/poleslam-bench --backend cuda --particles 1024 --steps 40 --mode fastslam1 >> /tmp/ncu_update.txt 2>&1
+  note "ncu k_weights detail rc=$?"
+fi
 cat /tmp/ncu_update.txt >> "$OUT/ncu.txt" 2>/dev/null  # (at most 8 files come back)
 # 5. accuracy on the default world against particle count
 for run in "1024 fastslam1" "65536 fastslam1" "1048576 fastslam1" "1024 thesis" "65536 thesis" "1048576 thesis" "1024 fastslam2" "65536 fastslam2"; do

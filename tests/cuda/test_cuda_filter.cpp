@@ -144,6 +144,25 @@ TEST_CASE("fastslam1: particles, ancestors, Neff and maps equal the CPU's at eve
   CHECK(max_rel < 1e-12);
 }
 
+TEST_CASE(
+    "65,536 particles (the fastslam updates' 128 a block): both fastslam modes equal the CPU") {
+  // From kStaged128FromParticles on the fastslam updates stage 128 particles a block; the other
+  // cases run fewer particles, 64 a block. 60 steps, particles compared every 10 and at every
+  // resampling.
+  if (!gpu_available()) return;
+  for (const Mode mode : {Mode::kFastSlam1, Mode::kFastSlam2}) {
+    const FilterConfig c = make_config(mode, 65536, 13);
+    ParticleFilterCpu cpu;
+    ParticleFilterCuda gpu;
+    const Parity p =
+        poleslam::test::run_parity(&cpu, &gpu, c, SyntheticWorld{}.generate(60, 5), 10);
+    p.print(mode == Mode::kFastSlam1 ? "fastslam1 65536" : "fastslam2 65536");
+    check_exact(p);
+    CHECK(p.resamples > 0);
+    CHECK(gpu.stats().resamples == cpu.stats().resamples);
+  }
+}
+
 TEST_CASE("a resampling's gather done by motions, a download or a reset equals the CPU's copies") {
   if (!gpu_available()) return;
   // After a resampling the GPU (gather mode) only records the ancestors; the next kernel that

@@ -2,6 +2,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "estimator/particle_filter_cpu.hpp"
 #include "estimator/particle_steps.hpp"
@@ -412,4 +414,98 @@ TEST_CASE("thesis pruning: rarely seen landmarks unseen for long are removed") {
   CHECK(f.p.n == 1);
   f.run(empty, Mode::kThesis);  // 6 scans since: > 5
   CHECK(f.p.n == 0);
+}
+
+namespace {
+
+// One particle and scan of the table comparison below: n landmarks scattered over `spread_m`
+// around (4, 0), some confirmed, and `count` observations of them (or of nothing nearby), some
+// with known ids.
+struct TableCase {
+  Particle p{};
+  Scan scan;
+};
+
+TableCase make_table_case(std::mt19937* rng, int32_t n, int32_t count, float spread_m,
+                          bool known_ids) {
+  std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
+  TableCase c;
+  particle_reset(&c.p, Pose2{0.1f * uni(*rng), 0.1f * uni(*rng), 0.2f * uni(*rng)});
+  for (int32_t k = 0; k < n; ++k) {
+    const float var = 0.002f + 0.02f * (uni(*rng) + 1.0f);
+    particle_set_landmark(&c.p, k, 4.0f + spread_m * uni(*rng), spread_m * uni(*rng), var,
+                          0.3f * var * uni(*rng), var, 0, known_ids ? k : -1,
+                          static_cast<uint32_t>(k));
+    c.p.seen[k] = 1 + static_cast<int32_t>(4.0f * (uni(*rng) + 1.0f));
+    c.p.n = k + 1;
+  }
+  c.scan.count = count;
+  for (int32_t j = 0; j < count; ++j) {
+    const int32_t k = n > 0 ? static_cast<int32_t>((uni(*rng) + 1.0f) * 0.5f * n) % n : 0;
+    const bool clutter = n == 0 || uni(*rng) > 0.7f;
+    const float x = clutter ? 4.0f + 3.0f * uni(*rng) : c.p.lx[k] + 0.1f * uni(*rng);
+    const float y = clutter ? 3.0f * uni(*rng) : c.p.ly[k] + 0.1f * uni(*rng);
+    c.scan.obs[j].range_m = std::hypot(x, y);
+    c.scan.obs[j].bearing_rad = std::atan2(y, x);
+    c.scan.obs[j].known_id = known_ids && !clutter ? k : -1;
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("the GPU's pair table (one candidate at a time) gives PairTable's update to the bit") {
+  // LeanPairTable evaluates and gates each candidate as it is found; PairTable in batches of up
+  // to kPairSlots (the CPU's vector loops). Crowds of landmarks around every observation fill
+  // the batch table several times and overflow an observation's kPairsPerObservation rows.
+  std::mt19937 rng(20261225u);
+  FilterConfig cfg;
+  int32_t cases = 0;
+  int32_t differ = 0;
+  for (const bool fs2 : {false, true}) {
+    for (const bool residuals : {false, true}) {
+      cfg.fastslam.noise_adapt_scans = residuals ? 50.0f : 0.0f;
+      for (const float spread : {0.05f, 0.3f, 1.5f}) {
+        for (const float sigma : {0.02f, 0.3f}) {
+          cfg.sensor.sigma_range_m = sigma;
+          cfg.sensor.sigma_bearing_rad = sigma / 10.0f;
+          const UpdateParams u = make_update_params(cfg);
+          for (int32_t rep = 0; rep < 6; ++rep) {
+            const int32_t n = rep == 0 ? 0 : (rep == 1 ? kMaxLandmarks : 3 + rep * 3);
+            const int32_t count = rep == 1 ? kMaxObservations : 1 + rep * 5;
+            TableCase tc = make_table_case(&rng, n, count, spread, rep == 5);
+            ScanContext sc;
+            make_scan_context(tc.scan, cfg.sensor, 7, &sc);
+            sc.rng_seed = 11u;
+            sc.rng_step = 3u;
+            const float q[6] = {0.004f, 0.0005f, 0.0002f, 0.003f, 0.0001f, 0.0009f};
+            for (int32_t w = 0; w < 6; ++w) sc.motion_cov[w] = q[w];
+            Particle a = tc.p;
+            Particle b = tc.p;
+            ParticleUpdateStats sa{};
+            ParticleUpdateStats sb{};
+            if (fs2) {
+              fastslam2_update_particle<PairTable>(&a, sc, u, 5u, &sa);
+              fastslam2_update_particle<LeanPairTable>(&b, sc, u, 5u, &sb);
+            } else {
+              fastslam1_update_particle<PairTable>(&a, sc, u, &sa);
+              fastslam1_update_particle<LeanPairTable>(&b, sc, u, &sb);
+            }
+            ++cases;
+            const bool same = std::memcmp(&a, &b, sizeof(Particle)) == 0 &&
+                              std::memcmp(&sa, &sb, sizeof(ParticleUpdateStats)) == 0;
+            if (!same) {
+              ++differ;
+              MESSAGE("differ: fs2 ", fs2, " residuals ", residuals, " spread ", spread, " sigma ",
+                      sigma, " rep ", rep, " log_w ", a.log_w, " vs ", b.log_w);
+            }
+            // The case did something: the weight moved or the map changed.
+            CHECK((a.log_w != tc.p.log_w || a.n != tc.p.n || n == 0));
+          }
+        }
+      }
+    }
+  }
+  CHECK(cases == 144);
+  CHECK(differ == 0);
 }

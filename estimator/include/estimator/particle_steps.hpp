@@ -374,8 +374,10 @@ PS_HD_INLINE void pair_table_evaluate(PairTable* t, float sr_m, float sr_rel, fl
   }
 }
 
-/// Copies what the association and update read of entry `from` to entry `to`.
-PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
+/// Copies what the association and update read of entry `from` to entry `to` (PairTable or
+/// LeanPairTable: the same output fields).
+template <typename T>
+PS_HD_INLINE void pair_table_move(T* t, int32_t from, int32_t to) {
   t->j[to] = t->j[from];
   t->k[to] = t->k[from];
   t->d2[to] = t->d2[from];
@@ -396,6 +398,61 @@ PS_HD_INLINE void pair_table_move(PairTable* t, int32_t from, int32_t to) {
   t->h11[to] = t->h11[from];
 }
 
+/// What gating decides for one evaluated entry (pair_gate_one).
+struct GateInfo {
+  int32_t j;  ///< the entry's observation
+  int32_t usable;
+  float d2;      ///< Mahalanobis distance
+  float e2;      ///< squared distance (scanner frame)
+  int32_t conf;  ///< the landmark is confirmed
+};
+
+/// Gating of one evaluated entry, the next in discovery order (see pair_table_take): updates the
+/// observation's least distances and its best pair, and returns the row [0, *g] the entry's
+/// outputs belong in (*g: a new gated entry, and *g grows; below: it replaces the farthest of its
+/// observation's kept entries), or -1 when it is not kept. The caller puts them there. T: the
+/// rows [0, *g) hold the gated entries' outputs (PairTable or LeanPairTable).
+template <typename T>
+PS_HD_INLINE int32_t pair_gate_one(T* t, int32_t* g, const GateInfo& e, const ScanContext& sc,
+                                   const UpdateParams& u, float* best_d2, float* best_e2,
+                                   int32_t* best_pair) {
+  // Selects, not branches, in the common path: which candidates pass is data.
+  const int32_t j = e.j;
+  const bool usable = e.usable != 0;
+  const float d2 = e.d2;
+  const float e2 = e.e2;
+  best_d2[j] = (usable & (d2 < best_d2[j])) ? d2 : best_d2[j];
+  best_e2[j] = e2 < best_e2[j] ? e2 : best_e2[j];
+  // Inside the gate, or closer than poles can stand to each other to a confirmed landmark (the
+  // same pole, whatever the configured noise: a noise set too low must not map a pole twice).
+  // Not to a tentative one: clutter on a wall near the scanner falls within same_pole_m of an
+  // earlier false return often enough to confirm it (the busy warehouse: 16-18 spurious poles
+  // on the walls), while inside the gate it almost never does.
+  const bool floor = (e2 < u.same_pole2) & (e.conf != 0);
+  const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2) | floor);
+  if (j != t->run_j) {  // the gated entries of one observation are contiguous
+    t->run_j = j;
+    t->run_first = *g;
+  }
+  if (accept && *g - t->run_first >= kPairsPerObservation) {
+    // Full: replace the farthest kept entry (the last of equals) if this one is nearer.
+    int32_t worst = t->run_first;
+    for (int32_t r = t->run_first + 1; r < *g; ++r) {
+      if (t->d2[r] >= t->d2[worst]) worst = r;
+    }
+    if (!(d2 < t->d2[worst])) return -1;
+    const bool was_best = best_pair[j] == worst;
+    const bool better = was_best || d2 < t->d2[best_pair[j]];
+    if (better) best_pair[j] = worst;
+    return worst;
+  }
+  const int32_t bp = best_pair[j];
+  const bool better = accept & ((bp < 0) | (d2 < t->d2[bp < 0 ? 0 : bp]));
+  best_pair[j] = better ? *g : bp;
+  if (!accept) return -1;
+  return (*g)++;
+}
+
 /// Gating of the evaluated waiting entries, in their order: the least Mahalanobis and Euclidean
 /// distances per observation (for the new-landmark decision) and the entries inside the gate or
 /// within same_pole_m (any distance for a known id), moved down to [0, gated). Then nothing
@@ -410,46 +467,140 @@ PS_HD_INLINE void pair_table_take(PairTable* t, const ScanContext& sc, const Upd
                                   float* best_d2, float* best_e2, int32_t* best_pair) {
   int32_t g = t->gated;
   for (int32_t i = t->gated; i < t->count; ++i) {
-    // Selects, not branches, in the common path: which candidates pass is data.
-    const bool usable = t->state[i] != 0;
-    const int32_t j = t->j[i];
-    const float d2 = t->d2[i];
-    const float e2 = t->e2[i];
-    best_d2[j] = (usable & (d2 < best_d2[j])) ? d2 : best_d2[j];
-    best_e2[j] = e2 < best_e2[j] ? e2 : best_e2[j];
-    // Inside the gate, or closer than poles can stand to each other to a confirmed landmark (the
-    // same pole, whatever the configured noise: a noise set too low must not map a pole twice).
-    // Not to a tentative one: clutter on a wall near the scanner falls within same_pole_m of an
-    // earlier false return often enough to confirm it (the busy warehouse: 16-18 spurious poles
-    // on the walls), while inside the gate it almost never does.
-    const bool floor = (e2 < u.same_pole2) & (t->conf[i] != 0);
-    const bool accept = usable & ((sc.known_id[j] >= 0) | (d2 < u.gate_d2) | floor);
-    if (j != t->run_j) {  // the gated entries of one observation are contiguous
-      t->run_j = j;
-      t->run_first = g;
-    }
-    if (accept && g - t->run_first >= kPairsPerObservation) {
-      // Full: replace the farthest kept entry (the last of equals) if this one is nearer.
-      int32_t worst = t->run_first;
-      for (int32_t e = t->run_first + 1; e < g; ++e) {
-        if (t->d2[e] >= t->d2[worst]) worst = e;
-      }
-      if (d2 < t->d2[worst]) {
-        const bool was_best = best_pair[j] == worst;
-        const bool better = was_best || d2 < t->d2[best_pair[j]];
-        pair_table_move(t, i, worst);
-        if (better) best_pair[j] = worst;
-      }
-      continue;
-    }
-    const int32_t bp = best_pair[j];
-    const bool better = accept & ((bp < 0) | (d2 < t->d2[bp < 0 ? 0 : bp]));
-    best_pair[j] = better ? g : bp;
-    if (accept && g != i) pair_table_move(t, i, g);  // outputs only are read from here on
-    g += accept ? 1 : 0;
+    const GateInfo e{t->j[i], t->state[i] != 0 ? 1 : 0, t->d2[i], t->e2[i], t->conf[i]};
+    const int32_t row = pair_gate_one(t, &g, e, sc, u, best_d2, best_e2, best_pair);
+    // (row <= i: outputs only are read from here on)
+    if (row >= 0 && row != i) pair_table_move(t, i, row);
   }
   t->gated = g;
   t->count = g;
+}
+
+/// One candidate pair as found: observation j, landmark k, and pair_evaluate's inputs (see
+/// PairTable), e2 and conf.
+struct PairCandidate {
+  int32_t j, k;
+  float rx, ry, wx, wy, pa, pb, pc, zr, ux, uy, e2;
+  int32_t conf;
+};
+
+/// PairTable: stores the candidate; a full table is evaluated and gated.
+template <bool kPose>
+PS_HD_INLINE void pair_table_add(PairTable* t, const PairCandidate& c, const ScanContext& sc,
+                                 const UpdateParams& u, float sr_m, float sr_rel, float sb2,
+                                 const PoseTerm* pose, float* best_d2, float* best_e2,
+                                 int32_t* best_pair) {
+  const int32_t i = t->count++;
+  t->j[i] = static_cast<uint8_t>(c.j);
+  t->k[i] = static_cast<uint8_t>(c.k);
+  t->rx[i] = c.rx;
+  t->ry[i] = c.ry;
+  t->wx[i] = c.wx;
+  t->wy[i] = c.wy;
+  t->pa[i] = c.pa;
+  t->pb[i] = c.pb;
+  t->pc[i] = c.pc;
+  t->zr[i] = c.zr;
+  t->ux[i] = c.ux;
+  t->uy[i] = c.uy;
+  t->e2[i] = c.e2;
+  t->conf[i] = static_cast<uint8_t>(c.conf);
+  if (t->count == kPairSlots) {
+    pair_table_evaluate<kPose>(t, sr_m, sr_rel, sb2, pose);
+    pair_table_take(t, sc, u, best_d2, best_e2, best_pair);
+  }
+}
+
+/// PairTable: evaluates and gates what waits.
+template <bool kPose>
+PS_HD_INLINE void pair_table_finish(PairTable* t, const ScanContext& sc, const UpdateParams& u,
+                                    float sr_m, float sr_rel, float sb2, const PoseTerm* pose,
+                                    float* best_d2, float* best_e2, int32_t* best_pair) {
+  pair_table_evaluate<kPose>(t, sr_m, sr_rel, sb2, pose);
+  pair_table_take(t, sc, u, best_d2, best_e2, best_pair);
+}
+
+/// The pair table of the CUDA backend: each candidate is evaluated and gated as it is found, and
+/// only a kept entry's outputs are stored. Nothing waits, so neither the inputs nor the rejected
+/// candidates take a row. On the GPU the table lives in local memory, where every word a warp
+/// touches is a cache line of its own: PairTable's 35 words per candidate (inputs, outputs and a
+/// move down to the gated rows) kept 8 % of the update's local accesses in L1 (ncu,
+/// docs/performance.md); here a kept entry is written once, 7-16 words. The association is
+/// PairTable's to the bit: pair_evaluate is pure, gating runs in discovery order either way
+/// (tests/estimator/test_association.cpp compares the two).
+struct LeanPairTable {
+  int32_t gated;
+  int32_t run_j;
+  int32_t run_first;
+  /// Whether the pose terms (nr .. h11) are stored: FastSLAM 2.0 and the residual statistics
+  /// read them; otherwise they are left unwritten.
+  int32_t pose_terms;
+  uint8_t j[kMaxGatedPairs];
+  uint8_t k[kMaxGatedPairs];
+  float d2[kMaxGatedPairs], det[kMaxGatedPairs];
+  float dmx[kMaxGatedPairs], dmy[kMaxGatedPairs];
+  float qa[kMaxGatedPairs], qb[kMaxGatedPairs], qc[kMaxGatedPairs];
+  float nr[kMaxGatedPairs], nb[kMaxGatedPairs], sa[kMaxGatedPairs], sb[kMaxGatedPairs];
+  float sc[kMaxGatedPairs];
+  float h00[kMaxGatedPairs], h01[kMaxGatedPairs], h10[kMaxGatedPairs], h11[kMaxGatedPairs];
+};
+
+/// LeanPairTable: evaluates and gates the candidate now (the series, then atan2 where it does
+/// not apply, as pair_table_evaluate).
+template <bool kPose>
+PS_HD_INLINE void pair_table_add(LeanPairTable* t, const PairCandidate& c, const ScanContext& sc,
+                                 const UpdateParams& u, float sr_m, float sr_rel, float sb2,
+                                 const PoseTerm* pose, float* best_d2, float* best_e2,
+                                 int32_t* best_pair) {
+  const Sym2 pk{c.pa, c.pb, c.pc};
+  PairEval e = pair_evaluate<false, kPose>(c.rx, c.ry, c.wx, c.wy, pk, c.zr, c.ux, c.uy, sr_m,
+                                           sr_rel, sb2, pose);
+  if (e.state == 2) {
+    e = pair_evaluate<true, kPose>(c.rx, c.ry, c.wx, c.wy, pk, c.zr, c.ux, c.uy, sr_m, sr_rel, sb2,
+                                   pose);
+  }
+  const GateInfo gi{c.j, e.state != 0 ? 1 : 0, e.d2, c.e2, c.conf};
+  const int32_t row = pair_gate_one(t, &t->gated, gi, sc, u, best_d2, best_e2, best_pair);
+  if (row < 0) return;
+  t->j[row] = static_cast<uint8_t>(c.j);
+  t->k[row] = static_cast<uint8_t>(c.k);
+  t->d2[row] = e.d2;
+  t->det[row] = e.det;
+  t->dmx[row] = e.dmx;
+  t->dmy[row] = e.dmy;
+  t->qa[row] = e.post.a;
+  t->qb[row] = e.post.b;
+  t->qc[row] = e.post.c;
+  if (t->pose_terms != 0) {
+    t->nr[row] = e.nr;
+    t->nb[row] = e.nb;
+    t->sa[row] = e.s.a;
+    t->sb[row] = e.s.b;
+    t->sc[row] = e.s.c;
+    t->h00[row] = e.h.m00;
+    t->h01[row] = e.h.m01;
+    t->h10[row] = e.h.m10;
+    t->h11[row] = e.h.m11;
+  }
+}
+
+/// LeanPairTable: nothing waits.
+template <bool kPose>
+PS_HD_INLINE void pair_table_finish(LeanPairTable*, const ScanContext&, const UpdateParams&, float,
+                                    float, float, const PoseTerm*, float*, float*, int32_t*) {}
+
+PS_HD_INLINE void pair_table_init(PairTable* t, bool) {
+  t->count = 0;
+  t->gated = 0;
+  t->run_j = -1;
+  t->run_first = 0;
+}
+
+PS_HD_INLINE void pair_table_init(LeanPairTable* t, bool pose_terms) {
+  t->gated = 0;
+  t->run_j = -1;
+  t->run_first = 0;
+  t->pose_terms = pose_terms ? 1 : 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -723,7 +874,10 @@ PS_HD_INLINE float unexplained_log_lik(const UpdateParams& u, float sr_m, float 
 ///
 /// c, s: cos and sin of the particle's heading (the CPU backend computes them for many
 /// particles in one vectorised loop; fastslam1_update_particle below computes its own).
-template <bool kFs2>
+///
+/// Table: PairTable (candidates evaluated in batches: the CPU's vector loops) or LeanPairTable
+/// (one at a time, only kept entries stored: the GPU's local memory); the same result.
+template <bool kFs2, typename Table = PairTable>
 PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_robot,
                                            const ScanContext& sc, const UpdateParams& u,
                                            uint32_t index, ParticleUpdateStats* st) {
@@ -784,11 +938,8 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
   // in discovery order: observation by observation, landmarks by increasing slot. At most
   // kPairsPerObservation of each observation stay gated, so the gated entries never exceed
   // kMaxGatedPairs and a full table always has kPairWait free slots after pair_table_take.
-  PairTable pt;
-  pt.count = 0;
-  pt.gated = 0;
-  pt.run_j = -1;
-  pt.run_first = 0;
+  Table pt;
+  pair_table_init(&pt, kFs2 || u.residual_stats != 0);
   float best_d2[kMaxObservations];      // over all evaluated landmarks: decides "new landmark"
   float best_e2[kMaxObservations];      // the same in squared metres
   int32_t best_pair[kMaxObservations];  // the gated pair of least d2 (first of equals), or -1
@@ -814,31 +965,27 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
     while (cand != 0) {
       const int32_t k = mask_lowest(cand);  // increasing k: the discovery order
       cand &= cand - 1;
-      const int32_t i = pt.count++;
-      pt.j[i] = static_cast<uint8_t>(j);
-      pt.k[i] = static_cast<uint8_t>(k);
-      pt.rx[i] = rx[k];
-      pt.ry[i] = ry[k];
-      pt.wx[i] = p->lx[k] - pose.x_m;
-      pt.wy[i] = p->ly[k] - pose.y_m;
-      pt.pa[i] = p->pxx[k];
-      pt.pb[i] = p->pxy[k];
-      pt.pc[i] = p->pyy[k];
-      pt.zr[i] = sc.range_m[j];
-      pt.ux[i] = ux;
-      pt.uy[i] = uy;
       const float ox = rx[k] - sc.cx_m[j];
       const float oy = ry[k] - sc.cy_m[j];
-      pt.e2[i] = ox * ox + oy * oy;
-      pt.conf[i] = static_cast<uint8_t>(p->seen[k] >= u.confirm_seen);
-      if (pt.count == kPairSlots) {
-        pair_table_evaluate<kFs2>(&pt, sr_m, sr_rel, sb2, &prior);
-        pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
-      }
+      const PairCandidate cand_jk{j,
+                                  k,
+                                  rx[k],
+                                  ry[k],
+                                  p->lx[k] - pose.x_m,
+                                  p->ly[k] - pose.y_m,
+                                  p->pxx[k],
+                                  p->pxy[k],
+                                  p->pyy[k],
+                                  sc.range_m[j],
+                                  ux,
+                                  uy,
+                                  ox * ox + oy * oy,
+                                  p->seen[k] >= u.confirm_seen ? 1 : 0};
+      pair_table_add<kFs2>(&pt, cand_jk, sc, u, sr_m, sr_rel, sb2, &prior, best_d2, best_e2,
+                           best_pair);
     }
   }
-  pair_table_evaluate<kFs2>(&pt, sr_m, sr_rel, sb2, &prior);
-  pair_table_take(&pt, sc, u, best_d2, best_e2, best_pair);
+  pair_table_finish<kFs2>(&pt, sc, u, sr_m, sr_rel, sb2, &prior, best_d2, best_e2, best_pair);
   const int32_t pairs = pt.gated;
 
   // Greedy one-to-one assignment over all pairs in increasing distance (ties: discovery
@@ -1060,34 +1207,38 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
 }
 
 /// FastSLAM 1.0's update of one particle whose heading has cosine c and sine s.
+template <typename Table = PairTable>
 PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
-  fastslam_update_oriented<false>(p, c, s, sc, u, 0u, st);
+  fastslam_update_oriented<false, Table>(p, c, s, sc, u, 0u, st);
 }
 
 /// FastSLAM 2.0's update of particle `index` (its pose draw is keyed by sc.rng_seed, rng_step and
 /// the index) whose heading has cosine c and sine s.
+template <typename Table = PairTable>
 PS_HD_INLINE void fastslam2_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
                                             const UpdateParams& u, uint32_t index,
                                             ParticleUpdateStats* st) {
-  fastslam_update_oriented<true>(p, c, s, sc, u, index, st);
+  fastslam_update_oriented<true, Table>(p, c, s, sc, u, index, st);
 }
 
+template <typename Table = PairTable>
 PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
   float s;
   float c;
   ps_sincos(p->pose.theta_rad, &s, &c);
-  fastslam1_update_oriented(p, c, s, sc, u, st);
+  fastslam1_update_oriented<Table>(p, c, s, sc, u, st);
 }
 
+template <typename Table = PairTable>
 PS_HD_INLINE void fastslam2_update_particle(Particle* p, const ScanContext& sc,
                                             const UpdateParams& u, uint32_t index,
                                             ParticleUpdateStats* st) {
   float s;
   float c;
   ps_sincos(p->pose.theta_rad, &s, &c);
-  fastslam2_update_oriented(p, c, s, sc, u, index, st);
+  fastslam2_update_oriented<Table>(p, c, s, sc, u, index, st);
 }
 
 // ---------------------------------------------------------------------------------------------
