@@ -46,6 +46,8 @@ constexpr int kWordPxx = word_of(offsetof(Particle, pxx));
 constexpr int kWordSeen = word_of(offsetof(Particle, seen));
 constexpr int kWordMisses = word_of(offsetof(Particle, misses));
 constexpr int kWordLastSeen = word_of(offsetof(Particle, last_seen));
+constexpr int kWordId = word_of(offsetof(Particle, id));
+constexpr int kWordUid = word_of(offsetof(Particle, uid));
 static_assert(kWordPxx + 3 * estimator::kMaxLandmarks == kWordSeen &&
                   kWordSeen + estimator::kMaxLandmarks == kWordMisses &&
                   kWordMisses + estimator::kMaxLandmarks == kWordLastSeen,
@@ -170,11 +172,17 @@ __device__ __forceinline__ void store_thesis_particle(const Store& s, int32_t i,
                                  [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
-/// 32-bit words per particle in the staged update's shared memory.
-template <Mode kMode>
+/// 32-bit words per particle in the staged update's shared memory: a ThesisParticle (thesis
+/// mode), a SplitParticle (the fastslam modes, kSplit) or a whole Particle.
+template <Mode kMode, bool kSplit>
 constexpr int kStagedWords = kMode == Mode::kThesis
                                  ? static_cast<int>(sizeof(estimator::ThesisParticle) / 4)
-                                 : kParticleWords;
+                                 : (kSplit ? static_cast<int>(sizeof(estimator::SplitParticle) / 4)
+                                           : kParticleWords);
+static_assert(sizeof(estimator::SplitParticle) % 8 == 0 &&
+                  offsetof(estimator::SplitParticle, misses) >= 4 * kWordMisses,
+              "SplitParticles stay 8-byte aligned one after another; its record is the words "
+              "before the miss counts");
 
 /// Where a kernel reads particle i and writes it (DevState::gather). After a resampling in
 /// gather mode, slot i of the new particles is slot ancestor[i] of the current store with log
@@ -225,6 +233,33 @@ __device__ __forceinline__ void gather_copy(const DeviceBuffers& b, const Route&
                                   return;
                                 *word_ptr(r.dst, w, i) = w == kWordLogW ? 0u : x;
                               });
+}
+
+/// Particle i as a SplitParticle in the words t (the staged fastslam update): the record's words
+/// (pose .. seen) from the route's source slot, and the four per-landmark arrays left in the
+/// store, at slot i of the destination (moved there first from the source slot when a gather is
+/// pending), where the update then reads and writes them.
+__device__ __forceinline__ void load_split_particle(const DeviceBuffers& b, const Route& r,
+                                                    int32_t i, uint32_t* t) {
+  const int32_t si = r.source(b, i);
+  copy_run<0, kWordMisses>([&](int w) { return *word_ptr(r.src, w, si); },
+                           [&](int w, uint32_t x) { t[w] = x; });
+  if (r.gather) {
+    copy_run<kWordMisses, kParticleWords>([&](int w) { return __ldcg(word_ptr(r.src, w, si)); },
+                                          [&](int w, uint32_t x) { *word_ptr(r.dst, w, i) = x; });
+  }
+  estimator::SplitParticle* q = reinterpret_cast<estimator::SplitParticle*>(t);
+  const int64_t pitch = r.dst.pitch;
+  q->misses = {reinterpret_cast<int32_t*>(word_ptr(r.dst, kWordMisses, i)), pitch};
+  q->last_seen = {word_ptr(r.dst, kWordLastSeen, i), pitch};
+  q->id = {reinterpret_cast<int32_t*>(word_ptr(r.dst, kWordId, i)), pitch};
+  q->uid = {word_ptr(r.dst, kWordUid, i), pitch};
+}
+
+/// The record's words of a SplitParticle back to slot i of the store (the arrays are there).
+__device__ __forceinline__ void store_split_particle(const Store& s, int32_t i, const uint32_t* t) {
+  copy_run<0, kWordMisses>([&](int w) { return t[w]; },
+                           [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -522,11 +557,13 @@ __device__ MaxItem block_max(MaxItem x) {
 /// kLean (fastslam modes): the pair table is estimator::LeanPairTable, whose candidates are
 /// evaluated one at a time and which stores only the kept entries' outputs, not PairTable's
 /// batches (its local-memory traffic: docs/performance.md); the same bits either way.
-template <Mode kMode, bool kStaged, bool kLean = false>
+/// kSplit (staged fastslam modes): the staged record is an estimator::SplitParticle (568 bytes
+/// instead of 820: more blocks per multiprocessor), the rarely touched arrays left in the store.
+template <Mode kMode, bool kStaged, bool kLean = false, bool kSplit = false>
 __global__ void __launch_bounds__(kThreads)
     k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
              estimator::RobotGeometry g, uint64_t seed, int32_t with_motions) {
-  extern __shared__ uint32_t stage[];
+  extern __shared__ __align__(16) uint32_t stage[];
   // (The motions are read from global memory: the staged variant's shared memory is full.)
   const int32_t n_motion = with_motions ? b.in->n_motion : 0;
   // The scan context (read by every particle many times) in shared memory. Aligned as the
@@ -541,13 +578,17 @@ __global__ void __launch_bounds__(kThreads)
   __syncthreads();
   const estimator::ScanContext& sc = *reinterpret_cast<const estimator::ScanContext*>(sc_words);
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
-  // Staged thesis mode keeps ThesisParticles (only the words it uses): more per multiprocessor.
+  // Staged thesis mode keeps ThesisParticles (only the words it uses), the fastslam modes
+  // SplitParticles (kSplit): more per multiprocessor.
   constexpr bool kCompact = kStaged && kMode == Mode::kThesis;
-  using P = std::conditional_t<kCompact, estimator::ThesisParticle, Particle>;
+  constexpr bool kSplitRecord = kStaged && kSplit && kMode != Mode::kThesis;
+  using P =
+      std::conditional_t<kCompact, estimator::ThesisParticle,
+                         std::conditional_t<kSplitRecord, estimator::SplitParticle, Particle>>;
+  constexpr int kWords = kStagedWords<kMode, kSplitRecord>;
   Particle local;
-  uint32_t* pw =
-      kStaged ? stage + threadIdx.x * kStagedWords<kMode> : reinterpret_cast<uint32_t*>(&local);
-  static_assert(alignof(P) <= alignof(uint32_t), "a staged particle is 4-byte aligned");
+  uint32_t* pw = kStaged ? stage + threadIdx.x * kWords : reinterpret_cast<uint32_t*>(&local);
+  static_assert(!kStaged || (4 * kWords) % alignof(P) == 0, "staged particles stay aligned");
   P* p = reinterpret_cast<P*>(pw);
   MaxItem it = kNoMax;
   const Route r = route_of(b);
@@ -555,6 +596,8 @@ __global__ void __launch_bounds__(kThreads)
     // After a gather resampling: the ancestor's words, log weight 0 (the CPU's copy plan).
     if constexpr (kCompact) {
       load_thesis_particle(r.src, r.source(b, i), pw);
+    } else if constexpr (kSplitRecord) {
+      load_split_particle(b, r, i, pw);
     } else {
       load_particle<kMode>(r.src, r.source(b, i), pw);
     }
@@ -589,6 +632,8 @@ __global__ void __launch_bounds__(kThreads)
     it = MaxItem{p->log_w, i, ps.map_full_drops, ps.map_full_evictions, ps.recalled};
     if constexpr (kCompact) {
       store_thesis_particle(r.dst, i, pw);
+    } else if constexpr (kSplitRecord) {
+      store_split_particle(r.dst, i, pw);
     } else {
       store_particle<kMode>(r.dst, i, pw);
     }
@@ -965,9 +1010,17 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   constexpr bool kCanLean = kMode != Mode::kThesis;
   const bool lean = kCanLean && b.lean_pairs != 0;
   if (b.update_threads == 0) {
-    const size_t shmem = sizeof(uint32_t) * kStagedWords<kMode> * b.staged_threads;
+    const bool split = kCanLean && b.split_stage != 0;
+    const size_t words = split ? kStagedWords<kMode, true> : kStagedWords<kMode, false>;
+    const size_t shmem = sizeof(uint32_t) * words * b.staged_threads;
     const unsigned int blocks = blocks_for(b.m, b.staged_threads);
-    if (lean) {
+    if (lean && split) {
+      k_update<kMode, true, kCanLean, kCanLean>
+          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+    } else if (split) {
+      k_update<kMode, true, false, kCanLean>
+          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+    } else if (lean) {
       k_update<kMode, true, kCanLean>
           <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
     } else {
@@ -1009,17 +1062,22 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 
 cudaError_t prepare_kernels(int32_t carveout_percent) {
   // The update kernels: staged (the first five), then direct.
-  constexpr int kStagedKernels = 5;
-  const void* update[] = {reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kThesis, false>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false, true>),
-                          reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false, true>)};
+  constexpr int kStagedKernels = 9;
+  const void* update[] = {
+      reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, false, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, false, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kThesis, false>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false, true>)};
   // The staged update keeps up to kMaxStagedThreads particles in shared memory: more than the
   // 48 KiB a block may use without opting in.
   const int bytes = static_cast<int>(sizeof(uint32_t) * kParticleWords * kMaxStagedThreads);

@@ -178,6 +178,9 @@ struct DeviceBuffers {
   /// 1: the fastslam updates use estimator::LeanPairTable (the default); 0: PairTable, as the
   /// CPU (POLESLAM_CUDA_PAIRS=batch, for comparison). The same bits either way.
   int32_t lean_pairs;
+  /// 1: the staged fastslam updates stage estimator::SplitParticles (the default); 0: whole
+  /// Particles (POLESLAM_CUDA_STAGE=full, for comparison). The same bits either way.
+  int32_t split_stage;
 };
 
 /// Everything a step's kernels take that does not change after init().

@@ -161,6 +161,10 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   // the CPU; the same particles, for measuring the two on one build).
   const char* pairs = std::getenv("POLESLAM_CUDA_PAIRS");
   b.lean_pairs = pairs != nullptr && std::strcmp(pairs, "batch") == 0 ? 0 : 1;
+  // What the staged fastslam updates keep in shared memory: POLESLAM_CUDA_STAGE=split (default:
+  // estimator::SplitParticle) | full (the whole Particle).
+  const char* stage = std::getenv("POLESLAM_CUDA_STAGE");
+  b.split_stage = stage != nullptr && std::strcmp(stage, "full") == 0 ? 0 : 1;
   StepStatic& st = dev_->st;
   st.mode = config.mode;
   st.geometry = config.geometry;

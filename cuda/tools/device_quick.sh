@@ -43,10 +43,11 @@ echo "== test_cuda_sim_parity" >> "$L"; timeout $(tmo 150) $W/test_cuda_sim_pari
 echo "== test_cuda_filter staged128" >> "$L"
 POLESLAM_CUDA_UPDATE=staged128 timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*,thesis*" >> "$L" 2>&1
 note "test_cuda_filter staged128 rc=$?"
-# The batch pair table (PairTable, as the CPU) on the GPU: the former default, kept for measuring.
-echo "== test_cuda_filter pairs=batch" >> "$L"
-POLESLAM_CUDA_PAIRS=batch timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*" >> "$L" 2>&1
-note "test_cuda_filter pairs=batch rc=$?"
+# The batch pair table (PairTable, as the CPU) and the whole Particle staged: the former
+# defaults, kept for measuring.
+echo "== test_cuda_filter pairs=batch stage=full" >> "$L"
+POLESLAM_CUDA_PAIRS=batch POLESLAM_CUDA_STAGE=full timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*" >> "$L" 2>&1
+note "test_cuda_filter pairs=batch stage=full rc=$?"
 echo "== test_cuda_localizer" >> "$L"; timeout $(tmo 120) $W/test_cuda_localizer >> "$L" 2>&1; note "test_cuda_localizer rc=$?"
 # 1b. localisation weighed on the GPU against the CPU's 16 threads: a global start on the saved
 # map of lab_hall_asym (stage_device.sh; the same results by design: the step time and the time
@@ -90,12 +91,15 @@ echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --part
 # so a variant timed over 100 steps must not be set against the default's 300)
 # The pair table: lean (the default since 2026-12-25: one candidate at a time, kept entries
 # only) against batch (PairTable, the CPU's), in both fastslam modes; then staged128 with lean.
-for v in "staged none lean fastslam1" "staged none batch fastslam1" "staged none lean fastslam2" "staged none batch fastslam2" "staged128 none lean fastslam1" "local none lean fastslam1" "staged 50 lean fastslam1"; do
+# The staged record: split (estimator::SplitParticle, the default) against full (the whole
+# Particle), 64 and 128 a block ("default": unset, the size rule kStaged128FromParticles).
+for v in "default none lean split fastslam1" "default none lean full fastslam1" "default none batch full fastslam1" "staged none lean split fastslam1" "staged128 none lean split fastslam1" "staged none lean full fastslam1" "staged128 none lean full fastslam1" "default none lean split fastslam2" "default none lean full fastslam2" "staged 50 lean split fastslam1" "staged 0 lean split fastslam1"; do
   set -- $v
   have 60 || break
-  echo "## ours update=$1 carveout=$2 pairs=$3 mode=$4" >> "$BL"
-  POLESLAM_CUDA_UPDATE=$1 POLESLAM_CUDA_CARVEOUT=$2 POLESLAM_CUDA_PAIRS=$3 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $4 --steps 300 >> "$BL" 2>&1
-  note "bench update=$1 carveout=$2 pairs=$3 $4 rc=$?"
+  echo "## ours update=$1 carveout=$2 pairs=$3 stage=$4 mode=$5" >> "$BL"
+  upd=$1; [ "$upd" = default ] && upd=
+  POLESLAM_CUDA_UPDATE=$upd POLESLAM_CUDA_CARVEOUT=$2 POLESLAM_CUDA_PAIRS=$3 POLESLAM_CUDA_STAGE=$4 timeout $(tmo 40) $W/poleslam-bench --backend cuda --particles 1024,65536,1048576 --mode $5 --steps 300 >> "$BL" 2>&1
+  note "bench update=$1 carveout=$2 pairs=$3 stage=$4 $5 rc=$?"
 done
 # 3. sanitizers (and racecheck of the 128-a-block staged update, the fastslam modes' default
 # from 65,536 particles on, forced onto the small cases)

@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <random>
 
@@ -452,9 +453,47 @@ TableCase make_table_case(std::mt19937* rng, int32_t n, int32_t count, float spr
   return c;
 }
 
+// A SplitParticle of p: the record's words copied, misses / last_seen / id / uid in columns of
+// `pitch` elements per slot (as the CUDA store keeps them), and back.
+struct SplitStore {
+  static constexpr int64_t kPitch = 3;
+  int32_t misses[kMaxLandmarks * kPitch] = {};
+  uint32_t last_seen[kMaxLandmarks * kPitch] = {};
+  int32_t id[kMaxLandmarks * kPitch] = {};
+  uint32_t uid[kMaxLandmarks * kPitch] = {};
+  SplitParticle split(const Particle& p) {
+    SplitParticle q;
+    std::memcpy(static_cast<void*>(&q), &p, offsetof(Particle, misses));
+    q.misses = StridedSlots<int32_t>{misses + 1, kPitch};  // (+1: not at the column's start)
+    q.last_seen = StridedSlots<uint32_t>{last_seen + 1, kPitch};
+    q.id = StridedSlots<int32_t>{id + 1, kPitch};
+    q.uid = StridedSlots<uint32_t>{uid + 1, kPitch};
+    for (int32_t k = 0; k < kMaxLandmarks; ++k) {
+      q.misses[k] = p.misses[k];
+      q.last_seen[k] = p.last_seen[k];
+      q.id[k] = p.id[k];
+      q.uid[k] = p.uid[k];
+    }
+    return q;
+  }
+  Particle join(const SplitParticle& q, const Particle& like) const {
+    Particle p = like;
+    std::memcpy(static_cast<void*>(&p), &q, offsetof(Particle, misses));
+    for (int32_t k = 0; k < kMaxLandmarks; ++k) {
+      p.misses[k] = q.misses[k];
+      p.last_seen[k] = q.last_seen[k];
+      p.id[k] = q.id[k];
+      p.uid[k] = q.uid[k];
+    }
+    return p;
+  }
+};
+
 }  // namespace
 
-TEST_CASE("the GPU's pair table (one candidate at a time) gives PairTable's update to the bit") {
+TEST_CASE(
+    "the GPU's pair table (one candidate at a time) and staged record (SplitParticle) give the "
+    "CPU's update to the bit") {
   // LeanPairTable evaluates and gates each candidate as it is found; PairTable in batches of up
   // to kPairSlots (the CPU's vector loops). Crowds of landmarks around every observation fill
   // the batch table several times and overflow an observation's kPairsPerObservation rows.
@@ -482,18 +521,26 @@ TEST_CASE("the GPU's pair table (one candidate at a time) gives PairTable's upda
             for (int32_t w = 0; w < 6; ++w) sc.motion_cov[w] = q[w];
             Particle a = tc.p;
             Particle b = tc.p;
+            SplitStore store;  // the GPU's staged record: a SplitParticle
+            SplitParticle sp = store.split(tc.p);
             ParticleUpdateStats sa{};
             ParticleUpdateStats sb{};
+            ParticleUpdateStats sq{};
             if (fs2) {
               fastslam2_update_particle<PairTable>(&a, sc, u, 5u, &sa);
               fastslam2_update_particle<LeanPairTable>(&b, sc, u, 5u, &sb);
+              fastslam2_update_particle<LeanPairTable>(&sp, sc, u, 5u, &sq);
             } else {
               fastslam1_update_particle<PairTable>(&a, sc, u, &sa);
               fastslam1_update_particle<LeanPairTable>(&b, sc, u, &sb);
+              fastslam1_update_particle<LeanPairTable>(&sp, sc, u, &sq);
             }
             ++cases;
+            const Particle joined = store.join(sp, tc.p);
             const bool same = std::memcmp(&a, &b, sizeof(Particle)) == 0 &&
-                              std::memcmp(&sa, &sb, sizeof(ParticleUpdateStats)) == 0;
+                              std::memcmp(&sa, &sb, sizeof(ParticleUpdateStats)) == 0 &&
+                              std::memcmp(&a, &joined, sizeof(Particle)) == 0 &&
+                              std::memcmp(&sa, &sq, sizeof(ParticleUpdateStats)) == 0;
             if (!same) {
               ++differ;
               MESSAGE("differ: fs2 ", fs2, " residuals ", residuals, " spread ", spread, " sigma ",

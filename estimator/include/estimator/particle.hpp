@@ -6,6 +6,7 @@
 // CUDA backend moves particles as raw bytes.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -53,6 +54,42 @@ struct ThesisParticle {
   uint32_t uid[kMaxLandmarks];
 };
 static_assert(std::is_trivially_copyable<ThesisParticle>::value, "particles are copied as bytes");
+
+/// One per-landmark array of a particle kept where it lies in a word-major store (the CUDA
+/// backend's: slot k at base[k * pitch]), not in the particle's own record. Not owning.
+template <typename T>
+struct StridedSlots {
+  T* base;
+  int64_t pitch;  ///< elements from one slot to the next
+  PS_HD T& operator[](int32_t k) const { return base[static_cast<int64_t>(k) * pitch]; }
+};
+
+/// The fastslam modes' particle with its rarely touched per-landmark arrays left in place: the
+/// pose, weight, means, covariances and sighting counts (the 125 words every candidate pair and
+/// match reads, in Particle's order) in the record, misses, last_seen, id and uid through
+/// StridedSlots. The CUDA backend stages this record in shared memory (568 bytes instead of 820,
+/// so 6 blocks of 64 fit a multiprocessor instead of 4) and leaves the four arrays in its store.
+/// The fastslam per-particle functions are templates over Particle and SplitParticle: the same
+/// code and the same bits (tests/estimator/test_association.cpp).
+struct SplitParticle {
+  Pose2 pose;
+  float log_w;
+  int32_t n;
+  float lx[kMaxLandmarks];
+  float ly[kMaxLandmarks];
+  float pxx[kMaxLandmarks];
+  float pxy[kMaxLandmarks];
+  float pyy[kMaxLandmarks];
+  int32_t seen[kMaxLandmarks];
+  StridedSlots<int32_t> misses;
+  StridedSlots<uint32_t> last_seen;
+  StridedSlots<int32_t> id;
+  StridedSlots<uint32_t> uid;
+};
+static_assert(std::is_trivially_copyable<SplitParticle>::value, "staged as words");
+static_assert(offsetof(SplitParticle, seen) == offsetof(Particle, seen) &&
+                  offsetof(SplitParticle, misses) >= offsetof(Particle, misses),
+              "a SplitParticle's record is Particle's first words, in order");
 
 /// Whether particle type P carries landmark covariances and miss counts.
 template <typename P>

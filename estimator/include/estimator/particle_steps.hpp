@@ -803,7 +803,8 @@ using RecallMask = uint64_t;
 static_assert(kMaxRecall <= 64, "recall entries are a 64-bit mask");
 
 /// Which entries of the recall list the particle already carries (same uid).
-PS_HD_INLINE RecallMask recall_present(const Particle& p, const RecallList& rl) {
+template <typename P>
+PS_HD_INLINE RecallMask recall_present(const P& p, const RecallList& rl) {
   RecallMask m = 0;
   for (int32_t r = 0; r < rl.count; ++r) {
     bool found = false;
@@ -877,8 +878,8 @@ PS_HD_INLINE float unexplained_log_lik(const UpdateParams& u, float sr_m, float 
 ///
 /// Table: PairTable (candidates evaluated in batches: the CPU's vector loops) or LeanPairTable
 /// (one at a time, only kept entries stored: the GPU's local memory); the same result.
-template <bool kFs2, typename Table = PairTable>
-PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_robot,
+template <bool kFs2, typename Table = PairTable, typename P = Particle>
+PS_HD_INLINE void fastslam_update_oriented(P* p, float c_robot, float s_robot,
                                            const ScanContext& sc, const UpdateParams& u,
                                            uint32_t index, ParticleUpdateStats* st) {
   // Everything below is relative to the scanner, where the observations were taken. (FastSLAM
@@ -1207,38 +1208,37 @@ PS_HD_INLINE void fastslam_update_oriented(Particle* p, float c_robot, float s_r
 }
 
 /// FastSLAM 1.0's update of one particle whose heading has cosine c and sine s.
-template <typename Table = PairTable>
-PS_HD_INLINE void fastslam1_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
+template <typename Table = PairTable, typename P = Particle>
+PS_HD_INLINE void fastslam1_update_oriented(P* p, float c, float s, const ScanContext& sc,
                                             const UpdateParams& u, ParticleUpdateStats* st) {
-  fastslam_update_oriented<false, Table>(p, c, s, sc, u, 0u, st);
+  fastslam_update_oriented<false, Table, P>(p, c, s, sc, u, 0u, st);
 }
 
 /// FastSLAM 2.0's update of particle `index` (its pose draw is keyed by sc.rng_seed, rng_step and
 /// the index) whose heading has cosine c and sine s.
-template <typename Table = PairTable>
-PS_HD_INLINE void fastslam2_update_oriented(Particle* p, float c, float s, const ScanContext& sc,
+template <typename Table = PairTable, typename P = Particle>
+PS_HD_INLINE void fastslam2_update_oriented(P* p, float c, float s, const ScanContext& sc,
                                             const UpdateParams& u, uint32_t index,
                                             ParticleUpdateStats* st) {
-  fastslam_update_oriented<true, Table>(p, c, s, sc, u, index, st);
+  fastslam_update_oriented<true, Table, P>(p, c, s, sc, u, index, st);
 }
 
-template <typename Table = PairTable>
-PS_HD_INLINE void fastslam1_update_particle(Particle* p, const ScanContext& sc,
-                                            const UpdateParams& u, ParticleUpdateStats* st) {
-  float s;
-  float c;
-  ps_sincos(p->pose.theta_rad, &s, &c);
-  fastslam1_update_oriented<Table>(p, c, s, sc, u, st);
-}
-
-template <typename Table = PairTable>
-PS_HD_INLINE void fastslam2_update_particle(Particle* p, const ScanContext& sc,
-                                            const UpdateParams& u, uint32_t index,
+template <typename Table = PairTable, typename P = Particle>
+PS_HD_INLINE void fastslam1_update_particle(P* p, const ScanContext& sc, const UpdateParams& u,
                                             ParticleUpdateStats* st) {
   float s;
   float c;
   ps_sincos(p->pose.theta_rad, &s, &c);
-  fastslam2_update_oriented<Table>(p, c, s, sc, u, index, st);
+  fastslam1_update_oriented<Table, P>(p, c, s, sc, u, st);
+}
+
+template <typename Table = PairTable, typename P = Particle>
+PS_HD_INLINE void fastslam2_update_particle(P* p, const ScanContext& sc, const UpdateParams& u,
+                                            uint32_t index, ParticleUpdateStats* st) {
+  float s;
+  float c;
+  ps_sincos(p->pose.theta_rad, &s, &c);
+  fastslam2_update_oriented<Table, P>(p, c, s, sc, u, index, st);
 }
 
 // ---------------------------------------------------------------------------------------------
