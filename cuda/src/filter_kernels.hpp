@@ -35,10 +35,6 @@ constexpr int32_t kThreads = 256;
 /// variant may use (POLESLAM_CUDA_UPDATE=staged32 | staged128).
 constexpr int32_t kStagedThreads = 64;
 constexpr int32_t kMaxStagedThreads = 128;
-/// From this many particles on, the fastslam modes' staged update runs kMaxStagedThreads a block:
-/// 3-5 % faster at 65,536 and 1M in three calls (an H100 and two H200s, docs/performance.md),
-/// with no gain at 1,024, where fewer blocks would leave more multiprocessors idle.
-constexpr int32_t kStaged128FromParticles = 65536;
 /// The smallest block of any update variant (sizes the update's block partials).
 constexpr int32_t kMinUpdateThreads = 32;
 
@@ -172,7 +168,7 @@ struct DeviceBuffers {
   /// Update kernel variant: 0 = particles staged in shared memory (staged_threads per block),
   /// else each thread works on its particle in global memory, this many threads per block.
   int32_t update_threads;
-  int32_t staged_threads;  ///< 32, kStagedThreads or kMaxStagedThreads (kStaged128FromParticles)
+  int32_t staged_threads;  ///< 32, kStagedThreads (default) or kMaxStagedThreads
   /// 1: resampling gathers (the next update reads the ancestors); 0: it copies in place.
   int32_t gather_resample;
   /// 1: the fastslam updates use estimator::LeanPairTable (the default); 0: PairTable, as the

@@ -138,14 +138,13 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   const size_t update_blocks = static_cast<size_t>((m + kMinUpdateThreads - 1) / kMinUpdateThreads);
   b.pitch = (static_cast<int64_t>(m) + 31) / 32 * 32;
   // Update-kernel variant (docs/cuda_backend.md), for measuring them on one build:
-  // Unset: staged, 64 threads per block, or 128 in the fastslam modes from
-  // kStaged128FromParticles on. POLESLAM_CUDA_UPDATE=staged (64 threads per block) | staged32 |
-  // staged128 | local (256 threads per block) | local128 | local64 | local32.
+  // POLESLAM_CUDA_UPDATE=staged (default, 64 threads per block) | staged32 | staged128 | local
+  // (256 threads per block) | local128 | local64 | local32. (With whole Particles staged, 128 a
+  // block were 3-5 % faster at 65,536 and 1M; with SplitParticles, 8 % slower at 65,536 and 1.5 %
+  // faster at 1M: docs/performance.md.)
   const char* variant = std::getenv("POLESLAM_CUDA_UPDATE");
   b.update_threads = 0;
-  b.staged_threads = config.mode != estimator::Mode::kThesis && m >= kStaged128FromParticles
-                         ? kMaxStagedThreads
-                         : kStagedThreads;
+  b.staged_threads = kStagedThreads;
   if (variant != nullptr && std::strncmp(variant, "local", 5) == 0) {
     const int t = std::atoi(variant + 5);
     b.update_threads = t == kMinUpdateThreads || t == 64 || t == 128 ? t : kThreads;

@@ -92,7 +92,7 @@ echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --part
 # The pair table: lean (the default since 2026-12-25: one candidate at a time, kept entries
 # only) against batch (PairTable, the CPU's), in both fastslam modes; then staged128 with lean.
 # The staged record: split (estimator::SplitParticle, the default) against full (the whole
-# Particle), 64 and 128 a block ("default": unset, the size rule kStaged128FromParticles).
+# Particle), 64 and 128 a block ("default": POLESLAM_CUDA_UPDATE unset).
 for v in "default none lean split fastslam1" "default none lean full fastslam1" "default none batch full fastslam1" "staged none lean split fastslam1" "staged128 none lean split fastslam1" "staged none lean full fastslam1" "staged128 none lean full fastslam1" "default none lean split fastslam2" "default none lean full fastslam2" "staged 50 lean split fastslam1" "staged 0 lean split fastslam1"; do
   set -- $v
   have 60 || break

@@ -144,11 +144,10 @@ TEST_CASE("fastslam1: particles, ancestors, Neff and maps equal the CPU's at eve
   CHECK(max_rel < 1e-12);
 }
 
-TEST_CASE(
-    "65,536 particles (the fastslam updates' 128 a block): both fastslam modes equal the CPU") {
-  // From kStaged128FromParticles on the fastslam updates stage 128 particles a block; the other
-  // cases run fewer particles, 64 a block. 60 steps, particles compared every 10 and at every
-  // resampling.
+TEST_CASE("65,536 particles: both fastslam modes equal the CPU") {
+  // A launch of 1,024 update blocks (the other cases run 40 or fewer), and the 128-a-block
+  // variant under POLESLAM_CUDA_UPDATE=staged128 (device_quick.sh). 60 steps, particles
+  // compared every 10 and at every resampling.
   if (!gpu_available()) return;
   for (const Mode mode : {Mode::kFastSlam1, Mode::kFastSlam2}) {
     const FilterConfig c = make_config(mode, 65536, 13);
