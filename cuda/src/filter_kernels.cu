@@ -172,17 +172,32 @@ __device__ __forceinline__ void store_thesis_particle(const Store& s, int32_t i,
                                  [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
+/// The staged fastslam update's record (DeviceBuffers::stage_record): a whole Particle, an
+/// estimator::SplitParticle, or an estimator::MeansParticle.
+constexpr int kRecordFull = 0;
+constexpr int kRecordSplit = 1;
+constexpr int kRecordMeans = 2;
+
 /// 32-bit words per particle in the staged update's shared memory: a ThesisParticle (thesis
-/// mode), a SplitParticle (the fastslam modes, kSplit) or a whole Particle.
-template <Mode kMode, bool kSplit>
-constexpr int kStagedWords = kMode == Mode::kThesis
-                                 ? static_cast<int>(sizeof(estimator::ThesisParticle) / 4)
-                                 : (kSplit ? static_cast<int>(sizeof(estimator::SplitParticle) / 4)
-                                           : kParticleWords);
+/// mode), else the record kRecord.
+template <Mode kMode, int kRecord>
+constexpr int kStagedWords =
+    kMode == Mode::kThesis
+        ? static_cast<int>(sizeof(estimator::ThesisParticle) / 4)
+        : (kRecord == kRecordSplit
+               ? static_cast<int>(sizeof(estimator::SplitParticle) / 4)
+               : (kRecord == kRecordMeans ? static_cast<int>(sizeof(estimator::MeansParticle) / 4)
+                                          : kParticleWords));
 static_assert(sizeof(estimator::SplitParticle) % 8 == 0 &&
                   offsetof(estimator::SplitParticle, misses) >= 4 * kWordMisses,
               "SplitParticles stay 8-byte aligned one after another; its record is the words "
               "before the miss counts");
+static_assert(sizeof(estimator::MeansParticle) % 8 == 0 &&
+                  offsetof(estimator::MeansParticle, seen) == 4 * kWordPxx &&
+                  offsetof(estimator::MeansParticle, pxx) >=
+                      4 * (kWordPxx + estimator::kMaxLandmarks),
+              "a MeansParticle's record is the words before the covariances, then the sighting "
+              "counts");
 
 /// Where a kernel reads particle i and writes it (DevState::gather). After a resampling in
 /// gather mode, slot i of the new particles is slot ancestor[i] of the current store with log
@@ -260,6 +275,44 @@ __device__ __forceinline__ void load_split_particle(const DeviceBuffers& b, cons
 __device__ __forceinline__ void store_split_particle(const Store& s, int32_t i, const uint32_t* t) {
   copy_run<0, kWordMisses>([&](int w) { return t[w]; },
                            [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
+}
+
+/// Particle i as a MeansParticle in the words t: pose .. ly and the sighting counts in the
+/// record, everything else left in the store at slot i of the destination (as
+/// load_split_particle).
+__device__ __forceinline__ void load_means_particle(const DeviceBuffers& b, const Route& r,
+                                                    int32_t i, uint32_t* t) {
+  constexpr int kSeenAt = kWordPxx;  // the sighting counts follow ly in the record
+  const int32_t si = r.source(b, i);
+  copy_run<0, kWordPxx>([&](int w) { return *word_ptr(r.src, w, si); },
+                        [&](int w, uint32_t x) { t[w] = x; });
+  copy_run<kWordSeen, kWordMisses>([&](int w) { return *word_ptr(r.src, w, si); },
+                                   [&](int w, uint32_t x) { t[w - kWordSeen + kSeenAt] = x; });
+  if (r.gather) {
+    const auto ld = [&](int w) { return __ldcg(word_ptr(r.src, w, si)); };
+    const auto st = [&](int w, uint32_t x) { *word_ptr(r.dst, w, i) = x; };
+    copy_run<kWordPxx, kWordSeen>(ld, st);
+    copy_run<kWordMisses, kParticleWords>(ld, st);
+  }
+  estimator::MeansParticle* q = reinterpret_cast<estimator::MeansParticle*>(t);
+  const int64_t pitch = r.dst.pitch;
+  const auto col = [&](int w) { return word_ptr(r.dst, w, i); };
+  q->pxx = {reinterpret_cast<float*>(col(kWordPxx)), pitch};
+  q->pxy = {reinterpret_cast<float*>(col(kWordPxx + estimator::kMaxLandmarks)), pitch};
+  q->pyy = {reinterpret_cast<float*>(col(kWordPxx + 2 * estimator::kMaxLandmarks)), pitch};
+  q->misses = {reinterpret_cast<int32_t*>(col(kWordMisses)), pitch};
+  q->last_seen = {col(kWordLastSeen), pitch};
+  q->id = {reinterpret_cast<int32_t*>(col(kWordId)), pitch};
+  q->uid = {col(kWordUid), pitch};
+}
+
+/// The record's words of a MeansParticle back to slot i of the store.
+__device__ __forceinline__ void store_means_particle(const Store& s, int32_t i, const uint32_t* t) {
+  constexpr int kSeenAt = kWordPxx;
+  copy_run<0, kWordPxx>([&](int w) { return t[w]; },
+                        [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
+  copy_run<kWordSeen, kWordMisses>([&](int w) { return t[w - kWordSeen + kSeenAt]; },
+                                   [&](int w, uint32_t x) { *word_ptr(s, w, i) = x; });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -557,9 +610,10 @@ __device__ MaxItem block_max(MaxItem x) {
 /// kLean (fastslam modes): the pair table is estimator::LeanPairTable, whose candidates are
 /// evaluated one at a time and which stores only the kept entries' outputs, not PairTable's
 /// batches (its local-memory traffic: docs/performance.md); the same bits either way.
-/// kSplit (staged fastslam modes): the staged record is an estimator::SplitParticle (568 bytes
-/// instead of 820: more blocks per multiprocessor), the rarely touched arrays left in the store.
-template <Mode kMode, bool kStaged, bool kLean = false, bool kSplit = false>
+/// kRecord (staged fastslam modes): the staged record, kRecordSplit an estimator::SplitParticle
+/// (568 bytes instead of 820: more blocks per multiprocessor, the rarely touched arrays left in
+/// the store), kRecordMeans an estimator::MeansParticle (376 bytes).
+template <Mode kMode, bool kStaged, bool kLean = false, int kRecord = kRecordFull>
 __global__ void __launch_bounds__(kThreads)
     k_update(DeviceBuffers b, const __grid_constant__ estimator::UpdateParams u,
              estimator::RobotGeometry g, uint64_t seed, int32_t with_motions) {
@@ -579,13 +633,16 @@ __global__ void __launch_bounds__(kThreads)
   const estimator::ScanContext& sc = *reinterpret_cast<const estimator::ScanContext*>(sc_words);
   const int32_t i = static_cast<int32_t>(blockIdx.x * blockDim.x + threadIdx.x);
   // Staged thesis mode keeps ThesisParticles (only the words it uses), the fastslam modes
-  // SplitParticles (kSplit): more per multiprocessor.
+  // SplitParticles (kRecord): more per multiprocessor.
   constexpr bool kCompact = kStaged && kMode == Mode::kThesis;
-  constexpr bool kSplitRecord = kStaged && kSplit && kMode != Mode::kThesis;
-  using P =
-      std::conditional_t<kCompact, estimator::ThesisParticle,
-                         std::conditional_t<kSplitRecord, estimator::SplitParticle, Particle>>;
-  constexpr int kWords = kStagedWords<kMode, kSplitRecord>;
+  constexpr int kRec = kStaged && kMode != Mode::kThesis ? kRecord : kRecordFull;
+  constexpr bool kSplitRecord = kRec == kRecordSplit;
+  constexpr bool kMeansRecord = kRec == kRecordMeans;
+  using P = std::conditional_t<
+      kCompact, estimator::ThesisParticle,
+      std::conditional_t<kSplitRecord, estimator::SplitParticle,
+                         std::conditional_t<kMeansRecord, estimator::MeansParticle, Particle>>>;
+  constexpr int kWords = kStagedWords<kMode, kRec>;
   Particle local;
   uint32_t* pw = kStaged ? stage + threadIdx.x * kWords : reinterpret_cast<uint32_t*>(&local);
   static_assert(!kStaged || (4 * kWords) % alignof(P) == 0, "staged particles stay aligned");
@@ -598,6 +655,8 @@ __global__ void __launch_bounds__(kThreads)
       load_thesis_particle(r.src, r.source(b, i), pw);
     } else if constexpr (kSplitRecord) {
       load_split_particle(b, r, i, pw);
+    } else if constexpr (kMeansRecord) {
+      load_means_particle(b, r, i, pw);
     } else {
       load_particle<kMode>(r.src, r.source(b, i), pw);
     }
@@ -634,6 +693,8 @@ __global__ void __launch_bounds__(kThreads)
       store_thesis_particle(r.dst, i, pw);
     } else if constexpr (kSplitRecord) {
       store_split_particle(r.dst, i, pw);
+    } else if constexpr (kMeansRecord) {
+      store_means_particle(r.dst, i, pw);
     } else {
       store_particle<kMode>(r.dst, i, pw);
     }
@@ -1010,15 +1071,25 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
   constexpr bool kCanLean = kMode != Mode::kThesis;
   const bool lean = kCanLean && b.lean_pairs != 0;
   if (b.update_threads == 0) {
-    const bool split = kCanLean && b.split_stage != 0;
-    const size_t words = split ? kStagedWords<kMode, true> : kStagedWords<kMode, false>;
+    // (MeansParticles only with the lean table: a variant for measuring.)
+    const int record = kCanLean ? b.stage_record : kRecordFull;
+    const bool split = record == kRecordSplit;
+    const bool means = lean && record == kRecordMeans;
+    const size_t words = split   ? kStagedWords<kMode, kRecordSplit>
+                         : means ? kStagedWords<kMode, kRecordMeans>
+                                 : kStagedWords<kMode, kRecordFull>;
     const size_t shmem = sizeof(uint32_t) * words * b.staged_threads;
     const unsigned int blocks = blocks_for(b.m, b.staged_threads);
+    constexpr int kSplitRec = kCanLean ? kRecordSplit : kRecordFull;
+    constexpr int kMeansRec = kCanLean ? kRecordMeans : kRecordFull;
     if (lean && split) {
-      k_update<kMode, true, kCanLean, kCanLean>
+      k_update<kMode, true, kCanLean, kSplitRec>
+          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+    } else if (means) {
+      k_update<kMode, true, kCanLean, kMeansRec>
           <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
     } else if (split) {
-      k_update<kMode, true, false, kCanLean>
+      k_update<kMode, true, false, kSplitRec>
           <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
     } else if (lean) {
       k_update<kMode, true, kCanLean>
@@ -1062,17 +1133,19 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 
 cudaError_t prepare_kernels(int32_t carveout_percent) {
   // The update kernels: staged (the first five), then direct.
-  constexpr int kStagedKernels = 9;
+  constexpr int kStagedKernels = 11;
   const void* update[] = {
       reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true>),
-      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true, true>),
-      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true, true>),
-      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, false, true>),
-      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, false, true>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true, kRecordSplit>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true, kRecordSplit>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, false, kRecordSplit>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, false, kRecordSplit>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, true, true, kRecordMeans>),
+      reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, true, true, kRecordMeans>),
       reinterpret_cast<const void*>(k_update<Mode::kThesis, false>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam1, false>),
       reinterpret_cast<const void*>(k_update<Mode::kFastSlam2, false>),

@@ -174,9 +174,10 @@ struct DeviceBuffers {
   /// 1: the fastslam updates use estimator::LeanPairTable (the default); 0: PairTable, as the
   /// CPU (POLESLAM_CUDA_PAIRS=batch, for comparison). The same bits either way.
   int32_t lean_pairs;
-  /// 1: the staged fastslam updates stage estimator::SplitParticles (the default); 0: whole
-  /// Particles (POLESLAM_CUDA_STAGE=full, for comparison). The same bits either way.
-  int32_t split_stage;
+  /// The staged fastslam updates' record: 1 estimator::SplitParticle (the default), 0 the whole
+  /// Particle (POLESLAM_CUDA_STAGE=full), 2 estimator::MeansParticle (=means, with the lean
+  /// table only); for comparison. The same bits in each.
+  int32_t stage_record;
 };
 
 /// Everything a step's kernels take that does not change after init().

@@ -161,9 +161,11 @@ Status ParticleFilterCuda::init(const estimator::FilterConfig& config) {
   const char* pairs = std::getenv("POLESLAM_CUDA_PAIRS");
   b.lean_pairs = pairs != nullptr && std::strcmp(pairs, "batch") == 0 ? 0 : 1;
   // What the staged fastslam updates keep in shared memory: POLESLAM_CUDA_STAGE=split (default:
-  // estimator::SplitParticle) | full (the whole Particle).
+  // estimator::SplitParticle) | full (the whole Particle) | means (estimator::MeansParticle).
   const char* stage = std::getenv("POLESLAM_CUDA_STAGE");
-  b.split_stage = stage != nullptr && std::strcmp(stage, "full") == 0 ? 0 : 1;
+  b.stage_record = 1;
+  if (stage != nullptr && std::strcmp(stage, "full") == 0) b.stage_record = 0;
+  if (stage != nullptr && std::strcmp(stage, "means") == 0) b.stage_record = 2;
   StepStatic& st = dev_->st;
   st.mode = config.mode;
   st.geometry = config.geometry;

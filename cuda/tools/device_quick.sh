@@ -45,6 +45,9 @@ POLESLAM_CUDA_UPDATE=staged128 timeout $(tmo 60) $W/test_cuda_filter -tc="fastsl
 note "test_cuda_filter staged128 rc=$?"
 # The batch pair table (PairTable, as the CPU) and the whole Particle staged: the former
 # defaults, kept for measuring.
+echo "== test_cuda_filter stage=means" >> "$L"
+POLESLAM_CUDA_STAGE=means timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*,65*,a resampling*" >> "$L" 2>&1
+note "test_cuda_filter stage=means rc=$?"
 echo "== test_cuda_filter pairs=batch stage=full" >> "$L"
 POLESLAM_CUDA_PAIRS=batch POLESLAM_CUDA_STAGE=full timeout $(tmo 60) $W/test_cuda_filter -tc="fastslam*,ring*" >> "$L" 2>&1
 note "test_cuda_filter pairs=batch stage=full rc=$?"
@@ -89,11 +92,10 @@ echo "## cpu" >> "$BL"; timeout $(tmo 30) $W/poleslam-bench --backend cpu --part
 # against staged blocks per multiprocessor), and the local variant with the most L1
 # (300 steps, as the bench above: the ring's first 100 steps carry smaller maps and are faster,
 # so a variant timed over 100 steps must not be set against the default's 300)
-# The pair table: lean (the default since 2026-12-25: one candidate at a time, kept entries
-# only) against batch (PairTable, the CPU's), in both fastslam modes; then staged128 with lean.
-# The staged record: split (estimator::SplitParticle, the default) against full (the whole
-# Particle), 64 and 128 a block ("default": POLESLAM_CUDA_UPDATE unset).
-for v in "default none lean split fastslam1" "default none lean full fastslam1" "default none batch full fastslam1" "staged none lean split fastslam1" "staged128 none lean split fastslam1" "staged none lean full fastslam1" "staged128 none lean full fastslam1" "default none lean split fastslam2" "default none lean full fastslam2" "staged 50 lean split fastslam1" "staged 0 lean split fastslam1"; do
+# The staged record: split (estimator::SplitParticle, the default), means (MeansParticle: the
+# covariances left in the store too) and full (the whole Particle), 64 and 128 a block
+# ("default": POLESLAM_CUDA_UPDATE unset); the session-12 start (batch table, full record).
+for v in "default none lean split fastslam1" "default none lean means fastslam1" "staged128 none lean means fastslam1" "default none batch full fastslam1" "default none lean split fastslam2" "default none lean means fastslam2" "default 50 lean means fastslam1" "default none lean split fastslam1"; do
   set -- $v
   have 60 || break
   echo "## ours update=$1 carveout=$2 pairs=$3 stage=$4 mode=$5" >> "$BL"

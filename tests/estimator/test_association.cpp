@@ -453,38 +453,71 @@ TableCase make_table_case(std::mt19937* rng, int32_t n, int32_t count, float spr
   return c;
 }
 
-// A SplitParticle of p: the record's words copied, misses / last_seen / id / uid in columns of
-// `pitch` elements per slot (as the CUDA store keeps them), and back.
+// Slot k's fields between a Particle and a staged record (either way): the per-landmark arrays
+// a SplitParticle leaves in the store, and with `covariances` the ones a MeansParticle also does.
+template <typename To, typename From>
+void copy_slots(To& to, const From& from, bool covariances) {
+  for (int32_t k = 0; k < kMaxLandmarks; ++k) {
+    if (covariances) {
+      to.pxx[k] = from.pxx[k];
+      to.pxy[k] = from.pxy[k];
+      to.pyy[k] = from.pyy[k];
+    }
+    to.misses[k] = from.misses[k];
+    to.last_seen[k] = from.last_seen[k];
+    to.id[k] = from.id[k];
+    to.uid[k] = from.uid[k];
+  }
+}
+
+// The staged records of p: a SplitParticle (the record's words copied, misses / last_seen / id /
+// uid in columns of kPitch elements per slot, as the CUDA store keeps them) or a MeansParticle
+// (the covariances in columns too), and back.
 struct SplitStore {
   static constexpr int64_t kPitch = 3;
+  float pxx[kMaxLandmarks * kPitch] = {};
+  float pxy[kMaxLandmarks * kPitch] = {};
+  float pyy[kMaxLandmarks * kPitch] = {};
   int32_t misses[kMaxLandmarks * kPitch] = {};
   uint32_t last_seen[kMaxLandmarks * kPitch] = {};
   int32_t id[kMaxLandmarks * kPitch] = {};
   uint32_t uid[kMaxLandmarks * kPitch] = {};
+  template <typename Q>
+  void attach(Q* q) {  // (+1: no column starts at its array's start)
+    q->misses = StridedSlots<int32_t>{misses + 1, kPitch};
+    q->last_seen = StridedSlots<uint32_t>{last_seen + 1, kPitch};
+    q->id = StridedSlots<int32_t>{id + 1, kPitch};
+    q->uid = StridedSlots<uint32_t>{uid + 1, kPitch};
+  }
   SplitParticle split(const Particle& p) {
     SplitParticle q;
     std::memcpy(static_cast<void*>(&q), &p, offsetof(Particle, misses));
-    q.misses = StridedSlots<int32_t>{misses + 1, kPitch};  // (+1: not at the column's start)
-    q.last_seen = StridedSlots<uint32_t>{last_seen + 1, kPitch};
-    q.id = StridedSlots<int32_t>{id + 1, kPitch};
-    q.uid = StridedSlots<uint32_t>{uid + 1, kPitch};
-    for (int32_t k = 0; k < kMaxLandmarks; ++k) {
-      q.misses[k] = p.misses[k];
-      q.last_seen[k] = p.last_seen[k];
-      q.id[k] = p.id[k];
-      q.uid[k] = p.uid[k];
-    }
+    attach(&q);
+    copy_slots(q, p, false);
     return q;
   }
-  Particle join(const SplitParticle& q, const Particle& like) const {
+  MeansParticle means(const Particle& p) {
+    MeansParticle q;
+    std::memcpy(static_cast<void*>(&q), &p, offsetof(Particle, pxx));
+    std::memcpy(q.seen, p.seen, sizeof(p.seen));
+    q.pxx = StridedSlots<float>{pxx + 1, kPitch};
+    q.pxy = StridedSlots<float>{pxy + 1, kPitch};
+    q.pyy = StridedSlots<float>{pyy + 1, kPitch};
+    attach(&q);
+    copy_slots(q, p, true);
+    return q;
+  }
+  static Particle join(const SplitParticle& q, const Particle& like) {
     Particle p = like;
     std::memcpy(static_cast<void*>(&p), &q, offsetof(Particle, misses));
-    for (int32_t k = 0; k < kMaxLandmarks; ++k) {
-      p.misses[k] = q.misses[k];
-      p.last_seen[k] = q.last_seen[k];
-      p.id[k] = q.id[k];
-      p.uid[k] = q.uid[k];
-    }
+    copy_slots(p, q, false);
+    return p;
+  }
+  static Particle join(const MeansParticle& q, const Particle& like) {
+    Particle p = like;
+    std::memcpy(static_cast<void*>(&p), &q, offsetof(Particle, pxx));
+    std::memcpy(p.seen, q.seen, sizeof(p.seen));
+    copy_slots(p, q, true);
     return p;
   }
 };
@@ -492,7 +525,8 @@ struct SplitStore {
 }  // namespace
 
 TEST_CASE(
-    "the GPU's pair table (one candidate at a time) and staged record (SplitParticle) give the "
+    "the GPU's pair table (one candidate at a time) and staged records (Split-, MeansParticle) "
+    "give the "
     "CPU's update to the bit") {
   // LeanPairTable evaluates and gates each candidate as it is found; PairTable in batches of up
   // to kPairSlots (the CPU's vector loops). Crowds of landmarks around every observation fill
@@ -523,24 +557,32 @@ TEST_CASE(
             Particle b = tc.p;
             SplitStore store;  // the GPU's staged record: a SplitParticle
             SplitParticle sp = store.split(tc.p);
+            SplitStore store2;
+            MeansParticle mp = store2.means(tc.p);
             ParticleUpdateStats sa{};
             ParticleUpdateStats sb{};
             ParticleUpdateStats sq{};
+            ParticleUpdateStats sm{};
             if (fs2) {
               fastslam2_update_particle<PairTable>(&a, sc, u, 5u, &sa);
               fastslam2_update_particle<LeanPairTable>(&b, sc, u, 5u, &sb);
               fastslam2_update_particle<LeanPairTable>(&sp, sc, u, 5u, &sq);
+              fastslam2_update_particle<LeanPairTable>(&mp, sc, u, 5u, &sm);
             } else {
               fastslam1_update_particle<PairTable>(&a, sc, u, &sa);
               fastslam1_update_particle<LeanPairTable>(&b, sc, u, &sb);
               fastslam1_update_particle<LeanPairTable>(&sp, sc, u, &sq);
+              fastslam1_update_particle<LeanPairTable>(&mp, sc, u, &sm);
             }
             ++cases;
             const Particle joined = store.join(sp, tc.p);
+            const Particle joined_means = store2.join(mp, tc.p);
             const bool same = std::memcmp(&a, &b, sizeof(Particle)) == 0 &&
                               std::memcmp(&sa, &sb, sizeof(ParticleUpdateStats)) == 0 &&
                               std::memcmp(&a, &joined, sizeof(Particle)) == 0 &&
-                              std::memcmp(&sa, &sq, sizeof(ParticleUpdateStats)) == 0;
+                              std::memcmp(&sa, &sq, sizeof(ParticleUpdateStats)) == 0 &&
+                              std::memcmp(&a, &joined_means, sizeof(Particle)) == 0 &&
+                              std::memcmp(&sa, &sm, sizeof(ParticleUpdateStats)) == 0;
             if (!same) {
               ++differ;
               MESSAGE("differ: fs2 ", fs2, " residuals ", residuals, " spread ", spread, " sigma ",

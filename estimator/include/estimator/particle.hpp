@@ -91,6 +91,27 @@ static_assert(offsetof(SplitParticle, seen) == offsetof(Particle, seen) &&
                   offsetof(SplitParticle, misses) >= offsetof(Particle, misses),
               "a SplitParticle's record is Particle's first words, in order");
 
+/// SplitParticle with the landmark covariances left in the store as well: a 65-word record (pose,
+/// weight, n, means, sighting counts), 376 bytes with the seven StridedSlots. A variant of the
+/// CUDA backend's staged record (POLESLAM_CUDA_STAGE=means: more blocks per multiprocessor, each
+/// covariance read from the store), kept for measuring.
+struct MeansParticle {
+  Pose2 pose;
+  float log_w;
+  int32_t n;
+  float lx[kMaxLandmarks];
+  float ly[kMaxLandmarks];
+  int32_t seen[kMaxLandmarks];
+  StridedSlots<float> pxx;
+  StridedSlots<float> pxy;
+  StridedSlots<float> pyy;
+  StridedSlots<int32_t> misses;
+  StridedSlots<uint32_t> last_seen;
+  StridedSlots<int32_t> id;
+  StridedSlots<uint32_t> uid;
+};
+static_assert(std::is_trivially_copyable<MeansParticle>::value, "staged as words");
+
 /// Whether particle type P carries landmark covariances and miss counts.
 template <typename P>
 struct CarriesCovariance : std::true_type {};

@@ -321,6 +321,30 @@ PS_HD_INLINE PairEval pair_evaluate(float lrx, float lry, float wx, float wy, co
   return e;
 }
 
+/// Table row `row` takes the evaluation e (PairTable or LeanPairTable); the pose terms (nr ..
+/// h11) only when `pose_terms`.
+template <typename T>
+PS_HD_INLINE void pair_table_store(T* t, int32_t row, const PairEval& e, bool pose_terms) {
+  t->d2[row] = e.d2;
+  t->det[row] = e.det;
+  t->dmx[row] = e.dmx;
+  t->dmy[row] = e.dmy;
+  t->qa[row] = e.post.a;
+  t->qb[row] = e.post.b;
+  t->qc[row] = e.post.c;
+  if (pose_terms) {
+    t->nr[row] = e.nr;
+    t->nb[row] = e.nb;
+    t->sa[row] = e.s.a;
+    t->sb[row] = e.s.b;
+    t->sc[row] = e.s.c;
+    t->h00[row] = e.h.m00;
+    t->h01[row] = e.h.m01;
+    t->h10[row] = e.h.m10;
+    t->h11[row] = e.h.m11;
+  }
+}
+
 /// pair_evaluate of table entry i.
 template <bool kExact, bool kPose>
 PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr_m, float sr_rel, float sb2,
@@ -329,22 +353,7 @@ PS_HD_INLINE void pair_table_predict(PairTable* t, int32_t i, float sr_m, float 
                                                   Sym2{t->pa[i], t->pb[i], t->pc[i]}, t->zr[i],
                                                   t->ux[i], t->uy[i], sr_m, sr_rel, sb2, pose);
   t->state[i] = e.state;
-  t->d2[i] = e.d2;
-  t->det[i] = e.det;
-  t->dmx[i] = e.dmx;
-  t->dmy[i] = e.dmy;
-  t->qa[i] = e.post.a;
-  t->qb[i] = e.post.b;
-  t->qc[i] = e.post.c;
-  t->nr[i] = e.nr;
-  t->nb[i] = e.nb;
-  t->sa[i] = e.s.a;
-  t->sb[i] = e.s.b;
-  t->sc[i] = e.s.c;
-  t->h00[i] = e.h.m00;
-  t->h01[i] = e.h.m01;
-  t->h10[i] = e.h.m10;
-  t->h11[i] = e.h.m11;
+  pair_table_store(t, i, e, true);
 }
 
 /// Evaluates the waiting entries [gated, count).
@@ -564,24 +573,7 @@ PS_HD_INLINE void pair_table_add(LeanPairTable* t, const PairCandidate& c, const
   if (row < 0) return;
   t->j[row] = static_cast<uint8_t>(c.j);
   t->k[row] = static_cast<uint8_t>(c.k);
-  t->d2[row] = e.d2;
-  t->det[row] = e.det;
-  t->dmx[row] = e.dmx;
-  t->dmy[row] = e.dmy;
-  t->qa[row] = e.post.a;
-  t->qb[row] = e.post.b;
-  t->qc[row] = e.post.c;
-  if (t->pose_terms != 0) {
-    t->nr[row] = e.nr;
-    t->nb[row] = e.nb;
-    t->sa[row] = e.s.a;
-    t->sb[row] = e.s.b;
-    t->sc[row] = e.s.c;
-    t->h00[row] = e.h.m00;
-    t->h01[row] = e.h.m01;
-    t->h10[row] = e.h.m10;
-    t->h11[row] = e.h.m11;
-  }
+  pair_table_store(t, row, e, t->pose_terms != 0);
 }
 
 /// LeanPairTable: nothing waits.
