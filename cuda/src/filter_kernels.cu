@@ -873,30 +873,11 @@ __global__ void __launch_bounds__(kThreads)
     best_words[w] = *word_ptr(cs, w, best);
   }
   __syncthreads();
-  // The best particle's confirmed landmarks are the published map: warp 0, a slot per lane, in
-  // slot order (particle_confirmed_map's entries; from one thread the 20 slots were a serial
-  // chain at the end of every step).
-  const Particle& bp = *reinterpret_cast<const Particle*>(best_words);
-  StepOut* out = b.out;
-  if (threadIdx.x < 32) {
-    const unsigned int lane = threadIdx.x;
-    int32_t count = 0;
-    for (int32_t k0 = 0; k0 < bp.n; k0 += 32) {
-      const int32_t k = k0 + static_cast<int32_t>(lane);
-      const bool confirmed = k < bp.n && bp.seen[k] >= confirm_seen;
-      const unsigned int mask = __ballot_sync(kFull, confirmed);
-      if (confirmed) {
-        const int32_t at = count + __popc(mask & ((1u << lane) - 1u));
-        estimator::particle_map_entry(bp, k, &out->map[at]);
-      }
-      count += __popc(mask);
-    }
-    if (lane == 0) out->landmark_count = count;
-  }
   if (threadIdx.x != 0) return;
   *ticket = 0u;
   const double s = 1.0 / v[kW];
   const double neff = estimator::neff_from_fixed(total_q, s2);
+  StepOut* out = b.out;
   finalize_pose(v, s, ref, out);
   out->neff = neff;
   out->best = best;
@@ -904,6 +885,9 @@ __global__ void __launch_bounds__(kThreads)
   out->nonfinite = restart ? 1 : 0;
   const int32_t rs = neff < resample_ratio * static_cast<double>(b.m) ? 1 : 0;
   out->resampled = rs;
+  // The best particle's confirmed landmarks are the published map.
+  const Particle& bp = *reinterpret_cast<const Particle*>(best_words);
+  out->landmark_count = estimator::particle_confirmed_map(bp, confirm_seen, out->map);
   // For the host's site map and noise adaptation, from the best particle as the CPU backend.
   out->best_pose = ref;
   out->best_stats = b.pstats[best];

@@ -180,18 +180,6 @@ PS_HD_INLINE void particle_set_landmark(P* p, int32_t k, float x, float y, float
   p->uid[k] = uid;
 }
 
-/// Landmark slot k as an entry of the reported map.
-PS_HD_INLINE void particle_map_entry(const Particle& p, int32_t k, MapLandmark* l) {
-  l->x_m = p.lx[k];
-  l->y_m = p.ly[k];
-  l->cov_xx = p.pxx[k];
-  l->cov_xy = p.pxy[k];
-  l->cov_yy = p.pyy[k];
-  l->seen_count = p.seen[k];
-  l->id = p.id[k];
-  l->uid = p.uid[k];
-}
-
 /// Writes the particle's confirmed landmarks (seen at least `confirm_seen` times; tentative
 /// ones are hypotheses, not map) to `out` (room for kMaxLandmarks). @return how many.
 PS_HD_INLINE int32_t particle_confirmed_map(const Particle& p, int32_t confirm_seen,
@@ -199,7 +187,15 @@ PS_HD_INLINE int32_t particle_confirmed_map(const Particle& p, int32_t confirm_s
   int32_t n = 0;
   for (int32_t k = 0; k < p.n; ++k) {
     if (p.seen[k] < confirm_seen) continue;
-    particle_map_entry(p, k, &out[n++]);
+    MapLandmark& l = out[n++];
+    l.x_m = p.lx[k];
+    l.y_m = p.ly[k];
+    l.cov_xx = p.pxx[k];
+    l.cov_xy = p.pxy[k];
+    l.cov_yy = p.pyy[k];
+    l.seen_count = p.seen[k];
+    l.id = p.id[k];
+    l.uid = p.uid[k];
   }
   return n;
 }
