@@ -1062,6 +1062,14 @@ cudaError_t record(cudaEvent_t e, cudaStream_t stream) {
   return cudaEventRecordWithFlags(e, stream, cudaEventRecordExternal);
 }
 
+/// One update kernel variant over the particles, `threads` a block.
+template <Mode kMode, bool kStaged, bool kLean = false, int kRecord = kRecordFull>
+void launch_update(const DeviceBuffers& b, const StepStatic& st, int32_t with, int32_t threads,
+                   size_t shmem, cudaStream_t stream) {
+  k_update<kMode, kStaged, kLean, kRecord><<<blocks_for(b.m, threads), threads, shmem, stream>>>(
+      b, st.params, st.geometry, st.seed, with);
+}
+
 template <Mode kMode>
 cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool motions,
                            cudaStream_t stream, const cudaEvent_t* marks) {
@@ -1079,34 +1087,24 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
                          : means ? kStagedWords<kMode, kRecordMeans>
                                  : kStagedWords<kMode, kRecordFull>;
     const size_t shmem = sizeof(uint32_t) * words * b.staged_threads;
-    const unsigned int blocks = blocks_for(b.m, b.staged_threads);
+    const int32_t t = b.staged_threads;
     constexpr int kSplitRec = kCanLean ? kRecordSplit : kRecordFull;
     constexpr int kMeansRec = kCanLean ? kRecordMeans : kRecordFull;
     if (lean && split) {
-      k_update<kMode, true, kCanLean, kSplitRec>
-          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+      launch_update<kMode, true, kCanLean, kSplitRec>(b, st, with, t, shmem, stream);
     } else if (means) {
-      k_update<kMode, true, kCanLean, kMeansRec>
-          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+      launch_update<kMode, true, kCanLean, kMeansRec>(b, st, with, t, shmem, stream);
     } else if (split) {
-      k_update<kMode, true, false, kSplitRec>
-          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+      launch_update<kMode, true, false, kSplitRec>(b, st, with, t, shmem, stream);
     } else if (lean) {
-      k_update<kMode, true, kCanLean>
-          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+      launch_update<kMode, true, kCanLean>(b, st, with, t, shmem, stream);
     } else {
-      k_update<kMode, true>
-          <<<blocks, b.staged_threads, shmem, stream>>>(b, st.params, st.geometry, st.seed, with);
+      launch_update<kMode, true>(b, st, with, t, shmem, stream);
     }
+  } else if (lean) {
+    launch_update<kMode, false, kCanLean>(b, st, with, b.update_threads, 0, stream);
   } else {
-    const unsigned int blocks = blocks_for(b.m, b.update_threads);
-    if (lean) {
-      k_update<kMode, false, kCanLean>
-          <<<blocks, b.update_threads, 0, stream>>>(b, st.params, st.geometry, st.seed, with);
-    } else {
-      k_update<kMode, false>
-          <<<blocks, b.update_threads, 0, stream>>>(b, st.params, st.geometry, st.seed, with);
-    }
+    launch_update<kMode, false>(b, st, with, b.update_threads, 0, stream);
   }
   cudaError_t err = cudaGetLastError();
   if (err == cudaSuccess && marks != nullptr) err = record(marks[2], stream);
@@ -1132,7 +1130,7 @@ cudaError_t enqueue_update(const DeviceBuffers& b, const StepStatic& st, bool mo
 }  // namespace
 
 cudaError_t prepare_kernels(int32_t carveout_percent) {
-  // The update kernels: staged (the first five), then direct.
+  // The update kernels: staged (the first kStagedKernels), then direct.
   constexpr int kStagedKernels = 11;
   const void* update[] = {
       reinterpret_cast<const void*>(k_update<Mode::kThesis, true>),
